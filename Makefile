@@ -1,0 +1,48 @@
+# The two set-up commands of the README live here: `make run` and `make test`.
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+# Debian packages the test suite needs (SDCC and uCsim for the firmware, Chromium for the page).
+DEB_PACKAGES := sdcc sdcc-ucsim chromium
+
+.PHONY: run test check venv deb-deps firmware bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(VENV)/.installed: $(BIN)/python pyproject.toml
+	$(BIN)/pip install -q -e '.[test]'
+	touch $@
+
+venv: $(VENV)/.installed
+
+# Installs the Debian packages when run as root and any is missing; elsewhere says what is missing.
+deb-deps:
+	@missing=""; for p in $(DEB_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "installing Debian packages:$$missing"; \
+	    apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q $$missing; \
+	  else echo "warning: missing Debian packages:$$missing (run as root or apt-get install them)"; fi; \
+	fi
+
+run: venv
+	$(BIN)/aksen-bridge run --course seed --start A
+
+check: venv
+	$(BIN)/ruff check aksen_bridge tests bench
+	$(BIN)/mypy
+
+test: deb-deps venv
+	$(MAKE) check
+	@$(BIN)/python -m pytest -q; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; exit 1; fi; exit $$rc
+
+firmware:
+	$(MAKE) -C firmware_stub
+
+bench: venv
+	$(BIN)/aksen-bridge bench --out bench/results.json
+
+clean:
+	rm -rf $(VENV) build firmware_stub/build .pytest_cache .mypy_cache .ruff_cache

@@ -1,0 +1,265 @@
+"""The board's side of the conversation as a pure state machine, mirrored by firmware_stub/.
+
+It owns what the protocol decides: sequence numbers and at-most-once delivery, acks and NAKs,
+the watchdog, the e-stop hold and the report schedule. It touches no hardware: it returns the
+commands to apply, and the caller (the emulator, or a test) applies them. Time comes in as the
+board's millisecond clock on every call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ._constants import (
+    DEFAULT_WATCHDOG_TTL_MS,
+    MAX_ANALOG_CHANNELS,
+    MIN_REPORT_PERIOD_MS,
+    PROTOCOL_VERSION,
+    SEQ_MODULO,
+    NakCode,
+)
+from ._errors import FrameError, FrameErrorKind
+from ._framing import DELIMITER, Direction, FrameDecoder, Received, encode_board_frame
+from ._messages import (
+    Ack,
+    Command,
+    ConfigureReports,
+    EmergencyStop,
+    Identify,
+    IdentifyRequest,
+    Nak,
+    Ping,
+    Release,
+    SensorReport,
+    SetLeds,
+    SetMotors,
+    SetServo,
+    SetWatchdog,
+)
+
+__all__ = ["BoardEnd", "BoardInfo", "WatchdogTrip"]
+
+_NAK_FOR_ERROR = {
+    FrameErrorKind.UNKNOWN_TYPE: NakCode.UNKNOWN_TYPE,
+    FrameErrorKind.BAD_LENGTH: NakCode.BAD_LENGTH,
+    FrameErrorKind.OUT_OF_RANGE: NakCode.OUT_OF_RANGE,
+}
+
+
+@dataclass(frozen=True, slots=True)
+class BoardInfo:
+    """What a board is: announced in Identify. Defaults are the AkSen stub's."""
+
+    firmware_major: int = 1
+    firmware_minor: int = 0
+    analog_channels: int = 16
+    digital_inputs: int = 8
+    dip_switches: int = 4
+    motors: int = 2
+    servos: int = 1
+    leds: int = 4
+    watchdog_ttl_ms: int = DEFAULT_WATCHDOG_TTL_MS
+    min_report_period_ms: int = MIN_REPORT_PERIOD_MS
+    max_report_channels: int = MAX_ANALOG_CHANNELS
+    rx_window: int = 32
+
+
+@dataclass(frozen=True, slots=True)
+class WatchdogTrip:
+    """The watchdog fired at ``time_ms``: the caller must stop the motors."""
+
+    time_ms: int
+
+
+@dataclass
+class BoardEnd:
+    """Board-side protocol state. Feed received bytes with ``receive_data``, call ``poll`` from
+    the main loop, and send what ``data_to_send`` returns."""
+
+    info: BoardInfo
+    boot_id: int
+    synced: bool = False
+    last_seq: int = 0
+    estop: bool = False
+    watchdog_hold: bool = False
+    ttl_ms: int = 0
+    period_ms: int = 0
+    channels: tuple[int, ...] = ()
+    rx_error: bool = False
+    _last_nak: Nak | None = None
+    _last_rx_ms: int = 0
+    _next_report_ms: int = 0
+    _out: bytearray = field(default_factory=bytearray)
+    _decoder: FrameDecoder = field(default_factory=lambda: FrameDecoder(Direction.HOST_TO_BOARD))
+
+    def __post_init__(self) -> None:
+        self.ttl_ms = self.ttl_ms or self.info.watchdog_ttl_ms
+
+    # --- output ----------------------------------------------------------------------------
+
+    def boot(self) -> None:
+        """Queue the unasked Identify of a fresh boot, led by a delimiter to resynchronise."""
+        self._out += DELIMITER + encode_board_frame(self.identify())
+
+    def identify(self) -> Identify:
+        i = self.info
+        return Identify(
+            PROTOCOL_VERSION, i.firmware_major, i.firmware_minor, self.boot_id & 0xFFFF,
+            self.last_seq, i.analog_channels, i.digital_inputs, i.dip_switches, i.motors,
+            i.servos, i.leds, self.ttl_ms, i.min_report_period_ms, i.max_report_channels,
+            i.rx_window,
+        )  # fmt: skip
+
+    def data_to_send(self) -> bytes:
+        out = bytes(self._out)
+        self._out.clear()
+        return out
+
+    @property
+    def decoder(self) -> FrameDecoder:
+        return self._decoder
+
+    # --- input -----------------------------------------------------------------------------
+
+    def receive_data(self, data: bytes, now_ms: int) -> list[Command]:
+        """Take received bytes; returns the commands the board must now apply, in order."""
+        apply: list[Command] = []
+        for event in self._decoder.feed(data):
+            if isinstance(event, FrameError):
+                self._on_error(event, now_ms)
+            elif isinstance(event, Received):
+                self._on_frame(event, now_ms, apply)
+        return apply
+
+    def _refresh(self, now_ms: int) -> None:
+        self._last_rx_ms = now_ms
+        self.watchdog_hold = False
+
+    def _on_error(self, error: FrameError, now_ms: int) -> None:
+        self.rx_error = True
+        if error.seq is None:
+            return  # the CRC failed or the frame was unreadable: nothing in it can be trusted
+        self._refresh(now_ms)
+        if self._admit(error.seq, error.frame_type == IdentifyRequest.TYPE) is not None:
+            self._nak(error.seq, _NAK_FOR_ERROR[error.kind])
+
+    def _nak(self, seq: int, code: NakCode) -> None:
+        nak = Nak(seq, code)
+        self._last_nak = nak
+        self._out += encode_board_frame(nak)
+
+    def _admit(self, seq: int, unsequenced: bool) -> str | None:
+        """Decide on a sequenced frame: 'new' consumes ``seq``; 'dup' is re-acked; None means a
+        NAK has been queued or nothing more is to be done."""
+        if unsequenced:
+            return "new"
+        if not self.synced:
+            self._out += encode_board_frame(Nak(seq, NakCode.NOT_SYNCED))
+            return None
+        delta = (seq - self.last_seq) % SEQ_MODULO
+        if delta == 1:
+            self.last_seq = seq
+            return "new"
+        if delta == 0 or delta >= SEQ_MODULO // 2:
+            return "dup"
+        self._out += encode_board_frame(Nak(seq, NakCode.SEQ_GAP))
+        return None
+
+    def _on_frame(self, frame: Received, now_ms: int, apply: list[Command]) -> None:
+        self._refresh(now_ms)
+        command = frame.command
+        verdict = self._admit(frame.seq, not command.SEQUENCED)
+        if verdict is None:
+            return
+        if verdict == "dup":
+            # A retransmission of a refused command must hear the refusal again, not an ack.
+            if self._last_nak is not None and self._last_nak.seq == frame.seq:
+                self._out += encode_board_frame(self._last_nak)
+            else:
+                self._ack(frame.seq, immediate=isinstance(command, Ping))
+            return
+        refusal = self._refusal(command)
+        if refusal is not None:
+            self._nak(frame.seq, refusal)
+            return
+        if isinstance(command, IdentifyRequest):
+            self.last_seq = (command.next_seq - 1) % SEQ_MODULO
+            self.synced = True
+            self._last_nak = None
+            self._out += encode_board_frame(self.identify())
+            return
+        if isinstance(command, ConfigureReports):
+            self.period_ms = command.period_ms
+            self.channels = command.channels
+            self._next_report_ms = now_ms
+        elif isinstance(command, SetWatchdog):
+            self.ttl_ms = command.ttl_ms
+        elif isinstance(command, EmergencyStop):
+            self.estop = True
+            apply.append(command)
+        elif isinstance(command, Release):
+            self.estop = False
+            apply.append(command)
+        elif not isinstance(command, Ping):
+            apply.append(command)
+        self._ack(frame.seq, immediate=isinstance(command, Ping))
+
+    def _refusal(self, command: Command) -> NakCode | None:
+        """Board-specific limits that the codec alone cannot know."""
+        i = self.info
+        if isinstance(command, SetMotors):
+            if self.estop and (command.left or command.right):
+                return NakCode.ESTOP_ACTIVE
+        elif isinstance(command, SetServo):
+            if command.port >= i.servos:
+                return NakCode.OUT_OF_RANGE
+        elif isinstance(command, SetLeds):
+            if command.mask >> i.leds:
+                return NakCode.OUT_OF_RANGE
+        elif isinstance(command, ConfigureReports):
+            too_many = len(command.channels) > i.max_report_channels
+            absent = any(ch >= i.analog_channels for ch in command.channels)
+            too_fast = 0 < command.period_ms < i.min_report_period_ms
+            if too_many or absent or too_fast:
+                return NakCode.OUT_OF_RANGE
+        return None
+
+    def _ack(self, seq: int, immediate: bool) -> None:
+        # With the stream running the ack rides on the next report; a ping is always answered
+        # at once because the host times round trips with it.
+        if immediate or self.period_ms == 0:
+            self._out += encode_board_frame(Ack(seq))
+
+    # --- time ------------------------------------------------------------------------------
+
+    def poll(self, now_ms: int) -> WatchdogTrip | None:
+        """Run the watchdog; returns a trip when the motors must stop now."""
+        if not self.watchdog_hold and now_ms - self._last_rx_ms >= self.ttl_ms:
+            self.watchdog_hold = True
+            return WatchdogTrip(now_ms)
+        return None
+
+    def report_due(self, now_ms: int) -> bool:
+        return self.period_ms > 0 and now_ms >= self._next_report_ms
+
+    def report(self, now_ms: int, digital: int, dips: int, analog: list[int]) -> SensorReport:
+        """Build the report for ``now_ms`` from all analog readings (indexed by channel), and
+        schedule the next one. A late report does not make the next ones come faster."""
+        self._next_report_ms = max(self._next_report_ms + self.period_ms, now_ms)
+        if self._next_report_ms <= now_ms:
+            self._next_report_ms = now_ms + self.period_ms
+        message = SensorReport(
+            now_ms & 0xFFFF,
+            self.last_seq,
+            dips & 0x0F,
+            self.watchdog_hold,
+            self.estop,
+            self.rx_error,
+            digital & 0xFF,
+            tuple(analog[ch] & 0xFF for ch in self.channels),
+        )
+        self.rx_error = False
+        return message
+
+    def send_report(self, now_ms: int, digital: int, dips: int, analog: list[int]) -> None:
+        self._out += encode_board_frame(self.report(now_ms, digital, dips, analog))

@@ -1,0 +1,43 @@
+"""What can be wrong with received bytes: each damaged frame becomes one of these, never an
+exception."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+__all__ = ["FrameError", "FrameErrorKind", "PayloadError"]
+
+
+class FrameErrorKind(StrEnum):
+    """The reason a frame was dropped; the value is the name used in logs, stats and vectors."""
+
+    GARBAGE = "garbage"  # not a valid COBS encoding
+    OVERSIZE = "oversize"  # more than MAX_WIRE_FRAME bytes before a delimiter
+    BAD_CRC = "bad_crc"
+    BAD_LENGTH = "bad_length"  # too short for header and CRC, or wrong payload size for its type
+    UNKNOWN_TYPE = "unknown_type"
+    OUT_OF_RANGE = "out_of_range"  # well formed, but a field is outside its documented range
+
+
+@dataclass(frozen=True, slots=True)
+class FrameError:
+    """A dropped frame: what was wrong, in words, and what could still be read of it.
+
+    ``seq`` and ``frame_type`` are set once the CRC has passed, so the board can still answer a
+    well-framed but invalid command with a NAK for that sequence number.
+    """
+
+    kind: FrameErrorKind
+    detail: str
+    frame_type: int | None = None
+    seq: int | None = None
+
+
+class PayloadError(ValueError):
+    """Raised by a message's ``unpack`` for a payload that does not fit its type."""
+
+    def __init__(self, kind: FrameErrorKind, detail: str) -> None:
+        super().__init__(detail)
+        self.kind = kind
+        self.detail = detail

@@ -1,0 +1,173 @@
+"""Frames on the wire: COBS(body) + 0x00, body = header + payload + CRC-16 (big-endian).
+
+A host frame's header is (type, seq); a board frame's header is (type). The streaming decoder has
+the same three answers as the board's C parser: keep collecting, a frame ended (decode it), or
+discard until the next delimiter (oversize).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+from ._cobs import CobsError, cobs_decode, cobs_encode
+from ._constants import (
+    BOARD_HEADER_SIZE,
+    CRC_SIZE,
+    HOST_HEADER_SIZE,
+    MAX_BODY_SIZE,
+    MAX_WIRE_FRAME,
+)
+from ._crc import crc16_ccitt
+from ._errors import FrameError, FrameErrorKind, PayloadError
+from ._messages import BOARD_MESSAGES, HOST_MESSAGES, BoardMessage, Command
+
+__all__ = [
+    "DELIMITER",
+    "Direction",
+    "FrameDecoder",
+    "Received",
+    "encode_board_frame",
+    "encode_host_frame",
+]
+
+DELIMITER = b"\x00"
+
+
+class Direction(Enum):
+    """Which way the frames being decoded travel; it fixes the header layout and type table."""
+
+    HOST_TO_BOARD = "host_to_board"
+    BOARD_TO_HOST = "board_to_host"
+
+
+@dataclass(frozen=True, slots=True)
+class Received:
+    """A host frame as the board sees it: the command and the sequence number it came with."""
+
+    seq: int
+    command: Command
+
+
+def _seal(body: bytes) -> bytes:
+    if len(body) + CRC_SIZE > MAX_BODY_SIZE:
+        raise ValueError(f"frame body of {len(body) + CRC_SIZE} bytes exceeds {MAX_BODY_SIZE}")
+    crc = crc16_ccitt(body)
+    return cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + DELIMITER
+
+
+def encode_host_frame(command: Command, seq: int) -> bytes:
+    """The wire bytes of ``command`` with sequence number ``seq`` (host to board)."""
+    if not 0 <= seq <= 255:
+        raise ValueError(f"seq must be in 0..255, got {seq}")
+    return _seal(bytes((command.TYPE, seq)) + command.pack())
+
+
+def encode_board_frame(message: BoardMessage) -> bytes:
+    """The wire bytes of ``message`` (board to host)."""
+    return _seal(bytes((message.TYPE,)) + message.pack())
+
+
+@dataclass
+class FrameDecoder:
+    """Turns byte chunks of any size into messages and FrameError events.
+
+    Nothing it is fed raises: every damaged frame is one FrameError naming its reason, and the
+    decoder is back in step at the first frame after the next 0x00 delimiter.
+    """
+
+    direction: Direction
+    frames: int = 0
+    errors: dict[FrameErrorKind, int] = field(
+        default_factory=lambda: dict.fromkeys(FrameErrorKind, 0)
+    )
+    _buffer: bytearray = field(default_factory=bytearray)
+    _discarding: bool = False
+
+    def feed(self, data: bytes) -> list[BoardMessage | Received | FrameError]:
+        events: list[BoardMessage | Received | FrameError] = []
+        start = 0
+        while True:
+            zero = data.find(0, start)
+            if zero < 0:
+                self._collect(data[start:], events)
+                return events
+            self._collect(data[start:zero], events)
+            self._end_frame(events)
+            start = zero + 1
+
+    def _collect(self, chunk: bytes, events: list[BoardMessage | Received | FrameError]) -> None:
+        if self._discarding or not chunk:
+            return
+        self._buffer += chunk
+        if len(self._buffer) > MAX_WIRE_FRAME - 1:
+            self._error(
+                events,
+                FrameError(
+                    FrameErrorKind.OVERSIZE,
+                    f"no delimiter within {MAX_WIRE_FRAME} bytes; discarding to the next 0x00",
+                ),
+            )
+            self._buffer.clear()
+            self._discarding = True
+
+    def _end_frame(self, events: list[BoardMessage | Received | FrameError]) -> None:
+        if self._discarding:
+            self._discarding = False
+            return
+        if not self._buffer:
+            return  # an idle or resynchronising delimiter, not a frame
+        encoded = bytes(self._buffer)
+        self._buffer.clear()
+        event = self.decode(encoded)
+        if isinstance(event, FrameError):
+            self._error(events, event)
+        else:
+            self.frames += 1
+            events.append(event)
+
+    def _error(self, events: list[BoardMessage | Received | FrameError], error: FrameError) -> None:
+        self.errors[error.kind] += 1
+        events.append(error)
+
+    def decode(self, encoded: bytes) -> BoardMessage | Received | FrameError:
+        """Decode one COBS-encoded frame without its delimiter."""
+        try:
+            body = cobs_decode(encoded)
+        except CobsError as exc:
+            return FrameError(FrameErrorKind.GARBAGE, str(exc))
+        host = self.direction is Direction.HOST_TO_BOARD
+        header = HOST_HEADER_SIZE if host else BOARD_HEADER_SIZE
+        if len(body) < header + CRC_SIZE:
+            return FrameError(
+                FrameErrorKind.BAD_LENGTH,
+                f"frame of {len(body)} bytes is shorter than header and CRC ({header + CRC_SIZE})",
+            )
+        crc = crc16_ccitt(body[:-CRC_SIZE])
+        got = body[-2] << 8 | body[-1]
+        if crc != got:
+            return FrameError(
+                FrameErrorKind.BAD_CRC, f"CRC 0x{got:04x} does not match computed 0x{crc:04x}"
+            )
+        frame_type = body[0]
+        seq = body[1] if host else None
+        payload = body[header:-CRC_SIZE]
+        table: dict[int, type[Command]] | dict[int, type[BoardMessage]]
+        table = HOST_MESSAGES if host else BOARD_MESSAGES
+        cls = table.get(frame_type)
+        if cls is None:
+            return FrameError(
+                FrameErrorKind.UNKNOWN_TYPE,
+                f"unknown frame type 0x{frame_type:02x} for {self.direction.value}",
+                frame_type,
+                seq,
+            )
+        try:
+            message = cls.unpack(payload)
+        except PayloadError as exc:
+            return FrameError(exc.kind, exc.detail, frame_type, seq)
+        if seq is not None:
+            assert isinstance(message, Command)
+            return Received(seq, message)
+        assert isinstance(message, BoardMessage)
+        return message

@@ -1,0 +1,474 @@
+"""The messages of protocol v1: one frozen dataclass per frame type, with its payload layout.
+
+Multi-byte fields are little-endian. Each class packs only its payload; the frame header (type,
+and for host frames the sequence number) and the CRC are added by the framing layer.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+from typing import ClassVar, Self
+
+from ._constants import (
+    LCD_COLUMNS,
+    LCD_ROWS,
+    MAX_ANALOG_CHANNELS,
+    MAX_MOTOR_SPEED,
+    MAX_REPORT_PERIOD_MS,
+    MAX_SERVO_ANGLE,
+    MAX_WATCHDOG_TTL_MS,
+    MIN_REPORT_PERIOD_MS,
+    MIN_WATCHDOG_TTL_MS,
+    BoardType,
+    HostType,
+)
+from ._errors import FrameErrorKind, PayloadError
+
+__all__ = [
+    "BOARD_MESSAGES",
+    "HOST_MESSAGES",
+    "Ack",
+    "BoardMessage",
+    "Command",
+    "ConfigureReports",
+    "EmergencyStop",
+    "Identify",
+    "IdentifyRequest",
+    "LcdClear",
+    "LcdText",
+    "Message",
+    "Nak",
+    "Ping",
+    "Release",
+    "SensorReport",
+    "SetLeds",
+    "SetMotors",
+    "SetServo",
+    "SetWatchdog",
+]
+
+
+def _check(name: str, value: int, low: int, high: int) -> None:
+    if not low <= value <= high:
+        raise ValueError(f"{name} must be in {low}..{high}, got {value}")
+
+
+class Message:
+    """Base of every message. ``TYPE`` is the frame type byte; ``SIZE`` the fixed payload size,
+    or None when the size varies (then ``unpack`` checks it)."""
+
+    __slots__ = ()
+    TYPE: ClassVar[int]
+    SIZE: ClassVar[int | None] = 0
+
+    def pack(self) -> bytes:
+        return b""
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> Self:
+        cls._check_size(payload)
+        return cls._build(payload)
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        return cls()
+
+    @classmethod
+    def _check_size(cls, payload: bytes) -> None:
+        if cls.SIZE is not None and len(payload) != cls.SIZE:
+            raise PayloadError(
+                FrameErrorKind.BAD_LENGTH,
+                f"{cls.__name__} payload must be {cls.SIZE} bytes, got {len(payload)}",
+            )
+
+    @classmethod
+    def _construct(cls, *args: object) -> Self:
+        """Build from wire fields; a range violation becomes an OUT_OF_RANGE payload error."""
+        try:
+            return cls(*args)
+        except ValueError as exc:
+            raise PayloadError(FrameErrorKind.OUT_OF_RANGE, f"{cls.__name__}: {exc}") from None
+
+
+class Command(Message):
+    """A host-to-board message. All but IdentifyRequest are sequenced and acknowledged."""
+
+    __slots__ = ()
+    SEQUENCED: ClassVar[bool] = True
+
+
+class BoardMessage(Message):
+    """A board-to-host message."""
+
+    __slots__ = ()
+
+
+# --- host to board -------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class IdentifyRequest(Command):
+    """Asks for Identify and (re)synchronises the sequence numbers: the board takes
+    ``next_seq`` as the next command it will apply. Not itself sequenced."""
+
+    TYPE: ClassVar[int] = HostType.IDENTIFY_REQUEST
+    SIZE: ClassVar[int | None] = 2
+    SEQUENCED: ClassVar[bool] = False
+    host_version: int
+    next_seq: int
+
+    def __post_init__(self) -> None:
+        _check("host_version", self.host_version, 0, 255)
+        _check("next_seq", self.next_seq, 0, 255)
+
+    def pack(self) -> bytes:
+        return bytes((self.host_version, self.next_seq))
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        return cls._construct(payload[0], payload[1])
+
+
+@dataclass(frozen=True, slots=True)
+class Ping(Command):
+    """Always answered at once with an Ack frame: the host measures round trips with it."""
+
+    TYPE: ClassVar[int] = HostType.PING
+
+
+_MOTOR_BACKWARD = 0x80
+_MOTOR_SPEED_MASK = 0x0F
+
+
+@dataclass(frozen=True, slots=True)
+class SetMotors(Command):
+    """Both wheels in one frame, so they change together. Speed -10..10; negative is backward.
+
+    Wire: one byte per motor, bit 7 = backward, bits 0..3 = speed 0..10, bits 4..6 zero.
+    """
+
+    TYPE: ClassVar[int] = HostType.SET_MOTORS
+    SIZE: ClassVar[int | None] = 2
+    left: int
+    right: int
+
+    def __post_init__(self) -> None:
+        _check("left", self.left, -MAX_MOTOR_SPEED, MAX_MOTOR_SPEED)
+        _check("right", self.right, -MAX_MOTOR_SPEED, MAX_MOTOR_SPEED)
+
+    def pack(self) -> bytes:
+        return bytes((_pack_motor(self.left), _pack_motor(self.right)))
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        left, right = payload
+        return cls._construct(_unpack_motor("left", left), _unpack_motor("right", right))
+
+
+def _pack_motor(speed: int) -> int:
+    return (_MOTOR_BACKWARD | -speed) if speed < 0 else speed
+
+
+def _unpack_motor(name: str, byte: int) -> int:
+    if byte & 0x70:
+        raise PayloadError(
+            FrameErrorKind.OUT_OF_RANGE,
+            f"SetMotors: {name} byte 0x{byte:02x} has reserved bits set",
+        )
+    speed = byte & _MOTOR_SPEED_MASK
+    if speed > MAX_MOTOR_SPEED:
+        raise PayloadError(
+            FrameErrorKind.OUT_OF_RANGE,
+            f"SetMotors: {name} speed must be in 0..{MAX_MOTOR_SPEED}, got {speed}",
+        )
+    return -speed if byte & _MOTOR_BACKWARD else speed
+
+
+@dataclass(frozen=True, slots=True)
+class SetServo(Command):
+    """Servo ``port`` to ``angle`` degrees (0..180; the board refuses ports it does not have)."""
+
+    TYPE: ClassVar[int] = HostType.SET_SERVO
+    SIZE: ClassVar[int | None] = 2
+    port: int
+    angle: int
+
+    def __post_init__(self) -> None:
+        _check("port", self.port, 0, 7)
+        _check("angle", self.angle, 0, MAX_SERVO_ANGLE)
+
+    def pack(self) -> bytes:
+        return bytes((self.port, self.angle))
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        return cls._construct(payload[0], payload[1])
+
+
+@dataclass(frozen=True, slots=True)
+class SetLeds(Command):
+    """Sets the LEDs whose bit is in ``mask`` to the matching bit of ``values``; others stay."""
+
+    TYPE: ClassVar[int] = HostType.SET_LEDS
+    SIZE: ClassVar[int | None] = 2
+    mask: int
+    values: int
+
+    def __post_init__(self) -> None:
+        _check("mask", self.mask, 0, 255)
+        _check("values", self.values, 0, 255)
+
+    def pack(self) -> bytes:
+        return bytes((self.mask, self.values))
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        return cls._construct(payload[0], payload[1])
+
+
+@dataclass(frozen=True, slots=True)
+class LcdText(Command):
+    """Writes ``text`` (printable ASCII, 1..16 characters) at ``row``, ``column`` of the 2 x 16 LCD;
+    the text must end on the row."""
+
+    TYPE: ClassVar[int] = HostType.LCD_TEXT
+    SIZE: ClassVar[int | None] = None
+    row: int
+    column: int
+    text: str
+
+    def __post_init__(self) -> None:
+        _check("row", self.row, 0, LCD_ROWS - 1)
+        _check("column", self.column, 0, LCD_COLUMNS - 1)
+        _check("text length", len(self.text), 1, LCD_COLUMNS - self.column)
+        bad = [c for c in self.text if not " " <= c <= "~"]
+        if bad:
+            raise ValueError(f"text must be printable ASCII, got {bad[0]!r}")
+
+    def pack(self) -> bytes:
+        return bytes((self.row, self.column)) + self.text.encode("ascii")
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        if not 3 <= len(payload) <= 2 + LCD_COLUMNS:
+            raise PayloadError(
+                FrameErrorKind.BAD_LENGTH,
+                f"LcdText payload must be 3..{2 + LCD_COLUMNS} bytes, got {len(payload)}",
+            )
+        return cls._construct(payload[0], payload[1], payload[2:].decode("latin-1"))
+
+
+@dataclass(frozen=True, slots=True)
+class LcdClear(Command):
+    TYPE: ClassVar[int] = HostType.LCD_CLEAR
+
+
+@dataclass(frozen=True, slots=True)
+class ConfigureReports(Command):
+    """Streams a SensorReport every ``period_ms`` (0 stops the stream) with the analog
+    ``channels`` in ascending order. Wire: period u16, channel bit mask u16."""
+
+    TYPE: ClassVar[int] = HostType.CONFIGURE_REPORTS
+    SIZE: ClassVar[int | None] = 4
+    period_ms: int
+    channels: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        if self.period_ms != 0:
+            _check("period_ms", self.period_ms, MIN_REPORT_PERIOD_MS, MAX_REPORT_PERIOD_MS)
+        for ch in self.channels:
+            _check("channel", ch, 0, MAX_ANALOG_CHANNELS - 1)
+        if list(self.channels) != sorted(set(self.channels)):
+            raise ValueError(f"channels must be ascending and unique, got {list(self.channels)}")
+
+    @property
+    def mask(self) -> int:
+        mask = 0
+        for ch in self.channels:
+            mask |= 1 << ch
+        return mask
+
+    def pack(self) -> bytes:
+        return struct.pack("<HH", self.period_ms, self.mask)
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        period, mask = struct.unpack("<HH", payload)
+        channels = tuple(ch for ch in range(MAX_ANALOG_CHANNELS) if mask >> ch & 1)
+        return cls._construct(period, channels)
+
+
+@dataclass(frozen=True, slots=True)
+class SetWatchdog(Command):
+    """Motors stop when no valid frame has arrived for ``ttl_ms`` (50..10000)."""
+
+    TYPE: ClassVar[int] = HostType.SET_WATCHDOG
+    SIZE: ClassVar[int | None] = 2
+    ttl_ms: int
+
+    def __post_init__(self) -> None:
+        _check("ttl_ms", self.ttl_ms, MIN_WATCHDOG_TTL_MS, MAX_WATCHDOG_TTL_MS)
+
+    def pack(self) -> bytes:
+        return struct.pack("<H", self.ttl_ms)
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        return cls._construct(struct.unpack("<H", payload)[0])
+
+
+@dataclass(frozen=True, slots=True)
+class EmergencyStop(Command):
+    """Motors off at once and held off (nonzero SetMotors refused) until Release."""
+
+    TYPE: ClassVar[int] = HostType.EMERGENCY_STOP
+
+
+@dataclass(frozen=True, slots=True)
+class Release(Command):
+    TYPE: ClassVar[int] = HostType.RELEASE
+
+
+# --- board to host -------------------------------------------------------------------------------
+
+_IDENTIFY = struct.Struct("<BBBHBBBBBBBHBBB")
+
+
+@dataclass(frozen=True, slots=True)
+class Identify(BoardMessage):
+    """Sent at boot (unasked) and in answer to IdentifyRequest. A new ``boot_id`` means a reset."""
+
+    TYPE: ClassVar[int] = BoardType.IDENTIFY
+    SIZE: ClassVar[int | None] = _IDENTIFY.size
+    protocol_version: int
+    firmware_major: int
+    firmware_minor: int
+    boot_id: int
+    last_seq: int
+    analog_channels: int
+    digital_inputs: int
+    dip_switches: int
+    motors: int
+    servos: int
+    leds: int
+    watchdog_ttl_ms: int
+    min_report_period_ms: int
+    max_report_channels: int
+    rx_window: int
+
+    def pack(self) -> bytes:
+        return _IDENTIFY.pack(
+            self.protocol_version, self.firmware_major, self.firmware_minor, self.boot_id,
+            self.last_seq, self.analog_channels, self.digital_inputs, self.dip_switches,
+            self.motors, self.servos, self.leds, self.watchdog_ttl_ms,
+            self.min_report_period_ms, self.max_report_channels, self.rx_window,
+        )  # fmt: skip
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        return cls(*_IDENTIFY.unpack(payload))
+
+
+_STATUS_DIPS = 0x0F
+_STATUS_WATCHDOG = 0x10
+_STATUS_ESTOP = 0x20
+_STATUS_RX_ERROR = 0x40
+
+
+@dataclass(frozen=True, slots=True)
+class SensorReport(BoardMessage):
+    """Streamed at the configured period. Wire: time u16 (board ms, wraps at 65536), ack u8,
+    status u8 (bits 0..3 DIPs, 4 watchdog hold, 5 e-stop hold, 6 receive error since the last
+    report), digital inputs u8, then one byte per configured analog channel."""
+
+    TYPE: ClassVar[int] = BoardType.REPORT
+    SIZE: ClassVar[int | None] = None
+    time_ms: int
+    ack: int
+    dips: int
+    watchdog_hold: bool
+    estop_hold: bool
+    rx_error: bool
+    digital: int
+    analog: tuple[int, ...]
+
+    def pack(self) -> bytes:
+        status = (
+            (self.dips & _STATUS_DIPS)
+            | (_STATUS_WATCHDOG if self.watchdog_hold else 0)
+            | (_STATUS_ESTOP if self.estop_hold else 0)
+            | (_STATUS_RX_ERROR if self.rx_error else 0)
+        )
+        return struct.pack("<HBBB", self.time_ms, self.ack, status, self.digital) + bytes(
+            self.analog
+        )
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        if not 5 <= len(payload) <= 5 + MAX_ANALOG_CHANNELS:
+            raise PayloadError(
+                FrameErrorKind.BAD_LENGTH,
+                f"SensorReport payload must be 5..{5 + MAX_ANALOG_CHANNELS} bytes, "
+                f"got {len(payload)}",
+            )
+        time_ms, ack, status, digital = struct.unpack_from("<HBBB", payload)
+        if status & 0x80:
+            raise PayloadError(
+                FrameErrorKind.OUT_OF_RANGE, f"SensorReport: status 0x{status:02x} bit 7 is set"
+            )
+        return cls(
+            time_ms,
+            ack,
+            status & _STATUS_DIPS,
+            bool(status & _STATUS_WATCHDOG),
+            bool(status & _STATUS_ESTOP),
+            bool(status & _STATUS_RX_ERROR),
+            digital,
+            tuple(payload[5:]),
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class Ack(BoardMessage):
+    """Every command up to and including ``seq`` has been applied (or was a duplicate)."""
+
+    TYPE: ClassVar[int] = BoardType.ACK
+    SIZE: ClassVar[int | None] = 1
+    seq: int
+
+    def pack(self) -> bytes:
+        return bytes((self.seq,))
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        return cls(payload[0])
+
+
+@dataclass(frozen=True, slots=True)
+class Nak(BoardMessage):
+    """Command ``seq`` was refused for ``code`` (a NakCode) and not applied."""
+
+    TYPE: ClassVar[int] = BoardType.NAK
+    SIZE: ClassVar[int | None] = 2
+    seq: int
+    code: int
+
+    def pack(self) -> bytes:
+        return bytes((self.seq, self.code))
+
+    @classmethod
+    def _build(cls, payload: bytes) -> Self:
+        return cls(payload[0], payload[1])
+
+
+HOST_MESSAGES: dict[int, type[Command]] = {
+    cls.TYPE: cls
+    for cls in (
+        IdentifyRequest, Ping, SetMotors, SetServo, SetLeds, LcdText, LcdClear,
+        ConfigureReports, SetWatchdog, EmergencyStop, Release,
+    )
+}  # fmt: skip
+BOARD_MESSAGES: dict[int, type[BoardMessage]] = {
+    cls.TYPE: cls for cls in (Identify, SensorReport, Ack, Nak)
+}
