@@ -1,0 +1,39 @@
+/* What this board is (announced in Identify) and the caps of every buffer: one place for both. */
+#ifndef CONFIG_H
+#define CONFIG_H
+
+/* Protocol v1 numbers; aksen_bridge/protocol/_constants.py is the reference. */
+#define PROTOCOL_VERSION 1
+#define MAX_WIRE_FRAME 32 /* COBS(body) + 0x00 */
+#define MAX_BODY_SIZE 30  /* header + payload + CRC */
+#define CRC_SIZE 2
+#define HOST_HEADER_SIZE 2 /* type, seq */
+#define MAX_MOTOR_SPEED 10
+#define MAX_SERVO_ANGLE 180
+#define MAX_SERVO_PORT 7 /* codec limit; the board limit is BOARD_SERVOS */
+#define LCD_ROWS 2
+#define LCD_COLUMNS 16
+#define MAX_ANALOG_CHANNELS 16
+#define MIN_REPORT_PERIOD_MS 10
+#define MAX_REPORT_PERIOD_MS 60000u
+#define DEFAULT_WATCHDOG_TTL_MS 300
+#define MIN_WATCHDOG_TTL_MS 50
+#define MAX_WATCHDOG_TTL_MS 10000
+
+/* BoardInfo of the AkSen stub (the defaults of aksen_bridge.protocol.BoardInfo). */
+#define FIRMWARE_MAJOR 1
+#define FIRMWARE_MINOR 0
+#define BOARD_ANALOG_CHANNELS 16
+#define BOARD_DIGITAL_INPUTS 8
+#define BOARD_DIP_SWITCHES 4
+#define BOARD_MOTORS 2
+#define BOARD_SERVOS 1
+#define BOARD_LEDS 4
+#define BOARD_MIN_REPORT_PERIOD_MS MIN_REPORT_PERIOD_MS
+#define BOARD_MAX_REPORT_CHANNELS 16
+#define BOARD_RX_WINDOW 32 /* the UART receive ring holds this many bytes */
+
+/* The longest report on the wire: body 1 + 5 + 16 + 2 = 24, COBS adds 1, delimiter 1. */
+#define MAX_REPORT_WIRE (1 + 5 + BOARD_MAX_REPORT_CHANNELS + CRC_SIZE + 2)
+
+#endif

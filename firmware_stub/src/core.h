@@ -1,0 +1,51 @@
+/* The protocol core: sequencing, acks, watchdog, e-stop and report schedule; no hardware. */
+#ifndef CORE_H
+#define CORE_H
+
+#include "types.h" /* u8, u16, u32 */
+
+/* NAK codes (aksen_bridge/protocol/_constants.py NakCode). */
+#define NAK_UNKNOWN_TYPE 1
+#define NAK_BAD_LENGTH 2
+#define NAK_OUT_OF_RANGE 3
+#define NAK_SEQ_GAP 4
+#define NAK_ESTOP_ACTIVE 5
+#define NAK_NOT_SYNCED 6
+
+/* Board frame types (BoardType). */
+#define TYPE_IDENTIFY 0x80
+#define TYPE_REPORT 0x81
+#define TYPE_ACK 0x82
+#define TYPE_NAK 0x83
+
+/* What BoardEnd keeps; one instance, shared by command.c and core.c. */
+struct core_state {
+    u32 now;            /* board time of the main-loop pass being run */
+    u32 last_rx_ms;     /* last frame whose CRC passed: feeds the watchdog */
+    u32 next_report_ms; /* when the next report is due */
+    u16 boot_id;
+    u16 ttl_ms;         /* watchdog time-to-live */
+    u16 period_ms;      /* report period, 0 = no stream */
+    u16 channels;       /* analog channels in the report, bit mask */
+    u8 synced;          /* an IdentifyRequest has set last_seq */
+    u8 last_seq;        /* the last sequence number consumed */
+    u8 estop;           /* e-stop hold: nonzero SetMotors refused */
+    u8 watchdog_hold;   /* the watchdog stopped the motors; cleared by the next frame */
+    u8 rx_error;        /* a frame was dropped since the last report */
+    u8 nak_valid;       /* the last NAK sent for a consumed frame, re-sent to its duplicates */
+    u8 nak_seq;
+    u8 nak_code;
+};
+
+extern struct core_state core;
+
+void core_boot(void);             /* reset the state and send the unasked Identify */
+void core_rx(u8 byte, u32 now);   /* one received byte */
+void core_poll(u32 now);          /* watchdog and report schedule */
+void core_step(void);             /* one main-loop pass: all received bytes, then poll */
+
+/* command.c */
+void command_frame(void);         /* a frame with a good CRC is in frame_rx */
+void command_send_identify(void);
+
+#endif

@@ -1,0 +1,96 @@
+/* COBS framing of protocol v1: one received byte at a time in, one whole frame at a time out. */
+#include "frame.h"
+
+#include "board.h" /* hal_uart_put */
+#include "crc16.h" /* crc16 */
+
+u8 frame_rx[MAX_BODY_SIZE];
+u8 frame_rx_len;
+u8 frame_tx[MAX_BODY_SIZE];
+
+/* Decoder state: COBS is undone as the bytes come, so only the decoded body is stored. */
+static u8 rx_count;   /* encoded bytes of the current frame */
+static u8 rx_block;   /* data bytes still due in the current COBS block */
+static u8 rx_code;    /* the current block's code byte (0xFF blocks end without a zero) */
+static u8 rx_discard; /* an oversize frame is being skipped up to the next delimiter */
+
+/* Forget the frame being collected. */
+static void rx_reset(void)
+{
+    rx_count = 0;
+    rx_block = 0;
+    frame_rx_len = 0;
+}
+
+/* A delimiter arrived: judge the collected frame. */
+static u8 rx_end(void)
+{
+    u8 len = frame_rx_len;
+    u8 broken = rx_block; /* a code byte that points past the frame end */
+    u16 crc;
+
+    if (rx_discard) {
+        rx_discard = 0; /* back in step; the oversize error was already counted */
+        rx_reset();
+        return FRAME_MORE;
+    }
+    if (rx_count == 0)
+        return FRAME_MORE; /* an idle or resynchronising delimiter, not a frame */
+    rx_reset();
+    frame_rx_len = len;
+    if (broken || len < HOST_HEADER_SIZE + CRC_SIZE)
+        return FRAME_DROPPED;
+    crc = crc16(frame_rx, (u8)(len - CRC_SIZE));
+    if (frame_rx[len - 2] != (u8)(crc >> 8) || frame_rx[len - 1] != (u8)crc)
+        return FRAME_DROPPED;
+    return FRAME_READY;
+}
+
+/* Feed one received byte. */
+u8 frame_feed(u8 byte)
+{
+    if (byte == 0)
+        return rx_end();
+    if (rx_discard)
+        return FRAME_MORE;
+    if (rx_count == MAX_WIRE_FRAME - 1) {
+        /* No delimiter within a frame's length: drop it whole, as the reference does. */
+        rx_reset();
+        rx_discard = 1;
+        return FRAME_DROPPED;
+    }
+    /* At most MAX_WIRE_FRAME - 1 encoded bytes give at most MAX_BODY_SIZE decoded ones. */
+    if (rx_count++ != 0 && rx_block == 0 && rx_code != 0xFF)
+        frame_rx[frame_rx_len++] = 0; /* a block boundary stands for a zero byte */
+    if (rx_block == 0) {
+        rx_code = byte;
+        rx_block = (u8)(byte - 1);
+    } else {
+        frame_rx[frame_rx_len++] = byte;
+        rx_block--;
+    }
+    return FRAME_MORE;
+}
+
+/* Seal frame_tx with its CRC (big-endian) and send it COBS-encoded with the 0x00 delimiter. */
+void frame_send(u8 len)
+{
+    u16 crc = crc16(frame_tx, len);
+    u8 start = 0;
+    u8 end;
+
+    frame_tx[len++] = (u8)(crc >> 8);
+    frame_tx[len++] = (u8)crc;
+    for (;;) {
+        /* Bodies are shorter than 254 bytes, so every block ends at a zero or at the end. */
+        for (end = start; end < len && frame_tx[end] != 0; end++)
+            ;
+        hal_uart_put((u8)(end - start + 1));
+        while (start < end)
+            hal_uart_put(frame_tx[start++]);
+        if (end >= len)
+            break;
+        start = (u8)(end + 1);
+    }
+    hal_uart_put(0);
+}

@@ -1,0 +1,213 @@
+/* Hardware layer of the uCsim build: timer 1 baud, timer 0 clock, I/O over the simulator interface. */
+#include "../mcs51/serial.h" /* serial_init, serial_isr (its vector needs main's file) */
+#include "../src/board.h"    /* the interface implemented here */
+#include "../src/core.h"     /* core_boot, core_step */
+
+__sfr __at(0x89) TMOD;
+__sfr __at(0x8A) TL0;
+__sfr __at(0x8C) TH0;
+__sfr __at(0x8D) TH1;
+__sbit __at(0x8C) TR0;
+__sbit __at(0x8E) TR1;
+__sbit __at(0xA9) ET0;
+
+/* The simulator interface, started with -I if=xram[0xffff],in=<fifo>,out=<fifo>. */
+#define SIF (*(volatile __xdata u8 *)0xFFFF)
+#define SIF_FIN_CHECK 'f'
+#define SIF_READ 'r'
+#define SIF_WRITE 'w'
+
+/* 1 ms of timer 0 at 11.0592 MHz is 921.6 machine cycles. */
+#define T0_RELOAD (65536u - 922u)
+
+void timer0_isr(void) __interrupt(1);
+
+static volatile u32 ms;
+static u8 analog_in[16];
+static u8 digital_in, dips_in;
+static u16 boot_id = 0x5151;
+static u8 input[3];
+static u8 input_len;
+static u32 last_poll;
+
+void timer0_isr(void) __interrupt(1)
+{
+    TH0 = (u8)(T0_RELOAD >> 8);
+    TL0 = (u8)T0_RELOAD;
+    ms++;
+}
+
+/* Timer 1 in mode 2 with TH1 0xFD: 9600 baud at 11.0592 MHz (uCsim has no C515C generator). */
+void serial_baud_init(void)
+{
+    TMOD = (u8)((TMOD & 0x0F) | 0x20);
+    TH1 = 0xFD;
+    TR1 = 1;
+}
+
+u32 hal_ms(void)
+{
+    u32 now;
+    ET0 = 0; /* four bytes: not atomic against the timer interrupt */
+    now = ms;
+    ET0 = 1;
+    return now;
+}
+
+/* One input record of the world: 'A' channel value, 'D' bits 0, 'S' bits 0, 'B' low high. */
+static void input_record(void)
+{
+    switch (input[0]) {
+    case 'A':
+        if (input[1] < 16)
+            analog_in[input[1]] = input[2];
+        break;
+    case 'D':
+        digital_in = input[1];
+        break;
+    case 'S':
+        dips_in = input[1];
+        break;
+    case 'B':
+        boot_id = (u16)(input[1] | (u16)input[2] << 8);
+        break;
+    default:
+        break;
+    }
+}
+
+static void poll_inputs(void)
+{
+    for (;;) {
+        SIF = SIF_FIN_CHECK;
+        if (!SIF)
+            return;
+        SIF = SIF_READ;
+        input[input_len++] = SIF;
+        if (input_len == 3) {
+            input_len = 0;
+            input_record();
+        }
+    }
+}
+
+static void out_char(char c)
+{
+    SIF = SIF_WRITE;
+    SIF = (u8)c;
+}
+
+static void out_num(s16 v)
+{
+    char digits[6];
+    u8 n = 0;
+    if (v < 0) {
+        out_char('-');
+        v = (s16)-v;
+    }
+    do {
+        digits[n++] = (char)('0' + v % 10);
+        v /= 10;
+    } while (v);
+    while (n)
+        out_char(digits[--n]);
+}
+
+static void out_hex(u8 v)
+{
+    static const char hex[] = "0123456789abcdef";
+    out_char(hex[v >> 4]);
+    out_char(hex[v & 15]);
+}
+
+u8 hal_analog(u8 channel)
+{
+    return channel < 16 ? analog_in[channel] : 0;
+}
+
+u8 hal_digital(void)
+{
+    return digital_in;
+}
+
+u8 hal_dips(void)
+{
+    return dips_in;
+}
+
+/* Actuator events go out as the host build's side-channel lines (docs/firmware.md). */
+void hal_motors(s8 left, s8 right)
+{
+    out_char('M');
+    out_char(' ');
+    out_num(left);
+    out_char(' ');
+    out_num(right);
+    out_char('\n');
+}
+
+void hal_servo(u8 port, u8 angle)
+{
+    out_char('V');
+    out_char(' ');
+    out_num(port);
+    out_char(' ');
+    out_num(angle);
+    out_char('\n');
+}
+
+void hal_led(u8 n, u8 on)
+{
+    out_char('L');
+    out_char(' ');
+    out_num(n);
+    out_char(' ');
+    out_num(on);
+    out_char('\n');
+}
+
+void hal_lcd_clear(void)
+{
+    out_char('C');
+    out_char('\n');
+}
+
+void hal_lcd_text(u8 row, u8 column, const u8 *text, u8 len)
+{
+    out_char('X');
+    out_char(' ');
+    out_num(row);
+    out_char(' ');
+    out_num(column);
+    out_char(' ');
+    while (len--)
+        out_hex(*text++);
+    out_char('\n');
+}
+
+u16 hal_boot_id(void)
+{
+    return boot_id;
+}
+
+void main(void)
+{
+    TMOD = (u8)((TMOD & 0xF0) | 0x01); /* timer 0: 16-bit, reloaded by its interrupt */
+    TH0 = (u8)(T0_RELOAD >> 8);
+    TL0 = (u8)T0_RELOAD;
+    ET0 = 1;
+    TR0 = 1;
+    poll_inputs(); /* a boot id written before the start is taken now */
+    serial_init();
+    core_boot();
+    for (;;) {
+        /* The interface is asked at most once a millisecond: each question costs the host a
+           system call, and the world does not change faster. */
+        u32 now = hal_ms();
+        if (now != last_poll) {
+            last_poll = now;
+            poll_inputs();
+        }
+        core_step();
+    }
+}
