@@ -54,7 +54,7 @@ u8 hal_dips(void)
    the board keeps running as a real one would without its observer. */
 void host_event(const char *line)
 {
-    char buf[96];
+    char buf[256];
     size_t n = strlen(line);
     size_t done = 0;
     if (world.side_fd < 0 || n + 1 > sizeof(buf))

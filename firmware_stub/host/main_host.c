@@ -96,7 +96,7 @@ static void flush_all(void)
 
 static void send_state(void)
 {
-    char line[160];
+    char line[256];
     int n;
     u8 r, c;
     n = sprintf(line, "= t=%u motors=%d,%d servo=%u leds=%u estop=%u watchdog=%u synced=%u",

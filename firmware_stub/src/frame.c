@@ -14,12 +14,11 @@ static u8 rx_block;   /* data bytes still due in the current COBS block */
 static u8 rx_code;    /* the current block's code byte (0xFF blocks end without a zero) */
 static u8 rx_discard; /* an oversize frame is being skipped up to the next delimiter */
 
-/* Forget the frame being collected. */
+/* Forget the frame being collected (frame_rx keeps the last one until the next begins). */
 static void rx_reset(void)
 {
     rx_count = 0;
     rx_block = 0;
-    frame_rx_len = 0;
 }
 
 /* A delimiter arrived: judge the collected frame. */
@@ -37,7 +36,6 @@ static u8 rx_end(void)
     if (rx_count == 0)
         return FRAME_MORE; /* an idle or resynchronising delimiter, not a frame */
     rx_reset();
-    frame_rx_len = len;
     if (broken || len < HOST_HEADER_SIZE + CRC_SIZE)
         return FRAME_DROPPED;
     crc = crc16(frame_rx, (u8)(len - CRC_SIZE));
@@ -59,6 +57,8 @@ u8 frame_feed(u8 byte)
         rx_discard = 1;
         return FRAME_DROPPED;
     }
+    if (rx_count == 0)
+        frame_rx_len = 0;
     /* At most MAX_WIRE_FRAME - 1 encoded bytes give at most MAX_BODY_SIZE decoded ones. */
     if (rx_count++ != 0 && rx_block == 0 && rx_code != 0xFF)
         frame_rx[frame_rx_len++] = 0; /* a block boundary stands for a zero byte */

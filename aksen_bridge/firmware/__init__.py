@@ -1,0 +1,41 @@
+"""Launchers for the C board stub (firmware_stub/): the Linux-process build and the uCsim build.
+
+Both speak the protocol on a pty (or a socket) and show their actuators as side-channel events;
+docs/firmware.md specifies the side channel. Missing tools raise ToolMissingError by name.
+"""
+
+from ._build import FIRMWARE_DIR, ToolMissingError, build, require_tool
+from ._side import (
+    ActuatorEvent,
+    BoardState,
+    LcdClearEvent,
+    LcdTextEvent,
+    LedEvent,
+    MotorsEvent,
+    ServoEvent,
+    parse_event,
+    parse_state,
+)
+from .host_process import HostBoard
+from .sizes import BuildSizes, read_sizes
+from .ucsim import UcsimBoard
+
+__all__ = [
+    "FIRMWARE_DIR",
+    "ActuatorEvent",
+    "BoardState",
+    "BuildSizes",
+    "HostBoard",
+    "LcdClearEvent",
+    "LcdTextEvent",
+    "LedEvent",
+    "MotorsEvent",
+    "ServoEvent",
+    "ToolMissingError",
+    "UcsimBoard",
+    "build",
+    "parse_event",
+    "parse_state",
+    "read_sizes",
+    "require_tool",
+]

@@ -1,0 +1,55 @@
+"""Finding the tools and building firmware_stub/ with its Makefile."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+__all__ = ["FIRMWARE_DIR", "ToolMissingError", "build", "require_tool"]
+
+FIRMWARE_DIR = Path(__file__).resolve().parents[2] / "firmware_stub"
+
+# What each target needs beyond make; named in the error when absent.
+_TARGET_TOOLS = {"host": ("gcc",), "aksen": ("sdcc",), "ucsim": ("sdcc",)}
+
+
+class ToolMissingError(FileNotFoundError):
+    """A program the firmware needs (``make``, ``gcc``, ``sdcc``, ``s51``) is not installed."""
+
+    def __init__(self, tool: str, why: str) -> None:
+        super().__init__(
+            f"'{tool}' not found on PATH: {why} (Debian: apt-get install {_deb(tool)})"
+        )
+        self.tool = tool
+
+
+def _deb(tool: str) -> str:
+    return {"s51": "sdcc-ucsim", "make": "make", "gcc": "gcc"}.get(tool, tool)
+
+
+def require_tool(tool: str, why: str) -> str:
+    """The path of ``tool``, or ToolMissingError naming it."""
+    path = shutil.which(tool)
+    if path is None:
+        raise ToolMissingError(tool, why)
+    return path
+
+
+def build(target: str) -> Path:
+    """Run ``make -C firmware_stub <target>`` (host, aksen or ucsim); returns the build dir."""
+    if target not in _TARGET_TOOLS:
+        known = ", ".join(_TARGET_TOOLS)
+        raise ValueError(f"unknown firmware target {target!r}; expected one of {known}")
+    make = require_tool("make", f"building the {target} firmware")
+    for tool in _TARGET_TOOLS[target]:
+        require_tool(tool, f"building the {target} firmware")
+    result = subprocess.run(
+        [make, "-C", str(FIRMWARE_DIR), "--no-print-directory", target],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if result.returncode != 0:
+        raise RuntimeError(f"make {target} failed:\n{result.stdout}\n{result.stderr}")
+    return FIRMWARE_DIR / "build" / target
