@@ -1,0 +1,212 @@
+"""Writes the golden vectors (frames.json, errors.json, conversations.json) from the codec.
+
+Run it only when the protocol changes on purpose, then review the diff against docs/protocol.md:
+    .venv/bin/python tests/vectors/generate.py
+The worked examples in docs/protocol.md were checked by hand against these bytes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent.parent))
+sys.path.insert(0, str(HERE))
+
+from conversation import run_steps  # noqa: E402
+
+from aksen_bridge.protocol import (  # noqa: E402
+    Ack,
+    BoardInfo,
+    BoardMessage,
+    Command,
+    ConfigureReports,
+    EmergencyStop,
+    Identify,
+    IdentifyRequest,
+    LcdClear,
+    LcdText,
+    Nak,
+    Ping,
+    Release,
+    SensorReport,
+    SetLeds,
+    SetMotors,
+    SetServo,
+    SetWatchdog,
+    cobs_encode,
+    crc16_ccitt,
+    encode_board_frame,
+    encode_host_frame,
+)
+
+HOST_CASES: list[tuple[str, Command, int]] = [
+    ("identify request", IdentifyRequest(1, 1), 0),
+    ("ping", Ping(), 7),
+    ("motors forward full", SetMotors(10, 10), 1),
+    ("motors spin left", SetMotors(-5, 5), 2),
+    ("motors stop", SetMotors(0, 0), 255),
+    ("servo claw open", SetServo(0, 40), 3),
+    ("leds 0 and 2 on", SetLeds(0b0101, 0b0101), 4),
+    ("lcd text", LcdText(1, 3, "Start A"), 5),
+    ("lcd full row", LcdText(0, 0, "xxFxFxx..x..xF.x"), 6),
+    ("lcd clear", LcdClear(), 8),
+    ("reports seed channels 20 ms", ConfigureReports(20, (0, 2, 4, 6, 8, 10)), 9),
+    ("reports off", ConfigureReports(0, ()), 10),
+    ("watchdog 500 ms", SetWatchdog(500), 11),
+    ("emergency stop", EmergencyStop(), 12),
+    ("release", Release(), 13),
+    ("seq holding zero bytes", SetMotors(0, 0), 0),
+]
+
+BOARD_CASES: list[tuple[str, BoardMessage]] = [
+    (
+        "identify",
+        Identify(1, 1, 0, 0xBEEF, 0, 16, 8, 4, 2, 1, 4, 300, 10, 16, 32),
+    ),
+    (
+        "report seed channels",
+        SensorReport(1234, 7, 0b1001, False, False, False, 1, (200, 35, 220, 40, 38, 90)),
+    ),
+    ("report holds and error", SensorReport(65535, 0, 0, True, True, True, 0, (0, 255))),
+    ("report no channels", SensorReport(0, 255, 15, False, False, False, 255, ())),
+    ("ack", Ack(42)),
+    ("nak out of range", Nak(9, 3)),
+]
+
+
+def _fields(message: Any) -> dict[str, Any]:
+    return {
+        k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(message).items()
+    }
+
+
+def _seal(body: bytes) -> str:
+    crc = crc16_ccitt(body)
+    return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
+
+
+def frames() -> dict[str, Any]:
+    out = []
+    for name, command, seq in HOST_CASES:
+        out.append({
+            "name": name, "direction": "host_to_board", "type": type(command).__name__,
+            "seq": seq, "fields": _fields(command), "wire": encode_host_frame(command, seq).hex(),
+        })  # fmt: skip
+    for name, message in BOARD_CASES:
+        out.append({
+            "name": name, "direction": "board_to_host", "type": type(message).__name__,
+            "fields": _fields(message), "wire": encode_board_frame(message).hex(),
+        })  # fmt: skip
+    return {"protocol_version": 1, "frames": out}
+
+
+def errors() -> dict[str, Any]:
+    good = encode_host_frame(SetMotors(3, 3), 5)
+    flipped = bytearray(good)
+    flipped[3] ^= 0x04
+    h = "host_to_board"
+    b = "board_to_host"
+    cases = [
+        ("crc damaged", h, bytes(flipped).hex(), "bad_crc", None, None),
+        ("cobs code past end", h, "0511223300", "garbage", None, None),
+        ("too short for header and crc", h, (cobs_encode(b"\x02\x05") + b"\x00").hex(), "bad_length", None, None),
+        ("oversize run", h, "01" * 40 + "00", "oversize", None, None),
+        ("unknown host type", h, _seal(bytes((0x7E, 4))), "unknown_type", 0x7E, 4),
+        ("unknown board type", b, _seal(bytes((0x10,))), "unknown_type", 0x10, None),
+        ("motor speed 11", h, _seal(bytes((0x03, 6, 11, 0))), "out_of_range", 0x03, 6),
+        ("motor reserved bits", h, _seal(bytes((0x03, 6, 0x13, 0))), "out_of_range", 0x03, 6),
+        ("motors payload short", h, _seal(bytes((0x03, 6, 1))), "bad_length", 0x03, 6),
+        ("servo angle 181", h, _seal(bytes((0x04, 7, 0, 181))), "out_of_range", 0x04, 7),
+        ("lcd row 2", h, _seal(bytes((0x06, 8, 2, 0)) + b"hi"), "out_of_range", 0x06, 8),
+        ("lcd past column 16", h, _seal(bytes((0x06, 8, 0, 10)) + b"1234567"), "out_of_range", 0x06, 8),
+        ("lcd empty text", h, _seal(bytes((0x06, 8, 0, 0))), "bad_length", 0x06, 8),
+        ("lcd non ascii", h, _seal(bytes((0x06, 8, 0, 0, 0xE4))), "out_of_range", 0x06, 8),
+        ("report period 5 ms", h, _seal(bytes((0x08, 9, 5, 0, 1, 0))), "out_of_range", 0x08, 9),
+        ("watchdog 10 ms", h, _seal(bytes((0x09, 9, 10, 0))), "out_of_range", 0x09, 9),
+        ("report status bit 7", b, _seal(bytes((0x81, 0, 0, 0, 0x80, 0))), "out_of_range", 0x81, None),
+    ]  # fmt: skip
+    return {
+        "protocol_version": 1,
+        "errors": [
+            {"name": n, "direction": d, "wire": w, "error": e, "frame_type": t, "seq": s}
+            for n, d, w, e, t, s in cases
+        ],
+    }
+
+
+SENSORS = {"analog": [10 * i for i in range(16)], "digital": 1, "dips": 0b0100}
+BOARD = {"info": dataclasses.asdict(BoardInfo()), "boot_id": 0x1234}
+
+
+def _h(command: Command, seq: int) -> str:
+    return encode_host_frame(command, seq).hex()
+
+
+def conversations() -> dict[str, Any]:
+    sync = "00" + _h(IdentifyRequest(1, 1), 0)
+    stream = _h(ConfigureReports(20, (0, 2, 4, 6, 8, 10)), 1)
+
+    def step(t: int, rx: str = "") -> dict[str, Any]:
+        return {"t": t, "rx": rx, "sensors": SENSORS}
+
+    talks: dict[str, list[dict[str, Any]]] = {
+        "boot and handshake": [{"boot": True}, step(0, sync)],
+        "command before handshake is refused": [{"boot": True}, step(0, _h(SetMotors(5, 5), 1))],
+        "stream with ack riding on reports": [
+            {"boot": True}, step(0, sync), step(0, stream), step(5, _h(SetMotors(4, 4), 2)),
+            step(20), step(30, _h(SetMotors(4, -4), 3)), step(40),
+        ],
+        "duplicate applied once": [
+            {"boot": True}, step(0, sync), step(1, _h(SetMotors(6, 6), 1)),
+            step(2, _h(SetMotors(6, 6), 1)), step(3, _h(Ping(), 2)), step(4, _h(Ping(), 2)),
+        ],
+        "gap is refused, then filled": [
+            {"boot": True}, step(0, sync), step(1, _h(SetServo(0, 10), 2)),
+            step(2, _h(SetServo(0, 40), 1)), step(3, _h(SetServo(0, 10), 2)),
+        ],
+        "watchdog stops the motors": [
+            {"boot": True}, step(0, sync), step(10, _h(SetMotors(7, 7), 1)), step(200),
+            step(309), step(310), step(400), step(401, _h(Ping(), 2)),
+        ],
+        "emergency stop holds until release": [
+            {"boot": True}, step(0, sync), step(1, _h(SetMotors(5, 5), 1)),
+            step(2, _h(EmergencyStop(), 2)), step(3, _h(SetMotors(5, 5), 3)),
+            step(4, _h(SetMotors(5, 5), 3)), step(5, _h(SetMotors(0, 0), 4)),
+            step(6, _h(Release(), 5)), step(7, _h(SetMotors(5, 5), 6)),
+        ],
+        "bad frames are dropped or refused": [
+            {"boot": True}, step(0, sync), step(1, "deadbeef00"),
+            step(2, _seal(bytes((0x03, 1, 11, 0)))), step(3, _seal(bytes((0x7E, 2)))),
+            step(4, "01" * 40 + "00" + _h(Ping(), 3)),
+            step(5, _h(SetLeds(0x10, 0x10), 4)), step(6, _h(ConfigureReports(20, (0,)), 5)),
+            step(20),
+        ],
+        "garbage then resync": [
+            {"boot": True}, step(0, "7f3c11" + sync), step(1, "00" + sync),
+            step(2, _h(LcdText(0, 0, "Pizza!"), 1) + _h(LcdClear(), 2)),
+        ],
+    }  # fmt: skip
+    return {
+        "protocol_version": 1,
+        "board": BOARD,
+        "conversations": [{"name": n, "steps": run_steps(BOARD, s)} for n, s in talks.items()],
+    }
+
+
+def main() -> None:
+    for name, data in (
+        ("frames.json", frames()),
+        ("errors.json", errors()),
+        ("conversations.json", conversations()),
+    ):
+        (HERE / name).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+        print(f"wrote {HERE / name}")
+
+
+if __name__ == "__main__":
+    main()
