@@ -34,7 +34,7 @@ class HostEnd:
     """Host-side protocol state. ``send`` numbers and encodes a command; ``receive_data`` decodes
     board frames; ``acknowledge`` retires everything a cumulative ack covers."""
 
-    next_seq: int = 1
+    next_seq: int = 2
     _unacked: dict[int, Outstanding] = field(default_factory=dict)
     _decoder: FrameDecoder = field(default_factory=lambda: FrameDecoder(Direction.BOARD_TO_HOST))
 
@@ -42,11 +42,19 @@ class HostEnd:
     def decoder(self) -> FrameDecoder:
         return self._decoder
 
+    def is_handshake_answer(self, last_seq: int) -> bool:
+        """True when an Identify with ``last_seq`` answers our latest handshake."""
+        return last_seq == (self.next_seq - 1) % SEQ_MODULO and not self._unacked
+
     def handshake(self) -> bytes:
         """IdentifyRequest that makes the board expect ``next_seq``; led by a delimiter so a
         board parser left mid-frame by earlier noise is back in step. Forgets unacked frames:
         after a handshake their sequence numbers mean nothing to the board."""
         self._unacked.clear()
+        if self.next_seq == 1:
+            # A board fresh from reset announces last_seq 0; asking for 1 would make its
+            # unasked boot Identify look like the answer to this request.
+            self.next_seq = 2
         request = IdentifyRequest(PROTOCOL_VERSION, self.next_seq)
         return DELIMITER + encode_host_frame(request, 0)
 

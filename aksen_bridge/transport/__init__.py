@@ -2,5 +2,13 @@
 
 from .base import Transport, TransportClosed
 from .memory import MemoryTransport, memory_pipe
+from .serial_port import SerialTransport, open_serial
 
-__all__ = ["MemoryTransport", "Transport", "TransportClosed", "memory_pipe"]
+__all__ = [
+    "MemoryTransport",
+    "SerialTransport",
+    "Transport",
+    "TransportClosed",
+    "memory_pipe",
+    "open_serial",
+]

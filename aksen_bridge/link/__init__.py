@@ -1,0 +1,28 @@
+"""The serial link to the board: asyncio over a byte transport (pyserial ports, ptys, pipes)."""
+
+from .errors import (
+    BoardNotResponding,
+    CommandRejected,
+    LinkClosed,
+    LinkError,
+    LinkLost,
+    VersionMismatch,
+)
+from .link import Link, Report
+from .rtt import RttEstimator
+from .settings import LinkSettings
+from .stats import LinkStats
+
+__all__ = [
+    "BoardNotResponding",
+    "CommandRejected",
+    "Link",
+    "LinkClosed",
+    "LinkError",
+    "LinkLost",
+    "LinkSettings",
+    "LinkStats",
+    "Report",
+    "RttEstimator",
+    "VersionMismatch",
+]

@@ -1,0 +1,172 @@
+"""The link against the real protocol state machine: handshake, acks, retransmits, NAKs,
+resets, reconnects, statistics; over the in-process pipe and over a real pty with pyserial."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+
+import pytest
+from boards import Faults, ProtocolBoard, PtyBoard
+
+from aksen_bridge.board import Board
+from aksen_bridge.link import (
+    BoardNotResponding,
+    CommandRejected,
+    Link,
+    LinkSettings,
+    VersionMismatch,
+)
+from aksen_bridge.protocol import ConfigureReports, EmergencyStop, Ping, SetMotors
+from aksen_bridge.transport import Transport, memory_pipe
+
+FAST = LinkSettings(handshake_timeout_s=1.0, handshake_retry_s=0.05, reconnect_initial_s=0.02)
+
+
+class Bench:
+    """A ProtocolBoard served over a fresh memory pipe each time the link opens."""
+
+    def __init__(self, board: ProtocolBoard) -> None:
+        self.board = board
+        self.tasks: list[asyncio.Task[None]] = []
+        self.board_side: Transport | None = None
+        self.opens = 0
+
+    async def opener(self) -> Transport:
+        host, board = memory_pipe()
+        self.board_side = board
+        self.opens += 1
+        self.tasks.append(asyncio.create_task(self.board.serve(board)))
+        return host
+
+    async def stop(self) -> None:
+        for task in self.tasks:
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
+
+
+async def _until(predicate, timeout: float = 3.0) -> None:  # type: ignore[no-untyped-def]
+    async def wait() -> None:
+        while not predicate():
+            await asyncio.sleep(0.005)
+
+    await asyncio.wait_for(wait(), timeout)
+
+
+async def test_handshake_reads_identify_and_commands_apply_once() -> None:
+    bench = Bench(ProtocolBoard(boot_id=0xABCD))
+    async with Link(bench.opener, FAST) as link:
+        assert link.identify is not None and link.identify.boot_id == 0xABCD
+        await link.send(SetMotors(4, -4))
+        await link.send(Ping())
+        assert bench.board.motors == (4, -4)
+        assert [type(c).__name__ for c in bench.board.applied] == ["SetMotors"]
+    await bench.stop()
+
+
+async def test_reports_stream_with_channels_and_unwrapped_time() -> None:
+    bench = Bench(ProtocolBoard())
+    async with Link(bench.opener, FAST) as link:
+        await link.send(ConfigureReports(10, (0, 2, 4)))
+        reports = []
+        async for report in link.reports():
+            reports.append(report)
+            if len(reports) == 5:
+                break
+        assert all(r.analog == {0: 0, 2: 20, 4: 40} for r in reports)
+        times = [r.board_time_ms for r in reports]
+        assert times == sorted(times) and times[-1] > times[0]
+    await bench.stop()
+
+
+async def test_lost_command_is_retransmitted_and_applied_once() -> None:
+    board = ProtocolBoard()
+    bench = Bench(board)
+    async with Link(bench.opener, FAST) as link:
+        board.faults.drop_host_frames = 1
+        await asyncio.wait_for(link.send(SetMotors(3, 3)), 2.0)
+        assert board.motors == (3, 3)
+        assert link.stats.retransmits >= 1
+        assert sum(isinstance(c, SetMotors) for c in board.applied) == 1
+    await bench.stop()
+
+
+async def test_refused_command_raises_and_changes_nothing() -> None:
+    board = ProtocolBoard()
+    bench = Bench(board)
+    async with Board.open(opener=bench.opener, settings=FAST) as api:
+        await api.estop()
+        with pytest.raises(CommandRejected, match="ESTOP_ACTIVE"):
+            await api.set_motors(5, 5)
+        assert board.motors == (0, 0)
+        await api.release()
+        await api.set_motors(5, 5)
+        assert board.motors == (5, 5)
+        assert any(isinstance(c, EmergencyStop) for c in board.applied)
+    await bench.stop()
+
+
+async def test_board_reset_is_seen_and_settings_reapplied() -> None:
+    board = ProtocolBoard(boot_id=1)
+    bench = Bench(board)
+    resets: list[int] = []
+    async with Link(bench.opener, FAST) as link:
+        link.on_reset(lambda ident: resets.append(ident.boot_id))
+        await link.send(ConfigureReports(10, (0, 1)))
+        board.reset(boot_id=2)
+        await _until(lambda: board.end.synced and board.end.period_ms == 10)
+        assert resets == [2]
+        assert link.stats.resets == 1
+        await link.send(SetMotors(2, 2))
+        assert board.motors == (2, 2)
+    await bench.stop()
+
+
+async def test_silent_board_is_reported_clearly() -> None:
+    bench = Bench(ProtocolBoard(faults=Faults(mute=True)))
+    link = Link(bench.opener, LinkSettings(handshake_timeout_s=0.3, handshake_retry_s=0.05))
+    with pytest.raises(BoardNotResponding, match="no answer from the board"):
+        await link.open()
+    await link.close()
+    await bench.stop()
+
+
+async def test_wrong_protocol_version_is_refused() -> None:
+    bench = Bench(ProtocolBoard(faults=Faults(protocol_version=9)))
+    link = Link(bench.opener, FAST)
+    with pytest.raises(VersionMismatch, match="board speaks protocol 9, this host speaks 1"):
+        await link.open()
+    await link.close()
+    await bench.stop()
+
+
+async def test_reconnects_after_the_cable_is_pulled() -> None:
+    board = ProtocolBoard()
+    bench = Bench(board)
+    async with Link(bench.opener, FAST) as link:
+        await link.send(ConfigureReports(10, (0,)))
+        assert bench.board_side is not None
+        bench.board_side.close()  # the cable
+        await _until(lambda: bench.opens == 2 and link.connected)
+        await link.send(SetMotors(1, 1))
+        assert board.motors == (1, 1)
+        assert link.stats.reconnects == 1
+    await bench.stop()
+
+
+async def test_over_a_real_pty_with_pyserial() -> None:
+    pty = PtyBoard(ProtocolBoard(boot_id=0x5151))
+    await pty.start()
+    try:
+        async with Board.open(pty.path, settings=FAST) as api:
+            assert api.identify.boot_id == 0x5151
+            await api.configure_reports(10, (0, 2, 4, 6, 8, 10))
+            await api.set_motors(-7, 7)
+            async for report in api.reports():
+                assert report.analog == {0: 0, 2: 20, 4: 40, 6: 60, 8: 80, 10: 100}
+                break
+            assert pty.board.motors == (-7, 7)
+            assert api.stats.frames_rx > 0 and api.stats.bytes_tx > 0
+    finally:
+        await pty.stop()
