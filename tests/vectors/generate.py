@@ -126,7 +126,7 @@ def errors() -> dict[str, Any]:
         ("lcd past column 16", h, _seal(bytes((0x06, 8, 0, 10)) + b"1234567"), "out_of_range", 0x06, 8),
         ("lcd empty text", h, _seal(bytes((0x06, 8, 0, 0))), "bad_length", 0x06, 8),
         ("lcd non ascii", h, _seal(bytes((0x06, 8, 0, 0, 0xE4))), "out_of_range", 0x06, 8),
-        ("report period 5 ms", h, _seal(bytes((0x08, 9, 5, 0, 1, 0))), "out_of_range", 0x08, 9),
+        ("report period 60001 ms", h, _seal(bytes((0x08, 9, 0x61, 0xEA, 1, 0))), "out_of_range", 0x08, 9),
         ("watchdog 10 ms", h, _seal(bytes((0x09, 9, 10, 0))), "out_of_range", 0x09, 9),
         ("report status bit 7", b, _seal(bytes((0x81, 0, 0, 0, 0x80, 0))), "out_of_range", 0x81, None),
     ]  # fmt: skip
