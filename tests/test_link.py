@@ -170,3 +170,39 @@ async def test_over_a_real_pty_with_pyserial() -> None:
             assert api.stats.frames_rx > 0 and api.stats.bytes_tx > 0
     finally:
         await pty.stop()
+
+
+async def test_garbage_on_the_line_is_counted_and_the_stream_goes_on() -> None:
+    bench = Bench(ProtocolBoard())
+    async with Link(bench.opener, FAST) as link:
+        await link.send(ConfigureReports(10, (0,)))
+        assert bench.board_side is not None
+        bench.board_side.write(b"\x00\x13\x37\xff\xfe\x00" + b"\x01" * 40)
+        await _until(lambda: sum(link.stats.rx_errors.values()) >= 2)
+        before = link.stats.reports
+        await _until(lambda: link.stats.reports >= before + 3)
+        assert link.stats.rx_errors["garbage"] >= 1
+        assert link.stats.rx_errors["oversize"] == 1
+        await link.send(SetMotors(1, 2))
+    await bench.stop()
+
+
+async def test_ping_measures_the_round_trip() -> None:
+    bench = Bench(ProtocolBoard())
+    async with Link(bench.opener, LinkSettings(stats_interval_s=0.05)) as link:
+        seen = []
+        link.on_stats(seen.append)
+        for _ in range(5):
+            await link.send(Ping())
+        await _until(lambda: bool(seen) and seen[-1].rtt_ms is not None)
+        assert 0 < (seen[-1].rtt_ms or 0) < 1000
+        assert "rtt" in link.stats.line()
+    await bench.stop()
+
+
+async def test_a_missing_port_is_named_in_the_error() -> None:
+    from aksen_bridge.transport import TransportClosed
+
+    with pytest.raises(TransportClosed, match="cannot open /dev/no-such-aksen"):
+        async with Board.open("/dev/no-such-aksen"):
+            pass
