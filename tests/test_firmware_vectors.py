@@ -174,7 +174,7 @@ def _random_rx(rng: random.Random, next_seq: list[int]) -> str:
     return "".join(parts)
 
 
-@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("seed", range(40))
 def test_random_conversation(lockstep_board: HostBoard, seed: int) -> None:
     rng = random.Random(seed)
     next_seq = [1]

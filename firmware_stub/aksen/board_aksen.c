@@ -3,6 +3,7 @@
 
 #include "../mcs51/serial.h" /* serial_init, serial_baud_init */
 #include "../src/board.h"    /* the interface implemented here */
+#include "../src/config.h"   /* POWERUP_SERVO_ANGLE */
 #include "../src/core.h"     /* core_boot, core_step */
 #include "../src/crc16.h"    /* crc16_update, to mix the boot id */
 
@@ -108,7 +109,10 @@ u16 hal_boot_id(void)
 
 void AksenMain(void)
 {
+    /* The power-up state the host expects after a reset (docs/protocol.md 3.1). */
     hal_motors(0, 0);
+    hal_servo(0, POWERUP_SERVO_ANGLE);
+    lcd_cls();
     serial_init();
     core_boot();
     for (;;)

@@ -140,13 +140,11 @@ void hal_uart_put(u8 byte)
         tx_buf[tx_len++] = byte;
 }
 
-u8 hal_uart_tx_room(void)
+/* Busy only while the fd takes no more bytes (a full pty or socket): the kernel's buffer plays
+   the transmit shift register, so bytes the fd has taken count as sent. */
+u8 hal_uart_tx_busy(void)
 {
-    return TX_CAP - tx_len > 255 ? 255 : (u8)(TX_CAP - tx_len);
-}
-
-u8 host_uart_pending(void)
-{
+    host_uart_flush();
     return tx_len != 0;
 }
 

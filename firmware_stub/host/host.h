@@ -26,6 +26,5 @@ extern struct host_world world;
 void host_clock_start(void);
 void host_event(const char *line); /* one line to the side channel */
 void host_uart_flush(void);
-u8 host_uart_pending(void);        /* bytes wait in the transmit buffer */
 
 #endif

@@ -10,7 +10,8 @@
 #include <termios.h> /* tcgetattr, tcsetattr */
 #include <unistd.h>  /* read, symlink, unlink */
 
-#include "../src/board.h" /* hal_ms */
+#include "../src/board.h"  /* hal_ms, hal_uart_tx_busy */
+#include "../src/config.h" /* POWERUP_SERVO_ANGLE */
 #include "../src/core.h"  /* core_boot, core_step, core */
 #include "host.h"        /* world, host_* */
 
@@ -86,7 +87,7 @@ static void flush_all(void)
     struct pollfd pfd;
     int spins = 0;
     host_uart_flush();
-    while (host_uart_pending() && spins++ < 100) {
+    while (hal_uart_tx_busy() && spins++ < 100) {
         pfd.fd = world.uart_fd;
         pfd.events = POLLOUT;
         poll(&pfd, 1, 10);
@@ -191,7 +192,8 @@ int main(int argc, char **argv)
     world.uart_fd = -1;
     world.side_fd = -1;
     world.boot_id = (u16)getpid();
-    memset(world.lcd, ' ', sizeof(world.lcd));
+    memset(world.lcd, ' ', sizeof(world.lcd)); /* power-up: LCD clear, motors off, claw closed */
+    world.servo = POWERUP_SERVO_ANGLE;
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--pty") && i + 1 < argc)
             pty_link = argv[++i];
@@ -224,7 +226,7 @@ int main(int argc, char **argv)
         int nfds = 1;
         pfd[0].fd = world.uart_fd;
         /* In lockstep the board runs only inside 'T' steps, so it does not wait on the UART. */
-        pfd[0].events = (short)((world.lockstep ? 0 : POLLIN) | (host_uart_pending() ? POLLOUT : 0));
+        pfd[0].events = (short)((world.lockstep ? 0 : POLLIN) | (hal_uart_tx_busy() ? POLLOUT : 0));
         if (world.side_fd >= 0) {
             pfd[1].fd = world.side_fd;
             pfd[1].events = POLLIN;

@@ -1,7 +1,7 @@
 /* UART of the 8051 builds: a receive ring filled by the interrupt, a transmit ring drained by it. */
 #include "serial.h"
 
-#include "../src/board.h"  /* hal_uart_get, hal_uart_put, hal_uart_tx_room */
+#include "../src/board.h"  /* hal_uart_get, hal_uart_put, hal_uart_tx_busy */
 #include "../src/config.h" /* BOARD_RX_WINDOW */
 
 /* Our own SFR names: the real board's regc515c.h must not meet SDCC's 8051.h in one file. */
@@ -72,7 +72,7 @@ void hal_uart_put(u8 byte)
     S0_ES = 1;
 }
 
-u8 hal_uart_tx_room(void)
+u8 hal_uart_tx_busy(void)
 {
-    return (u8)(TX_SIZE - (u8)(tx_head - tx_tail));
+    return tx_busy;
 }

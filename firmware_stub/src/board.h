@@ -23,9 +23,9 @@ void hal_lcd_text(u8 row, u8 column, const u8 *text, u8 len); /* printable ASCII
 u16 hal_boot_id(void);
 
 /* UART. get returns 1 and stores a byte when one was received, else 0. put blocks only while
-   the transmit buffer is full; tx_room says how many bytes put takes without blocking. */
+   the transmit buffer is full; tx_busy is 1 while bytes wait in it. */
 u8 hal_uart_get(u8 *byte);
 void hal_uart_put(u8 byte);
-u8 hal_uart_tx_room(void);
+u8 hal_uart_tx_busy(void);
 
 #endif

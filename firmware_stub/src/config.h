@@ -14,7 +14,7 @@
 #define LCD_ROWS 2
 #define LCD_COLUMNS 16
 #define MAX_ANALOG_CHANNELS 16
-#define MIN_REPORT_PERIOD_MS 10
+#define MIN_REPORT_PERIOD_MS 1
 #define MAX_REPORT_PERIOD_MS 60000u
 #define DEFAULT_WATCHDOG_TTL_MS 300
 #define MIN_WATCHDOG_TTL_MS 50
@@ -33,7 +33,7 @@
 #define BOARD_MAX_REPORT_CHANNELS 16
 #define BOARD_RX_WINDOW 32 /* the UART receive ring holds this many bytes */
 
-/* The longest report on the wire: body 1 + 5 + 16 + 2 = 24, COBS adds 1, delimiter 1. */
-#define MAX_REPORT_WIRE (1 + 5 + BOARD_MAX_REPORT_CHANNELS + CRC_SIZE + 2)
+/* Where the claw servo goes at power-up (the seed closes the claw: 10 degrees). */
+#define POWERUP_SERVO_ANGLE 10
 
 #endif

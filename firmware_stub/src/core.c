@@ -2,7 +2,7 @@
 #include "core.h"
 
 #include "board.h"  /* hal_* */
-#include "config.h" /* DEFAULT_WATCHDOG_TTL_MS, MAX_REPORT_WIRE */
+#include "config.h" /* DEFAULT_WATCHDOG_TTL_MS */
 #include "frame.h"  /* frame_feed, frame_tx, frame_send */
 
 struct core_state core;
@@ -69,10 +69,9 @@ void core_poll(u32 now)
         core.watchdog_hold = 1;
         hal_motors(0, 0);
     }
-    /* A report waits while the transmit buffer lacks room for it, so that building it never
-       blocks the loop (only a saturated line makes the transmit buffer fill). */
-    if (core.period_ms != 0 && (s32)(now - core.next_report_ms) >= 0 &&
-        hal_uart_tx_room() >= MAX_REPORT_WIRE)
+    /* A due report waits for an idle transmitter and then carries the readings of that moment:
+       reports never queue up behind each other (docs/protocol.md 3.6). */
+    if (core.period_ms != 0 && (s32)(now - core.next_report_ms) >= 0 && !hal_uart_tx_busy())
         send_report(now);
 }
 
