@@ -3,12 +3,13 @@ Python BoardEnd, and the mapping from applied commands to the actuator events th
 
 from __future__ import annotations
 
-import dataclasses
+import itertools
 import select
 import socket
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import pytest
 
@@ -23,15 +24,29 @@ from aksen_bridge.firmware import (
     build,
 )
 from aksen_bridge.protocol import (
+    Ack,
     BoardEnd,
     BoardInfo,
+    BoardMessage,
     Command,
+    ConfigureReports,
+    Direction,
     EmergencyStop,
+    FrameDecoder,
+    FrameError,
+    HostEnd,
+    Identify,
     LcdClear,
     LcdText,
+    Nak,
+    NakCode,
+    Received,
+    Release,
+    SensorReport,
     SetLeds,
     SetMotors,
     SetServo,
+    SetWatchdog,
 )
 
 BOOT_ID = 0x1234
@@ -125,5 +140,157 @@ def c_steps(board: HostBoard, steps: list[dict[str, Any]]) -> list[dict[str, Any
     return results
 
 
-def plain(value: Any) -> Any:
-    return dataclasses.asdict(value) if dataclasses.is_dataclass(value) else value
+
+
+# --- a host talking to a board over a byte stream (pty) ------------------------------------
+
+
+class Talk:
+    """The host's protocol end over a byte stream: sends commands, waits for board messages."""
+
+    def __init__(self, write: Callable[[bytes], None], read: Callable[[float], bytes]) -> None:
+        self._write = write
+        self._read = read
+        self.host = HostEnd()
+        self.decoder = FrameDecoder(Direction.BOARD_TO_HOST)
+        self._seen: list[BoardMessage] = []
+
+    def handshake(self) -> None:
+        self._write(self.host.handshake())
+
+    def send(self, command: Command) -> int:
+        sent = self.host.send(command)
+        self._write(sent.frame)
+        return sent.seq
+
+    def raw(self, data: bytes) -> None:
+        self._write(data)
+
+    def _pull(self, timeout: float) -> None:
+        for event in self.decoder.feed(self._read(timeout)):
+            assert not isinstance(event, FrameError), f"the board sent a bad frame: {event}"
+            assert not isinstance(event, Received)
+            self._seen.append(event)
+
+    def expect(
+        self, predicate: Callable[[BoardMessage], bool], timeout: float = 2.0
+    ) -> BoardMessage:
+        """The first message (old ones first) that ``predicate`` accepts; earlier ones are
+        dropped."""
+        deadline = time.monotonic() + timeout
+        while True:
+            while self._seen:
+                message = self._seen.pop(0)
+                if predicate(message):
+                    return message
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise AssertionError("the board did not send the expected message in time")
+            self._pull(min(left, 0.05))
+
+    def collect(self, seconds: float) -> list[BoardMessage]:
+        deadline = time.monotonic() + seconds
+        while (left := deadline - time.monotonic()) > 0:
+            self._pull(min(left, 0.05))
+        out, self._seen = self._seen, []
+        return out
+
+
+class SimBoard(Protocol):
+    """What the conversation needs of a simulated board (HostBoard or UcsimBoard)."""
+
+    def set_analog(self, values: Sequence[int]) -> None: ...
+    def set_digital(self, bits: int) -> None: ...
+    def set_dips(self, bits: int) -> None: ...
+    def events(self, timeout: float = 0.0) -> list[ActuatorEvent]: ...
+
+
+def wait_event(board: SimBoard, wanted: ActuatorEvent, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    seen: list[ActuatorEvent] = []
+    while time.monotonic() < deadline:
+        events = board.events(timeout=0.05)
+        seen += events
+        if wanted in events:
+            return
+    raise AssertionError(f"no {wanted} from the board within {timeout} s; saw {seen}")
+
+
+def is_ack(seq: int) -> Callable[[BoardMessage], bool]:
+    return lambda m: isinstance(m, Ack) and m.seq == seq
+
+
+def is_nak(seq: int, code: int) -> Callable[[BoardMessage], bool]:
+    return lambda m: isinstance(m, Nak) and m.seq == seq and m.code == code
+
+
+def conversation(
+    talk: Talk, board: SimBoard, boot_id: int, slack: float, real_clock: bool = True
+) -> None:
+    """Identify, the report stream, a motor command, the watchdog and the e-stop, end to end.
+    ``slack`` scales every real-time wait; ``real_clock`` is False for the simulator, whose
+    board time runs faster or slower than the wall clock (the vector tests time it exactly)."""
+    boot = talk.expect(lambda m: isinstance(m, Identify), 2.0 * slack)
+    assert isinstance(boot, Identify) and boot.boot_id == boot_id and boot.last_seq == 0
+
+    talk.handshake()
+    ident = talk.expect(lambda m: isinstance(m, Identify), 1.0 * slack)
+    assert isinstance(ident, Identify) and ident.last_seq == talk.host.next_seq - 1
+    assert ident.protocol_version == 1 and ident.rx_window == 32
+
+    # The stream at the configured period, with the values the world set.
+    analog = [7 * i + 3 for i in range(16)]
+    board.set_analog(analog)
+    board.set_digital(0b101)
+    board.set_dips(0b0110)
+    seq = talk.send(ConfigureReports(20, (0, 2, 4, 6, 8, 10)))
+    first = talk.expect(lambda m: isinstance(m, SensorReport), 1.0 * slack)
+    assert isinstance(first, SensorReport) and first.ack == seq
+    reports = [m for m in talk.collect(0.5 * slack) if isinstance(m, SensorReport)]
+    assert len(reports) >= 10
+    # Board time: a pass that runs late sends late, and the next keeps the 20 ms cadence.
+    gaps = [(b.time_ms - a.time_ms) % 65536 for a, b in itertools.pairwise(reports)]
+    assert all(15 <= g <= 25 for g in gaps), f"report spacing in board time: {gaps}"
+    assert abs(sum(gaps) / len(gaps) - 20) <= 1.0, f"report spacing in board time: {gaps}"
+    last = reports[-1]
+    assert last.analog == tuple(analog[c] for c in (0, 2, 4, 6, 8, 10))
+    assert (last.digital, last.dips, last.estop_hold) == (0b101, 0b0110, False)
+    talk.send(ConfigureReports(0, ()))
+    talk.collect(0.1 * slack)
+
+    # A motor command, applied and acked (the stream is off: an Ack frame).
+    board.events()
+    seq = talk.send(SetMotors(5, -3))
+    talk.expect(is_ack(seq), 1.0 * slack)
+    wait_event(board, MotorsEvent(5, -3), 1.0 * slack)
+
+    # The watchdog stops the motors once the host goes quiet for its TTL.
+    seq = talk.send(SetWatchdog(100))
+    talk.expect(is_ack(seq), 1.0 * slack)
+    seq = talk.send(SetMotors(4, 4))
+    talk.expect(is_ack(seq), 1.0 * slack)
+    started = time.monotonic()
+    wait_event(board, MotorsEvent(4, 4), 1.0 * slack)
+    wait_event(board, MotorsEvent(0, 0), 1.0 * slack)
+    if real_clock:
+        assert time.monotonic() - started >= 0.08
+
+    # E-stop holds the motors until Release.
+    seq = talk.send(SetWatchdog(2000))
+    talk.expect(is_ack(seq), 1.0 * slack)
+    seq = talk.send(SetMotors(6, 6))
+    talk.expect(is_ack(seq), 1.0 * slack)
+    wait_event(board, MotorsEvent(6, 6), 1.0 * slack)
+    seq = talk.send(EmergencyStop())
+    talk.expect(is_ack(seq), 1.0 * slack)
+    wait_event(board, MotorsEvent(0, 0), 1.0 * slack)
+    seq = talk.send(SetMotors(6, 6))
+    talk.expect(is_nak(seq, NakCode.ESTOP_ACTIVE), 1.0 * slack)
+    talk.host.retire(seq)
+    seq = talk.send(SetMotors(0, 0))
+    talk.expect(is_ack(seq), 1.0 * slack)
+    seq = talk.send(Release())
+    talk.expect(is_ack(seq), 1.0 * slack)
+    seq = talk.send(SetMotors(6, 6))
+    talk.expect(is_ack(seq), 1.0 * slack)
+    wait_event(board, MotorsEvent(6, 6), 1.0 * slack)

@@ -1,0 +1,56 @@
+"""The host build as a Linux process on a real pty, spoken to with pyserial in real time."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import serial
+from firmware_support import Talk, conversation, host_build, is_ack, is_nak
+
+from aksen_bridge.firmware import HostBoard, LedEvent, ServoEvent
+from aksen_bridge.protocol import NakCode, Ping, SetLeds, SetServo
+
+__all__ = ["host_build"]
+
+BOOT_ID = 0xB007
+
+
+@pytest.fixture
+def pty_board(host_build: Path) -> Iterator[tuple[HostBoard, Talk]]:
+    with HostBoard(boot_id=BOOT_ID, executable=host_build) as board:
+        assert board.port is not None
+        with serial.Serial(board.port, 9600, timeout=0) as port:
+
+            def read(timeout: float) -> bytes:
+                port.timeout = timeout
+                first = port.read(1)
+                return first + port.read(port.in_waiting) if first else b""
+
+            yield board, Talk(port.write, read)
+
+
+def test_conversation_over_pty(pty_board: tuple[HostBoard, Talk]) -> None:
+    board, talk = pty_board
+    conversation(talk, board, BOOT_ID, slack=1.0)
+    state = board.state()
+    assert state.motors == (6, 6) and not state.estop and state.synced
+
+
+def test_servo_leds_and_state(pty_board: tuple[HostBoard, Talk]) -> None:
+    board, talk = pty_board
+    talk.handshake()
+    seq = talk.send(SetServo(0, 40))
+    talk.expect(is_ack(seq))
+    seq = talk.send(SetLeds(0b0011, 0b0001))
+    talk.expect(is_ack(seq))
+    seq = talk.send(SetServo(1, 40))  # the stub has one servo
+    talk.expect(is_nak(seq, NakCode.OUT_OF_RANGE))
+    talk.host.retire(seq)
+    seq = talk.send(Ping())
+    talk.expect(is_ack(seq))
+    events = board.events(timeout=0.5)
+    assert events[:3] == [ServoEvent(0, 40), LedEvent(0, True), LedEvent(1, False)]
+    state = board.state()
+    assert (state.servo, state.leds) == (40, 0b0001)
