@@ -13,11 +13,11 @@ import subprocess
 import tty
 from collections.abc import Sequence
 from pathlib import Path
-from types import TracebackType
 from typing import Literal, Self
 
 from ._build import FIRMWARE_DIR, build
 from ._lines import LineReader
+from ._process import ChildProcess
 from ._side import ActuatorEvent, BoardState, parse_event, parse_state
 
 __all__ = ["HOST_EXECUTABLE", "HostBoard"]
@@ -25,7 +25,7 @@ __all__ = ["HOST_EXECUTABLE", "HostBoard"]
 HOST_EXECUTABLE = FIRMWARE_DIR / "build" / "host" / "aksen-host"
 
 
-class HostBoard:
+class HostBoard(ChildProcess):
     """One running host build. Use as a context manager, or call ``start`` and ``close``."""
 
     def __init__(
@@ -83,14 +83,7 @@ class HostBoard:
         if self._side is not None:
             self._side.close()
             self._side = None
-        if self._process is not None:
-            self._process.terminate()
-            try:
-                self._process.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self._process.kill()
-                self._process.wait()
-            self._process = None
+        self._stop_process()
         if self.uart is not None:
             self.uart.close()
             self.uart = None
@@ -99,20 +92,6 @@ class HostBoard:
                 os.close(fd)
             self._pty_fds = None
 
-    def __enter__(self) -> Self:
-        return self.start()
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
-
-    @property
-    def running(self) -> bool:
-        return self._process is not None and self._process.poll() is None
 
     # --- sensors -------------------------------------------------------------------------
 

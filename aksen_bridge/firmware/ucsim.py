@@ -15,11 +15,11 @@ import time
 import tty
 from collections.abc import Sequence
 from pathlib import Path
-from types import TracebackType
 from typing import Self
 
 from ._build import FIRMWARE_DIR, build, require_tool
 from ._lines import LineReader
+from ._process import ChildProcess
 from ._side import ActuatorEvent, parse_event
 
 __all__ = ["UCSIM_IMAGE", "UcsimBoard"]
@@ -31,7 +31,7 @@ UCSIM_IMAGE = FIRMWARE_DIR / "build" / "ucsim" / "ucsim.ihx"
 _SIM_CFG_LINES = ("uart0_flowctrl=1", "uart0_check_often=1")
 
 
-class UcsimBoard:
+class UcsimBoard(ChildProcess):
     """One s51 process running the uCsim build."""
 
     def __init__(self, *, boot_id: int = 0x5151, image: Path | None = None) -> None:
@@ -78,14 +78,7 @@ class UcsimBoard:
         return self
 
     def close(self) -> None:
-        if self._process is not None:
-            self._process.terminate()
-            try:
-                self._process.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self._process.kill()
-                self._process.wait()
-            self._process = None
+        self._stop_process()
         for name in ("_master", "_slave", "_fin", "_fout"):
             fd = getattr(self, name)
             if fd >= 0:
@@ -95,20 +88,6 @@ class UcsimBoard:
             self._dir.cleanup()
             self._dir = None
 
-    def __enter__(self) -> Self:
-        return self.start()
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
-
-    @property
-    def running(self) -> bool:
-        return self._process is not None and self._process.poll() is None
 
     # --- UART ----------------------------------------------------------------------------
 
