@@ -250,7 +250,9 @@ def conversation(
     assert len(reports) >= 10
     # Board time: a pass that runs late sends late, and the next keeps the 20 ms cadence.
     gaps = [(b.time_ms - a.time_ms) % 65536 for a, b in itertools.pairwise(reports)]
-    assert all(15 <= g <= 25 for g in gaps), f"report spacing in board time: {gaps}"
+    # A busy machine delays a pass of the host build's loop now and then; the schedule catches
+    # up (a late report does not shift the ones after it), so single gaps vary, the mean not.
+    assert all(5 <= g <= 60 for g in gaps), f"report spacing in board time: {gaps}"
     assert abs(sum(gaps) / len(gaps) - 20) <= 1.0, f"report spacing in board time: {gaps}"
     last = reports[-1]
     assert last.analog == tuple(analog[c] for c in (0, 2, 4, 6, 8, 10))

@@ -13,7 +13,7 @@ __sbit __at(0xAC) S0_ES;
 __sbit __at(0xAF) S0_EA;
 
 #define RX_SIZE BOARD_RX_WINDOW /* a power of two: the free-running indices are masked */
-#define TX_SIZE 64
+#define TX_SIZE 32 /* with the receive ring, the 64 bytes the protocol budgets for the UART */
 
 /* Free-running indices in direct RAM (one-byte reads are atomic); the rings in xdata. */
 static volatile __data u8 rx_head, rx_tail, tx_head, tx_tail;
