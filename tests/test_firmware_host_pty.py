@@ -19,16 +19,20 @@ BOOT_ID = 0xB007
 
 @pytest.fixture
 def pty_board(host_build: Path) -> Iterator[tuple[HostBoard, Talk]]:
-    with HostBoard(boot_id=BOOT_ID, executable=host_build) as board:
-        assert board.port is not None
-        with serial.Serial(board.port, 9600, timeout=0) as port:
+    ports: list[serial.Serial] = []
+    hook = lambda path: ports.append(serial.Serial(path, 9600, timeout=0))  # noqa: E731
+    with HostBoard(boot_id=BOOT_ID, executable=host_build, before_boot=hook) as board:
+        port = ports[0]  # opened by the hook, before the board booted
 
-            def read(timeout: float) -> bytes:
-                port.timeout = timeout
-                first = port.read(1)
-                return first + port.read(port.in_waiting) if first else b""
+        def read(timeout: float) -> bytes:
+            port.timeout = timeout
+            first = port.read(1)
+            return first + port.read(port.in_waiting) if first else b""
 
+        try:
             yield board, Talk(port.write, read)
+        finally:
+            port.close()
 
 
 def test_conversation_over_pty(pty_board: tuple[HostBoard, Talk]) -> None:

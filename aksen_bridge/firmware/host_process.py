@@ -11,7 +11,7 @@ import os
 import socket
 import subprocess
 import tty
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Literal, Self
 
@@ -35,8 +35,12 @@ class HostBoard(ChildProcess):
         boot_id: int = 0x1234,
         uart: Literal["pty", "socket"] = "pty",
         executable: Path | None = None,
+        before_boot: Callable[[str], None] | None = None,
     ) -> None:
         self.lockstep = lockstep
+        # Called with the pty path before the board boots: a client that must see the boot
+        # Identify opens the port here, since opening a serial port flushes what was waiting.
+        self.before_boot = before_boot
         self.boot_id = boot_id
         self.uart_kind = uart
         self.executable = executable
@@ -63,6 +67,8 @@ class HostBoard(ChildProcess):
             self._pty_fds = (master, slave)
             self.port = os.ttyname(slave)
             uart_fd = master
+            if self.before_boot is not None:
+                self.before_boot(self.port)
         else:
             self.uart, board_end = socket.socketpair()
             uart_fd = board_end.detach()
