@@ -1,5 +1,18 @@
 """Courses: the grid model, the shipped catalogue and the course file format."""
 
-from .model import BLOCKED, FREE, STATION, Course, CourseError
+from . import catalogue
+from .files import CourseTemplate, load_course_file, parse_course_text
+from .model import BLOCKED, FREE, STATION, Course, CourseError, start_cell
 
-__all__ = ["BLOCKED", "FREE", "STATION", "Course", "CourseError"]
+__all__ = [
+    "BLOCKED",
+    "FREE",
+    "STATION",
+    "Course",
+    "CourseError",
+    "CourseTemplate",
+    "catalogue",
+    "load_course_file",
+    "parse_course_text",
+    "start_cell",
+]
