@@ -1,0 +1,197 @@
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+
+from aksen_bridge.config import CostModel
+from aksen_bridge.courses import Course, catalogue
+from aksen_bridge.planner import PlanError, plan
+from aksen_bridge.planner._cost import command_time
+from aksen_bridge.planner.checker import check_plan
+from tests.conftest import SEED_CELLS, courses
+
+CUT_OFF = "cut off from the start by blocked crossings"
+
+
+def test_seed_course_from_a_serves_the_left_half_in_ascending_order() -> None:
+    result = plan(Course.parse(SEED_CELLS, "A"), "seed")
+    assert result.stations == (2, 14, 56)
+    assert [(u.station, u.reason) for u in result.unreachable] == [
+        (4, CUT_OFF),
+        (20, CUT_OFF),
+        (62, CUT_OFF),
+    ]
+    assert result.commands == "FRLFFLRFFFRLGWRLFFFLRFFRLGWRLFFLRFFLGWRFFLRFFRLGWLGWR"
+    assert result.path[0] == 64 and result.path[-1] == 64
+
+
+def test_seed_course_from_b() -> None:
+    result = plan(Course.parse(SEED_CELLS, "B"), "seed")
+    assert result.stations == (4, 20, 62)
+    assert {u.station for u in result.unreachable} == {2, 14, 56}
+
+
+@pytest.mark.parametrize("start", ["A", "B"])
+def test_fast_is_not_slower_than_seed_on_the_seed_course(start: str) -> None:
+    course = Course.parse(SEED_CELLS, start)
+    assert plan(course).expected_time_s <= plan(course, "seed").expected_time_s
+
+
+def test_fast_is_the_default_strategy() -> None:
+    assert plan(Course.parse(SEED_CELLS, "A")).strategy == "fast"
+
+
+def test_unknown_strategy() -> None:
+    with pytest.raises(PlanError, match="unknown strategy 'slow'; known: fast, seed"):
+        plan(Course.parse(SEED_CELLS, "A"), "slow")
+
+
+def test_delivery_rules_place_the_g_commands() -> None:
+    # Drop on every station, pick up on the depot between trips, none after the last trip.
+    result = plan(catalogue.course("open", "A"))
+    grips = [s for s in result.steps if s.command == "G"]
+    served = len(result.stations)
+    assert len(grips) == 2 * served - 1
+    assert [s.cell for s in grips if s.cell != 64] == list(result.stations)
+    assert result.steps[-1].command != "G"
+    assert result.steps[-1].cell == 64
+
+
+def test_every_station_is_left_with_w() -> None:
+    result = plan(catalogue.course("maze", "B"))
+    commands = result.commands
+    for i, step in enumerate(result.steps):
+        if step.command == "G" and step.cell in result.stations:
+            assert commands[i + 1] == "W"
+
+
+def test_w_steps_expect_the_reversed_heading_on_the_crossing_backed_onto() -> None:
+    result = plan(Course.parse(SEED_CELLS, "B"), "seed")
+    i = result.commands.index("GW")
+    station, backed = result.steps[i], result.steps[i + 1]
+    assert station.cell == 4 and station.heading == "north"
+    assert backed.cell == 11 and backed.heading == "south"
+
+
+def test_no_reachable_station_gives_an_empty_plan_with_reasons() -> None:
+    result = plan(catalogue.course("sealed", "A"))
+    assert result.commands == "" and result.stations == () and result.path == (64,)
+    assert result.expected_time_s == 0
+    reasons = {u.station: u.reason for u in result.unreachable}
+    assert reasons == {
+        2: CUT_OFF,
+        4: "no free crossing next to it",
+        14: "no free crossing next to it",
+        20: "no free crossing next to it",
+    }
+    assert result.reason is not None and result.reason.startswith("no station is reachable")
+
+
+def test_a_course_without_stations() -> None:
+    result = plan(Course.parse("." * 70, "A"))
+    assert result.commands == "" and result.reason == "the job names no station"
+
+
+def test_a_job_limits_the_stations() -> None:
+    result = plan(catalogue.course("seed-job", "A"))
+    assert result.stations == (2,)
+    assert [u.station for u in result.unreachable] == [62]
+
+
+def test_station_right_behind_the_start_is_reached_by_turning_on_a_neighbour() -> None:
+    # Facing north on the centre, the station is behind: out, W back facing it, in, lone W.
+    course = Course.build(cells="x.x...xFx", columns=3, rows=3, start=4)
+    for strategy in ("seed", "fast"):
+        result = plan(course, strategy)
+        assert result.commands == "FWFGW"
+        assert result.path == (4, 1, 4, 7, 4)
+        assert check_plan(course, result.commands).ok
+
+
+def test_stations_beside_the_depot_on_both_sides() -> None:
+    # A lone W backs out of the first and turns round, so the second lies straight ahead.
+    course = Course.build(cells="x.xF.Fx.x", columns=3, rows=3, start=4)
+    result = plan(course)
+    assert result.commands == "LGWGFGW"
+    assert [(s.cell, s.heading) for s in result.steps[2:4]] == [(4, "east"), (4, "east")]
+
+
+def test_station_behind_with_nowhere_to_turn_is_unreachable() -> None:
+    course = Course.build(cells="xxxx.xxFx", columns=3, rows=3, start=4)
+    for strategy in ("seed", "fast"):
+        result = plan(course, strategy)
+        assert result.stations == ()
+        assert "right behind the robot" in result.unreachable[0].reason
+
+
+def test_fast_orders_trips_to_turn_without_w_on_the_depot() -> None:
+    # On the beside-start course fast saves the turn-arounds the seed's order forces.
+    course = catalogue.course("beside-start", "A")
+    assert plan(course).expected_time_s < plan(course, "seed").expected_time_s
+
+
+def test_fast_prefers_fewer_turns_among_shortest_paths() -> None:
+    # The seed's lowest-index walk back from the station zigzags round the two blocks.
+    course = Course.build(
+        cells=".x..F" + "....." * 2 + "x...." + ".....", columns=5, rows=5, start=20
+    )
+    fast, seed = plan(course), plan(course, "seed")
+    assert seed.commands == "RLFFRLRFGWFLRLFFR"
+    assert fast.commands == "RFFFLFFFGWFFFRFFF"
+    assert len(fast.path) == len(seed.path)
+    assert fast.expected_time_s < seed.expected_time_s
+
+
+def test_expected_time_follows_the_cost_model() -> None:
+    costs = CostModel(segment_s=1, turn_s=10, turnaround_s=100, claw_s=1000)
+    assert command_time("F", costs) == 1
+    assert command_time("LR", costs) == 22
+    assert command_time("WL", costs) == 100 + 11
+    assert command_time("WF", costs) == 100 + 21
+    assert command_time("GWG", costs) == 1000 + 120 + 1000
+    assert command_time("W", costs) == 120
+    result = plan(Course.parse(SEED_CELLS, "A"), costs=costs)
+    assert result.expected_time_s == command_time(result.commands, costs)
+
+
+def test_the_cost_model_changes_the_fast_plan() -> None:
+    course = catalogue.course("open", "B")
+    cheap_turns = plan(course, costs=CostModel(turn_s=0.0))
+    dear_turns = plan(course, costs=CostModel(turn_s=5.0))
+    assert cheap_turns.commands != dear_turns.commands
+
+
+def test_plans_on_a_large_grid() -> None:
+    from aksen_bridge.benchmarks.planner import big_course
+
+    course = big_course(40, 8)
+    fast, seed = plan(course), plan(course, "seed")
+    assert len(fast.stations) == 8
+    assert check_plan(course, fast.commands).ok
+    assert fast.expected_time_s <= seed.expected_time_s
+
+
+@settings(max_examples=150, deadline=None)
+@given(courses())
+def test_random_courses_plan_checks_out_and_fast_is_never_slower(course: Course) -> None:
+    seed, fast = plan(course, "seed"), plan(course, "fast")
+    for result in (seed, fast):
+        check = check_plan(course, result.commands, result.stations)
+        assert check.ok, (result.strategy, result.commands, check.error)
+        assert check.trace == tuple((s.cell, s.heading) for s in result.steps)
+        served = set(result.stations)
+        missed = {u.station for u in result.unreachable}
+        assert served | missed == set(course.targets) and not served & missed
+    assert set(seed.stations) <= set(fast.stations)
+    if set(seed.stations) == set(fast.stations):
+        assert fast.expected_time_s <= seed.expected_time_s + 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(courses(max_side=6))
+def test_random_courses_with_other_costs(course: Course) -> None:
+    costs = CostModel(segment_s=1.0, turn_s=3.0, turnaround_s=0.5, claw_s=0.0)
+    seed, fast = plan(course, "seed", costs), plan(course, "fast", costs)
+    assert check_plan(course, fast.commands, fast.stations).ok
+    if set(seed.stations) == set(fast.stations):
+        assert fast.expected_time_s <= seed.expected_time_s + 1e-9
