@@ -195,3 +195,17 @@ def test_random_courses_with_other_costs(course: Course) -> None:
     assert check_plan(course, fast.commands, fast.stations).ok
     if set(seed.stations) == set(fast.stations):
         assert fast.expected_time_s <= seed.expected_time_s + 1e-9
+
+
+def test_the_planner_imports_no_io_layer() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, aksen_bridge.planner, aksen_bridge.planner.checker, aksen_bridge.planner.svg;"
+        "bad = [m for m in sys.modules if m.split('.')[1:2] and m.split('.')[0] == 'aksen_bridge'"
+        " and m.split('.')[1] in ('link', 'emulator', 'pilot', 'service', 'protocol')];"
+        "print(bad)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -36,6 +36,7 @@ class _Recipe:
 
 
 _NONE = _Recipe(INF, -1, None, -1, None, -1)
+_INF_PICK: tuple[float, int, Legs | None] = (INF, -1, None)
 
 
 class _Tables:
@@ -151,9 +152,6 @@ class _Tables:
         going = recipe.out_legs.cells_to(recipe.beside, recipe.out_heading, step)
         coming = recipe.back_legs.cells_to(recipe.beside, recipe.back_heading, step)
         return [start, *going, station, *reversed(coming), start]
-
-
-_INF_PICK: tuple[float, int, Legs | None] = (INF, -1, None)
 
 
 def fast_trips(
