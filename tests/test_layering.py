@@ -14,6 +14,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "aksen_bridge"
 FORBIDDEN: dict[str, set[str]] = {
     "protocol": {"*"},
     "transport": {"link", "board", "pilot", "planner", "emulator", "service", "cli"},
+    "planner": {"link", "board", "pilot", "emulator", "service", "cli", "protocol", "transport"},
     "courses": {"link", "board", "pilot", "emulator", "service", "cli", "protocol"},
 }
 
