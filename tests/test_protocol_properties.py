@@ -195,3 +195,26 @@ def test_100k_corrupted_frames_accepted_only_as_crc_strength_allows() -> None:
     # Expected at most changed / 65536 ~ 1.5; 6 is far beyond any plausible run of bad luck
     # (Poisson tail below 1e-3) yet far below what a missing or weak check would let through.
     assert wrong <= 6, wrong
+
+
+def _crc_bitwise(data: bytes) -> int:
+    """CRC-16/CCITT-FALSE bit by bit, straight from its definition, to check the fast one."""
+    crc = 0xFFFF
+    for byte in data:
+        crc ^= byte << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+    return crc
+
+
+def test_crc_check_value() -> None:
+    from aksen_bridge.protocol import crc16_ccitt
+
+    assert crc16_ccitt(b"123456789") == 0x29B1
+
+
+@given(st.binary(max_size=64))
+def test_crc_matches_the_bitwise_definition(data: bytes) -> None:
+    from aksen_bridge.protocol import crc16_ccitt
+
+    assert crc16_ccitt(data) == _crc_bitwise(data)

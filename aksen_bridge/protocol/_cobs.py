@@ -11,6 +11,10 @@ class CobsError(ValueError):
 
 def cobs_encode(data: bytes) -> bytes:
     """Encode ``data``; the result holds no 0x00 and is at most ``len(data) // 254 + 1`` longer."""
+    if len(data) < 254:
+        # Every frame of the protocol: no block can reach 254 bytes, so each zero-free piece
+        # is simply prefixed with its length + 1.
+        return b"".join(bytes((len(piece) + 1,)) + piece for piece in data.split(b"\x00"))
     out = bytearray()
     start = 0
     n = len(data)
@@ -34,20 +38,17 @@ def cobs_encode(data: bytes) -> bytes:
 
 def cobs_decode(data: bytes) -> bytes:
     """Decode one COBS block sequence (without the 0x00 delimiter)."""
+    if 0 in data:
+        raise CobsError(f"zero byte inside a frame at offset {data.index(0)}")
     out = bytearray()
     i = 0
     n = len(data)
     while i < n:
         code = data[i]
-        if code == 0:
-            raise CobsError(f"zero byte inside a frame at offset {i}")
         end = i + code
         if end > n:
             raise CobsError(f"code byte {code} at offset {i} runs past the frame end ({n} bytes)")
-        block = data[i + 1 : end]
-        if 0 in block:
-            raise CobsError(f"zero byte inside a frame at offset {i + 1 + block.index(0)}")
-        out += block
+        out += data[i + 1 : end]
         i = end
         if code != 0xFF and i < n:
             out.append(0)
