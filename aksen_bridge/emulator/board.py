@@ -1,0 +1,222 @@
+"""The board as the world sees it (the Board interface) and the Python board behind it.
+
+The world needs only three things from a board: it sets the sensor values (``set_inputs``),
+reads the actuator values (``actuators``), and lets the board's clock run (``tick``). Bytes reach
+the board through ``receive`` and leave through ``take_output``. The Python board implements this
+over the protocol's BoardEnd; a C board (the stub's host build behind its side channel) can
+implement the same Protocol and be dropped in.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from ..protocol import (
+    LCD_COLUMNS,
+    LCD_ROWS,
+    MAX_WIRE_FRAME,
+    BoardEnd,
+    BoardInfo,
+    Command,
+    EmergencyStop,
+    LcdClear,
+    LcdText,
+    SetLeds,
+    SetMotors,
+    SetServo,
+)
+
+__all__ = ["TX_BUFFER", "Actuators", "Board", "PythonBoard", "Tick"]
+
+# The stub's transmit buffer: two wire frames. A report that would not fit behind what is still
+# waiting for the UART is skipped, as the stub does, so a slow wire cannot build a backlog.
+TX_BUFFER = 2 * MAX_WIRE_FRAME
+
+
+@dataclass(slots=True)
+class Actuators:
+    """What the board drives right now."""
+
+    motors: list[int] = field(default_factory=lambda: [0, 0])  # signed PWM per port, -10..10
+    servos: list[int] = field(default_factory=lambda: [0])  # degrees per port
+    leds: int = 0
+    lcd: list[str] = field(default_factory=lambda: [" " * LCD_COLUMNS] * LCD_ROWS)
+
+
+@dataclass(frozen=True, slots=True)
+class Tick:
+    """What one tick did: a report queued, the watchdog fired."""
+
+    reported: bool = False
+    watchdog: bool = False
+
+
+_IDLE = Tick()
+
+
+class Board(Protocol):
+    """A board in the world. ``now_ms`` is world time; the board keeps its own clock (reset to
+    0 at every power-on), as ``akt_time()`` does."""
+
+    @property
+    def boot_id(self) -> int: ...
+
+    @property
+    def reporting(self) -> bool:
+        """True while the sensor report stream is configured (period > 0)."""
+        ...
+
+    @property
+    def actuators(self) -> Actuators: ...
+
+    def next_report_in(self, now_ms: int) -> int | None:
+        """Milliseconds until the next report is due (0: now); None while not reporting."""
+        ...
+
+    def next_tick_in(self, now_ms: int) -> int:
+        """Milliseconds until the board next needs a tick (a report, its watchdog). Nothing
+        the board does on its own happens before that, so the world may run ahead to it.
+        A board that cannot tell returns 1."""
+        ...
+
+    def power_on(self, now_ms: int) -> None:
+        """Boot (or reset): state lost, a new boot id, the unasked Identify queued."""
+        ...
+
+    def receive(self, data: bytes, now_ms: int) -> None:
+        """Bytes that have arrived on the board's RX pin (already paced by the wire)."""
+        ...
+
+    def wants_inputs(self, now_ms: int) -> bool:
+        """True when the board will read its sensors at this tick (so the world samples them
+        only then, which keeps lockstep fast)."""
+        ...
+
+    def set_inputs(self, analog: Sequence[int], digital: int, dips: int) -> None: ...
+
+    def tick(self, now_ms: int, tx_backlog: int) -> Tick:
+        """Run the board's main loop at ``now_ms``; ``tx_backlog`` is how many bytes the UART
+        still has to send."""
+        ...
+
+    def take_output(self) -> bytes:
+        """Bytes the board has queued for its TX pin since the last call."""
+        ...
+
+
+class PythonBoard:
+    """The Python board: BoardEnd for the protocol, plus the actuators and the board clock."""
+
+    def __init__(
+        self,
+        rng: random.Random,
+        info: BoardInfo | None = None,
+        power_up_servos: Sequence[int] = (10,),
+    ) -> None:
+        self._rng = rng
+        self._info = info or BoardInfo()
+        self._power_up_servos = list(power_up_servos)
+        self._end = BoardEnd(self._info, 0)
+        self._act = Actuators()
+        self._t0 = 0
+        self._analog: list[int] = [0] * self._info.analog_channels
+        self._digital = 0
+        self._dips = 0
+        self.skipped_reports = 0
+
+    @property
+    def boot_id(self) -> int:
+        return self._end.boot_id
+
+    @property
+    def end(self) -> BoardEnd:
+        return self._end
+
+    @property
+    def reporting(self) -> bool:
+        return self._end.period_ms > 0
+
+    @property
+    def actuators(self) -> Actuators:
+        return self._act
+
+    def next_report_in(self, now_ms: int) -> int | None:
+        if self._end.period_ms <= 0:
+            return None
+        # BoardEnd keeps its schedule private; next_tick_in and this read it (see the docs).
+        return max(0, self._end._next_report_ms - self._ms(now_ms))
+
+    def next_tick_in(self, now_ms: int) -> int:
+        end, ms = self._end, self._ms(now_ms)
+        due = 1 << 30
+        if end.period_ms > 0:
+            due = end._next_report_ms - ms
+        if not end.watchdog_hold:
+            due = min(due, end._last_rx_ms + end.ttl_ms - ms)
+        return max(due, 0)
+
+    def power_on(self, now_ms: int) -> None:
+        # A fresh boot id from the seeded RNG, so a reset is visible and runs repeat exactly.
+        self._end = BoardEnd(self._info, self._rng.randrange(1, 0x10000))
+        self._t0 = now_ms
+        self._act = Actuators(
+            motors=[0] * self._info.motors,
+            servos=(self._power_up_servos + [0] * self._info.servos)[: self._info.servos],
+        )
+        self._end.boot()
+
+    def _ms(self, now_ms: int) -> int:
+        return now_ms - self._t0
+
+    def receive(self, data: bytes, now_ms: int) -> None:
+        for command in self._end.receive_data(data, self._ms(now_ms)):
+            self._apply(command)
+
+    def _apply(self, command: Command) -> None:
+        act = self._act
+        if isinstance(command, SetMotors):
+            act.motors[0], act.motors[1] = command.left, command.right
+        elif isinstance(command, SetServo):
+            act.servos[command.port] = command.angle
+        elif isinstance(command, SetLeds):
+            act.leds = (act.leds & ~command.mask) | (command.values & command.mask)
+        elif isinstance(command, LcdText):
+            line = act.lcd[command.row]
+            end = command.column + len(command.text)
+            act.lcd[command.row] = line[: command.column] + command.text + line[end:]
+        elif isinstance(command, LcdClear):
+            act.lcd = [" " * LCD_COLUMNS] * LCD_ROWS
+        elif isinstance(command, EmergencyStop):
+            act.motors = [0] * len(act.motors)
+        # Release only lifts the hold (BoardEnd); the host must set the motors again.
+
+    def wants_inputs(self, now_ms: int) -> bool:
+        return self._end.report_due(self._ms(now_ms))
+
+    def set_inputs(self, analog: Sequence[int], digital: int, dips: int) -> None:
+        self._analog = list(analog)
+        self._digital = digital
+        self._dips = dips
+
+    def tick(self, now_ms: int, tx_backlog: int) -> Tick:
+        ms = self._ms(now_ms)
+        end = self._end
+        tripped = end.poll(ms) is not None
+        if tripped:
+            self._act.motors = [0] * len(self._act.motors)
+        if not end.report_due(ms):
+            return Tick(False, True) if tripped else _IDLE
+        if tx_backlog + 2 + 5 + len(end.channels) + 4 > TX_BUFFER:
+            rx_error = end.rx_error  # report() clears it; the next report must still carry it
+            end.report(ms, self._digital, self._dips, self._analog)  # reschedules, not sent
+            end.rx_error = rx_error
+            self.skipped_reports += 1
+            return Tick(False, tripped)
+        end.send_report(ms, self._digital, self._dips, self._analog)
+        return Tick(True, tripped)
+
+    def take_output(self) -> bytes:
+        return self._end.data_to_send()

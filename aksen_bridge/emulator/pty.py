@@ -1,0 +1,141 @@
+"""A pseudo-terminal that the host opens like a USB serial adapter (``serial.Serial(path)``).
+
+The emulator keeps the master end; both ends are in raw mode, so no byte is translated. With
+``link``, a symlink at that path points at the slave (as Klipper's /tmp/klipper_host_mcu does),
+so the host's port name stays the same when the cable is pulled and the pty is made anew.
+The emulator also holds the slave open itself, so the master never reads EIO just because the
+host has not opened the port yet.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import os
+import tty
+from pathlib import Path
+
+from ..transport import TransportClosed
+
+__all__ = ["PtyPort", "PtyTransport"]
+
+_READ_CHUNK = 4096
+
+
+class PtyTransport:
+    """The emulator's end of a pty, as a Transport. Bytes the host does not read in time are
+    dropped once the pty's buffer is full (counted in ``overflow``), as a UART would lose them."""
+
+    def __init__(self, master_fd: int) -> None:
+        self._fd = master_fd
+        self._queue: asyncio.Queue[bytes] = asyncio.Queue()
+        self._closed = False
+        self.overflow = 0
+        self._loop = asyncio.get_running_loop()
+        self._loop.add_reader(self._fd, self._readable)
+
+    def _readable(self) -> None:
+        try:
+            data = os.read(self._fd, _READ_CHUNK)
+        except BlockingIOError:
+            return
+        except OSError:
+            data = b""  # EIO: the slave side hung up
+        if data:
+            self._queue.put_nowait(data)
+
+    async def read(self) -> bytes:
+        if self._closed:
+            raise TransportClosed("pty is closed")
+        data = await self._queue.get()
+        if not data:
+            raise TransportClosed("pty is closed")
+        parts = [data]
+        while not self._queue.empty():
+            more = self._queue.get_nowait()
+            if not more:
+                self._queue.put_nowait(more)
+                break
+            parts.append(more)
+        return b"".join(parts)
+
+    def write(self, data: bytes) -> None:
+        if self._closed:
+            raise TransportClosed("pty is closed")
+        view = memoryview(data)
+        while view:
+            try:
+                n = os.write(self._fd, view)
+            except BlockingIOError:
+                self.overflow += len(view)
+                return
+            view = view[n:]
+
+    async def drain(self) -> None:
+        if self._closed:
+            raise TransportClosed("pty is closed")
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        with contextlib.suppress(ValueError, OSError):
+            self._loop.remove_reader(self._fd)
+        self._queue.put_nowait(b"")
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+
+class PtyPort:
+    """Owns the pty pair and the stable link. ``open`` makes a new pty; ``close`` removes it
+    (the link then dangles, as /dev/ttyUSB0 vanishes when the adapter is unplugged)."""
+
+    def __init__(self, link: str | Path | None = None) -> None:
+        self.link = Path(link) if link is not None else None
+        self.slave_path = ""
+        self._master = -1
+        self._slave = -1
+        self._transport: PtyTransport | None = None
+
+    @property
+    def path(self) -> str:
+        """What the host opens: the link if there is one, else the slave device."""
+        return str(self.link) if self.link is not None else self.slave_path
+
+    @property
+    def is_open(self) -> bool:
+        return self._master >= 0
+
+    def open(self) -> PtyTransport:
+        """Make a new pty (and point the link at it); returns the emulator's transport."""
+        master, slave = os.openpty()
+        tty.setraw(master)
+        tty.setraw(slave)
+        os.set_blocking(master, False)
+        self._master, self._slave = master, slave
+        self.slave_path = os.ttyname(slave)
+        if self.link is not None:
+            tmp = self.link.with_name(self.link.name + ".new")
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+            os.symlink(self.slave_path, tmp)
+            os.replace(tmp, self.link)  # atomic: the host never sees a missing link mid-swap
+        self._transport = PtyTransport(master)
+        return self._transport
+
+    def close(self) -> None:
+        """Pull the cable: close both ends; the host's reads fail."""
+        if self._transport is not None:
+            self._transport.close()
+            self._transport = None
+        for fd in (self._master, self._slave):
+            if fd >= 0:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+        self._master = self._slave = -1
+
+    def remove_link(self) -> None:
+        if self.link is not None and self.link.is_symlink():
+            self.link.unlink()

@@ -1,0 +1,259 @@
+"""The two clocks that drive a Machine over a Transport.
+
+Real time: world time follows the wall clock; bytes are paced at the baud rate both ways.
+
+Lockstep (deterministic, as fast as the machine allows), THE LOCKSTEP RULE:
+1. Before the report stream is configured, time stands still: every host frame is applied at
+   the same instant and answered at once (time moves only while a delay fault holds bytes).
+2. Once it streams, after each sensor report the world does not advance until the host has
+   answered: every frame up to and including the next SetMotors or Ping frame. Those frames are
+   applied at that same board instant; then the world advances by one report period, physics
+   in substeps.
+3. A report that did not reach the host intact (fault hooks, cable out) is not waited for.
+   A host silent for ``Scenario.host_timeout_s`` of wall time is a host_stall event, and the
+   world moves on.
+Under lockstep the wire takes no time: frames are applied at report instants.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..protocol import HostType
+from ..transport import Transport, TransportClosed, memory_pipe
+from .board import Board
+from .events import Event, EventKind
+from .machine import Machine
+from .pty import PtyPort
+from .record import RunRecorder
+from .scenario import Scenario
+from .world import World
+
+__all__ = ["Emulator", "RunResult", "emulate_in_memory"]
+
+_ANSWER_TYPES = frozenset((HostType.SET_MOTORS.value, HostType.PING.value))
+_REALTIME_TICK_S = 0.001
+
+
+@dataclass
+class RunResult:
+    world_ms: int
+    wall_s: float
+    events: list[Event]
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def deliveries(self) -> list[Event]:
+        return [e for e in self.events if e.kind is EventKind.DELIVERY]
+
+    @property
+    def collisions(self) -> list[Event]:
+        return [e for e in self.events if e.kind is EventKind.COLLISION]
+
+    @property
+    def speedup(self) -> float:
+        return self.world_ms / 1000.0 / self.wall_s if self.wall_s > 0 else float("inf")
+
+
+class Emulator:
+    """One emulated robot on one transport. ``await run()`` until the host closes its end,
+    ``stop()`` is called, or world time reaches ``max_ms``."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        transport: Transport | None = None,
+        *,
+        port: PtyPort | None = None,
+        board: Board | None = None,
+        record: str | Path | None = None,
+    ) -> None:
+        if transport is None and port is None:
+            raise ValueError("give a transport or a PtyPort")
+        self.scenario = scenario
+        self.port = port
+        self.transport: Transport | None = transport
+        self.recorder = RunRecorder(record, scenario) if record is not None else None
+        realtime = scenario.clock == "realtime"
+        self.machine = Machine(scenario, paced=realtime, board=board, recorder=self.recorder)
+        self.machine.on_cable = self._on_cable
+        self._stopped = False
+        self._pending = bytearray()  # host bytes read but not yet applied (lockstep)
+        self._scanned = 0
+        self._reader: asyncio.Task[None] | None = None
+        self.result: RunResult | None = None
+
+    @property
+    def world(self) -> World:
+        return self.machine.world
+
+    @property
+    def events(self) -> list[Event]:
+        return self.machine.world.events
+
+    def stop(self) -> None:
+        self._stopped = True
+
+    async def run(self, max_ms: int | None = None) -> RunResult:
+        if self.transport is None and self.port is not None:
+            self.transport = self.port.open()
+        started = time.perf_counter()
+        try:
+            if self.scenario.clock == "realtime":
+                await self._run_realtime(max_ms)
+            else:
+                await self._run_lockstep(max_ms)
+        finally:
+            if self._reader is not None:
+                self._reader.cancel()
+            wall = time.perf_counter() - started
+            summary = self.machine.summary()
+            summary["wall_s"] = round(wall, 4)
+            if self.recorder:
+                self.recorder.close(self.machine.now, summary)
+        self.result = RunResult(self.machine.now, wall, list(self.events), summary)
+        return self.result
+
+    # --- output ----------------------------------------------------------------------------
+
+    def _flush(self) -> None:
+        m = self.machine
+        if not m.host_out:
+            return
+        data = m.take_host_bytes()
+        if self.transport is not None and not self.transport.closed:
+            with contextlib.suppress(TransportClosed):  # the host went away mid-run
+                self.transport.write(data)
+
+    def _on_cable(self, plugged: bool) -> None:
+        if self.port is None:
+            return  # an in-process pipe has no cable to pull: the machine drops the bytes
+        if plugged:
+            self.transport = self.port.open()
+            if self.scenario.clock == "realtime":
+                self._reader = asyncio.get_running_loop().create_task(self._read_loop())
+        else:
+            self.port.close()
+
+    # --- lockstep --------------------------------------------------------------------------
+
+    async def _run_lockstep(self, max_ms: int | None) -> None:
+        m = self.machine
+        m.start()
+        while not self._stopped and (max_ms is None or m.now < max_ms):
+            if m.service():
+                self._flush()
+                answer = await self._answer()
+                if answer is None:
+                    return
+                m.from_host(answer)
+                m.service()
+            self._flush()
+            if m.board.next_report_in(m.now) is not None or m.wire_busy:
+                m.advance(max_ms)
+                continue
+            # Not streaming: time stands still until the host writes.
+            if not self._pending:
+                chunk = await self._read()
+                if chunk is None:
+                    return
+                self._pending += chunk
+            m.from_host(self._take_pending())
+
+    def _take_pending(self) -> bytes:
+        data = bytes(self._pending)
+        self._pending.clear()
+        self._scanned = 0
+        return data
+
+    async def _read(self, timeout: float | None = None) -> bytes | None:
+        transport = self.transport
+        if transport is None:
+            return None
+        try:
+            async with asyncio.timeout(timeout):
+                return await transport.read()
+        except TransportClosed:
+            return None
+
+    def _split_answer(self) -> bytes | None:
+        """The pending bytes up to the end of the next SetMotors or Ping frame, if complete.
+        The host's bytes are read as it sent them, before any fault touches them, so the frame
+        type can be peeked without decoding: a frame's type byte is never 0, so COBS leaves it
+        as the encoded frame's second byte."""
+        buf = self._pending
+        start = self._scanned
+        while True:
+            end = buf.find(0, start)
+            if end < 0:
+                self._scanned = start
+                return None
+            if end - start >= 2 and buf[start + 1] in _ANSWER_TYPES:
+                out = bytes(buf[: end + 1])
+                del buf[: end + 1]
+                self._scanned = 0
+                return out
+            start = end + 1
+
+    async def _answer(self) -> bytes | None:
+        """Wait for the host's answer to a report; None when the host has gone."""
+        deadline = time.monotonic() + self.scenario.host_timeout_s
+        while True:
+            got = self._split_answer()
+            if got is not None:
+                return got
+            remaining = deadline - time.monotonic()
+            try:
+                if remaining <= 0:
+                    raise TimeoutError
+                chunk = await self._read(remaining)
+            except TimeoutError:
+                m = self.machine
+                m.world.note(EventKind.HOST_STALL, m.now, -1, "no answer to a report")
+                return self._take_pending()
+            if chunk is None:
+                return None
+            self._pending += chunk
+
+    # --- real time -------------------------------------------------------------------------
+
+    async def _read_loop(self) -> None:
+        transport = self.transport
+        while transport is not None:
+            try:
+                data = await transport.read()
+            except TransportClosed:
+                if self.machine.cable_in and self.port is None:
+                    self._stopped = True  # the host closed an in-process pipe: the run ends
+                return
+            self.machine.from_host(data)
+
+    async def _run_realtime(self, max_ms: int | None) -> None:
+        m = self.machine
+        loop = asyncio.get_running_loop()
+        t0 = loop.time()
+        m.start()
+        self._reader = loop.create_task(self._read_loop())
+        while not self._stopped and (max_ms is None or m.now < max_ms):
+            target = int((loop.time() - t0) * 1000.0)
+            if max_ms is not None:
+                target = min(target, max_ms)
+            while m.now < target:
+                m.service()
+                m.step(min(m.step_size(), target - m.now))
+            m.service()
+            self._flush()
+            await asyncio.sleep(_REALTIME_TICK_S)
+
+
+def emulate_in_memory(
+    scenario: Scenario, *, record: str | Path | None = None, board: Board | None = None
+) -> tuple[Transport, Emulator]:
+    """An emulator on an in-process pipe: returns (the host's end, the emulator)."""
+    host, board_end = memory_pipe()
+    return host, Emulator(scenario, board_end, board=board, record=record)

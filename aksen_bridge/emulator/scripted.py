@@ -1,0 +1,142 @@
+"""A tiny host over HostEnd, for benchmarks, demos and tests: handshake, ConfigureReports, then
+one answer per report (extra commands queued by the policy, then SetMotors), as the lockstep
+rule wants. It does not retransmit: it is a driver, not the link."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from ..protocol import (
+    Ack,
+    Command,
+    ConfigureReports,
+    FrameError,
+    HostEnd,
+    Identify,
+    Nak,
+    SensorReport,
+    SetMotors,
+)
+from ..transport import Transport, TransportClosed
+from ..wiring import Wiring
+
+__all__ = ["Policy", "ScriptedHost", "line_follower", "open_loop"]
+
+
+@dataclass
+class ScriptedHost:
+    """``policy(host, report)`` returns the (left, right) PWM for this report; it may call
+    ``host.queue`` to send more commands first. ``t_ms`` is board time, unwrapped."""
+
+    transport: Transport
+    policy: Policy
+    wiring: Wiring = field(default_factory=Wiring)
+    period_ms: int = 20
+    end: HostEnd = field(default_factory=HostEnd)
+    t_ms: int = 0
+    reports: list[SensorReport] = field(default_factory=list)
+    identifies: list[Identify] = field(default_factory=list)
+    naks: list[Nak] = field(default_factory=list)
+    errors: list[FrameError] = field(default_factory=list)
+    keep_reports: bool = True
+    _queued: list[Command] = field(default_factory=list)
+    _last_raw: int | None = None
+    _done: bool = False
+
+    def queue(self, command: Command) -> None:
+        self._queued.append(command)
+
+    def finish(self) -> None:
+        """End the run after this report: motors off, then close the transport."""
+        self._done = True
+
+    def _send(self, command: Command) -> None:
+        self.transport.write(self.end.send(command).frame)
+
+    def _clock(self, raw: int) -> None:
+        if self._last_raw is not None:
+            self.t_ms += (raw - self._last_raw) % 0x10000
+        self._last_raw = raw
+
+    async def run(self, until_ms: int | None = None) -> None:
+        try:
+            await self._run(until_ms)
+        except TransportClosed:
+            pass
+        finally:
+            self.transport.close()
+
+    async def _run(self, until_ms: int | None) -> None:
+        self.transport.write(self.end.handshake())
+        configured = False
+        while True:
+            for event in self.end.receive_data(await self.transport.read()):
+                if isinstance(event, Identify):
+                    self.identifies.append(event)
+                    if not configured:
+                        configured = True
+                        self._send(ConfigureReports(self.period_ms, self.wiring.analog_channels))
+                elif isinstance(event, SensorReport):
+                    self._clock(event.time_ms)
+                    self.end.acknowledge(event.ack)
+                    if self.keep_reports:
+                        self.reports.append(event)
+                    if self._done or (until_ms is not None and self.t_ms >= until_ms):
+                        self._send(SetMotors(0, 0))
+                        return
+                    left, right = self.policy(self, event)
+                    for command in self._queued:
+                        self._send(command)
+                    self._queued.clear()
+                    self._send(SetMotors(left, right))
+                elif isinstance(event, Ack):
+                    self.end.acknowledge(event.seq)
+                elif isinstance(event, Nak):
+                    self.naks.append(event)
+                elif isinstance(event, FrameError):
+                    self.errors.append(event)
+
+
+Policy = Callable[[ScriptedHost, SensorReport], tuple[int, int]]
+
+
+def open_loop(pattern: list[tuple[int, int, int]]) -> Policy:
+    """Drive (ms, left, right) steps in turn, repeating the pattern."""
+    total = sum(ms for ms, _, _ in pattern)
+
+    def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int]:
+        t = host.t_ms % total
+        for ms, left, right in pattern:
+            if t < ms:
+                return left, right
+            t -= ms
+        return 0, 0
+
+    return policy
+
+
+def line_follower(speed: int = 6, steer: int = 3, stop_at_crossing: bool = True,
+                  ignore_ms: int = 400) -> Policy:  # fmt: skip
+    """Bang-bang follower of the seed: middle black = straight, left black = steer left, right
+    black = steer right; stops at the first crossing seen after ``ignore_ms``."""
+
+    def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int]:
+        w = host.wiring
+        channels = w.analog_channels
+        value = dict(zip(channels, report.analog, strict=True))
+        black = w.is_black
+        if (
+            stop_at_crossing
+            and host.t_ms >= ignore_ms
+            and (black(value[w.cross_left]) or black(value[w.cross_right]))
+        ):
+            host.finish()
+            return 0, 0
+        if black(value[w.line_left]) and not black(value[w.line_right]):
+            return steer, speed
+        if black(value[w.line_right]) and not black(value[w.line_left]):
+            return speed, steer
+        return speed, speed
+
+    return policy

@@ -1,0 +1,64 @@
+"""Analog readings of the sensor row: floor reflectance under each spot, light, noise.
+
+The seed's sensors read dark high: a spot fully on white reads ``white``, fully on tape
+``black``, in between in proportion to the black part of the spot. A brighter room lowers every
+reading by ``ambient``; the lit start lamp moves the light sensor by ``lamp_counts`` (down with
+``Wiring.lamp_reads_low``, up otherwise). Gaussian noise on top, clamped to 0..255.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+
+from ..wiring import Wiring
+from .geometry import CourseGeometry
+from .robot import Robot
+from .scenario import NoiseLevels
+
+__all__ = ["SensorRow"]
+
+_CHANNELS = 16
+_LIGHT = 4  # the light sensor's place in the row
+
+
+@dataclass(slots=True)
+class SensorRow:
+    geometry: CourseGeometry
+    noise: NoiseLevels
+    wiring: Wiring
+    rng: random.Random
+    radius: float
+    _channels: tuple[int, ...] = field(init=False, default=())
+
+    def __post_init__(self) -> None:
+        w = self.wiring
+        # Channel of each sensor, in RobotSpec.sensor_y order (left crossing ... right crossing).
+        self._channels = (w.cross_left, w.line_left, w.line_middle, w.line_right, w.light,
+                          w.cross_right)  # fmt: skip
+
+    def black(self, robot: Robot) -> list[float]:
+        """Black fraction under each of the six spots, noise-free (tests and the record)."""
+        g, r = self.geometry, self.radius
+        return [g.black_fraction(x, y, r) for x, y in robot.sensor_points()]
+
+    def read(self, robot: Robot, lamp_on: bool) -> list[int]:
+        """All 16 analog channels (unwired ones read 0). On the hot path of every report."""
+        n = self.noise
+        span = n.black - n.white
+        base = n.white - n.ambient
+        sd = n.sensor_sd
+        gauss = self.rng.gauss
+        black_fraction = self.geometry.black_fraction
+        r = self.radius
+        analog = [0] * _CHANNELS
+        channels = self._channels
+        lamp = (-n.lamp_counts if self.wiring.lamp_reads_low else n.lamp_counts) if lamp_on else 0
+        for i, (x, y) in enumerate(robot.sensor_points()):
+            value = base + span * black_fraction(x, y, r)
+            if i == _LIGHT:
+                value += lamp
+            if sd > 0.0:
+                value += gauss(0.0, sd)
+            analog[channels[i]] = 0 if value < 0.0 else 255 if value > 255.0 else int(value + 0.5)
+        return analog

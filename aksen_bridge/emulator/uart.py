@@ -1,0 +1,62 @@
+"""One direction of a serial wire: bytes leave one at a time, 10 bits each (8N1).
+
+Time is world milliseconds as a float. A byte written at t while the line is idle has arrived
+completely at t + 10 / baud s; bytes written while the line is busy queue behind it. A stall
+(the delay fault) holds the line idle before a byte. With ``baud`` None the line takes no time
+(lockstep), but stalls still hold bytes back.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+__all__ = ["PacedLine"]
+
+
+class PacedLine:
+    def __init__(self, baud: int | None) -> None:
+        self.byte_ms = 0.0 if baud is None else 10_000.0 / baud
+        self._chunks: deque[tuple[float, bytes]] = deque()  # (time the first byte starts, bytes)
+        self._sent = 0  # bytes of the head chunk already handed over
+        self._free_at = 0.0
+
+    def push(self, data: bytes, now_ms: float, stall_ms: float = 0.0) -> None:
+        if not data:
+            return
+        begin = max(self._free_at, now_ms) + stall_ms
+        self._chunks.append((begin, data))
+        self._free_at = begin + len(data) * self.byte_ms
+
+    def pop(self, now_ms: float) -> bytes:
+        """Every byte that has fully arrived by ``now_ms``."""
+        out: list[bytes] = []
+        chunks = self._chunks
+        while chunks:
+            begin, data = chunks[0]
+            if begin > now_ms:
+                break
+            if self.byte_ms:
+                done = min(len(data), int((now_ms - begin) / self.byte_ms + 1e-9))
+            else:
+                done = len(data)
+            if done > self._sent:
+                out.append(data[self._sent : done])
+                self._sent = done
+            if done < len(data):
+                break
+            chunks.popleft()
+            self._sent = 0
+        return b"".join(out)
+
+    def backlog(self) -> int:
+        """Bytes written but not yet arrived."""
+        return sum(len(d) for _, d in self._chunks) - self._sent
+
+    def clear(self) -> None:
+        """Lose everything on the wire (cable pulled, board reset)."""
+        self._chunks.clear()
+        self._sent = 0
+
+    @property
+    def idle(self) -> bool:
+        return not self._chunks
