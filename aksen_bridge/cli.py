@@ -21,6 +21,55 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return run_benchmarks(args.only, args.out, quick=args.quick)
 
 
+def _cmd_emulate(args: argparse.Namespace) -> int:
+    import asyncio
+    import signal
+
+    from pydantic import ValidationError
+
+    from .courses import Course, CourseError
+    from .emulator import Emulator, PtyPort, Scenario, seed_course, start_cell
+
+    try:
+        if args.map is not None:
+            cells = args.map.strip()
+            course = Course(name="map", cells=cells, start=start_cell(7, 10, args.start))
+        elif args.course == "seed":
+            course = seed_course(args.start)
+        else:
+            # The course catalogue (aksen_bridge/courses) plugs in here once it lands.
+            raise UsageError(f"unknown course {args.course!r}; known: seed (or give --map CELLS)")
+        scenario = Scenario(course=course, start=args.start, seed=args.seed, baud=args.baud,
+                            clock="realtime", lamp_on_ms=args.lamp_ms)  # fmt: skip
+    except ValidationError as exc:
+        raise UsageError(exc.errors()[0]["msg"]) from None
+    except (CourseError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
+    port = PtyPort(args.pty_link)
+
+    async def main() -> None:
+        emulator = Emulator(scenario, port=port, record=args.record)
+        loop = asyncio.get_running_loop()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(sig, emulator.stop)  # end cleanly: summary, link removed
+        task = loop.create_task(emulator.run())
+        while not port.is_open:
+            await asyncio.sleep(0.01)
+        print(f"emulated AkSen board on {port.path} ({port.slave_path}), {args.baud} baud",
+              flush=True)  # fmt: skip
+        print(f"point `aksen-bridge run --port {port.path}` at it; Ctrl-C ends", flush=True)
+        try:
+            result = await task
+        finally:
+            port.close()
+            port.remove_link()
+        for event in result.events:
+            print(f"{event.t_ms:>8} ms  {event.kind}  {event.cell}  {event.detail}")
+
+    asyncio.run(main())
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="aksen-bridge",
@@ -34,6 +83,18 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--out", metavar="FILE", help="write the JSON here (default: stdout)")
     bench.add_argument("--quick", action="store_true", help="smaller workloads, for a smoke run")
     bench.set_defaults(func=_cmd_bench)
+
+    emulate = sub.add_parser("emulate", help="run the emulated robot on a pty, in real time")
+    which = emulate.add_mutually_exclusive_group(required=True)
+    which.add_argument("--course", metavar="NAME", help="a course by name (seed)")
+    which.add_argument("--map", metavar="CELLS", help="a 70-cell course string (x . F)")
+    emulate.add_argument("--start", choices=("A", "B"), required=True)
+    emulate.add_argument("--pty-link", metavar="PATH", help="a stable symlink to the pty")
+    emulate.add_argument("--baud", type=int, default=9600)
+    emulate.add_argument("--seed", type=int, default=0)
+    emulate.add_argument("--lamp-ms", type=int, default=1000, help="start lamp on after (ms)")
+    emulate.add_argument("--record", metavar="FILE", help="write the run record (JSON lines)")
+    emulate.set_defaults(func=_cmd_emulate)
     return parser
 
 

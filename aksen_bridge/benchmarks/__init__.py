@@ -19,6 +19,7 @@ __all__ = ["BENCHMARKS", "run_benchmarks"]
 # name -> "module:function", relative to this package.
 BENCHMARKS: dict[str, str] = {
     "protocol": "protocol:run",
+    "emulator": "emulator:run",
 }
 
 

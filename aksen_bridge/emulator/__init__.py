@@ -12,6 +12,7 @@ from .board import Actuators, Board, PythonBoard, Tick
 from .events import Event, EventKind
 from .geometry import CourseGeometry
 from .machine import Machine
+from .pictures import render_png, render_svg
 from .pty import PtyPort, PtyTransport
 from .record import Replay, RunRecorder
 from .runner import Emulator, RunResult, emulate_in_memory
@@ -58,6 +59,8 @@ __all__ = [
     "Tick",
     "World",
     "emulate_in_memory",
+    "render_png",
+    "render_svg",
     "seed_course",
     "start_cell",
 ]

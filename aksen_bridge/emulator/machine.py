@@ -120,7 +120,8 @@ class Machine:
             board.set_inputs(inputs.analog, inputs.digital, inputs.dips)
         tick = board.tick(now, self.to_host.backlog())
         if tick.watchdog:
-            world.note(EventKind.WATCHDOG, now, -1, "motors stopped by the watchdog")
+            if world.robot.pwm_left or world.robot.pwm_right:  # a trip at rest is no news
+                world.note(EventKind.WATCHDOG, now, -1, "motors stopped by the watchdog")
             world.apply(board.actuators, now)
         if tick.reported:
             self.reports += 1

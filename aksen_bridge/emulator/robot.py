@@ -47,9 +47,12 @@ class Robot:
     # Outline in the robot frame, computed once: (front, back, half width) of body and claw.
     _body: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))
     _claw: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))
+    _tau_ms: float = 0.0  # spec values copied onto the slots: read every substep
+    _track: float = 1.0
 
     def __post_init__(self) -> None:
         s = self.spec
+        self._tau_ms, self._track = s.motor_tau_ms, s.track
         self._body = (s.body_front, -s.body_back, s.body_width / 2)
         self._claw = (s.claw_reach, s.body_front, s.claw_width / 2)
 
@@ -75,7 +78,7 @@ class Robot:
         if now_ms >= self._noise_due_ms:
             self._redraw_noise(now_ms)
         dt = dt_ms / 1000.0
-        tau = self.spec.motor_tau_ms
+        tau = self._tau_ms
         a = 1.0 if tau <= 0.0 else min(1.0, dt_ms / tau)
         tl = self._target_left * self._noise_left
         tr = self._target_right * self._noise_right
@@ -88,7 +91,7 @@ class Robot:
             vr = 0.0
         self.v_left, self.v_right = vl, vr
         v = (vl + vr) / 2
-        w = (vr - vl) / self.spec.track
+        w = (vr - vl) / self._track
         mid = self.heading + w * dt / 2
         return (
             self.x + v * math.cos(mid) * dt,

@@ -4,6 +4,7 @@ rule wants. It does not retransmit: it is a driver, not the link."""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -40,9 +41,11 @@ class ScriptedHost:
     naks: list[Nak] = field(default_factory=list)
     errors: list[FrameError] = field(default_factory=list)
     keep_reports: bool = True
+    busy_s: float = 0.0  # time spent deciding, so a benchmark can tell host cost from the rest
     _queued: list[Command] = field(default_factory=list)
     _last_raw: int | None = None
     _done: bool = False
+    _configured: bool = False
 
     def queue(self, command: Command) -> None:
         self._queued.append(command)
@@ -69,33 +72,43 @@ class ScriptedHost:
 
     async def _run(self, until_ms: int | None) -> None:
         self.transport.write(self.end.handshake())
-        configured = False
         while True:
-            for event in self.end.receive_data(await self.transport.read()):
-                if isinstance(event, Identify):
-                    self.identifies.append(event)
-                    if not configured:
-                        configured = True
-                        self._send(ConfigureReports(self.period_ms, self.wiring.analog_channels))
-                elif isinstance(event, SensorReport):
-                    self._clock(event.time_ms)
-                    self.end.acknowledge(event.ack)
-                    if self.keep_reports:
-                        self.reports.append(event)
-                    if self._done or (until_ms is not None and self.t_ms >= until_ms):
-                        self._send(SetMotors(0, 0))
-                        return
-                    left, right = self.policy(self, event)
-                    for command in self._queued:
-                        self._send(command)
-                    self._queued.clear()
-                    self._send(SetMotors(left, right))
-                elif isinstance(event, Ack):
-                    self.end.acknowledge(event.seq)
-                elif isinstance(event, Nak):
-                    self.naks.append(event)
-                elif isinstance(event, FrameError):
-                    self.errors.append(event)
+            data = await self.transport.read()
+            started = time.perf_counter()
+            try:
+                if self._handle(data, until_ms):
+                    return
+            finally:
+                self.busy_s += time.perf_counter() - started
+
+    def _handle(self, data: bytes, until_ms: int | None) -> bool:
+        """Act on received bytes; True when the run is over."""
+        for event in self.end.receive_data(data):
+            if isinstance(event, Identify):
+                self.identifies.append(event)
+                if not self._configured:
+                    self._configured = True
+                    self._send(ConfigureReports(self.period_ms, self.wiring.analog_channels))
+            elif isinstance(event, SensorReport):
+                self._clock(event.time_ms)
+                self.end.acknowledge(event.ack)
+                if self.keep_reports:
+                    self.reports.append(event)
+                if self._done or (until_ms is not None and self.t_ms >= until_ms):
+                    self._send(SetMotors(0, 0))
+                    return True
+                left, right = self.policy(self, event)
+                for command in self._queued:
+                    self._send(command)
+                self._queued.clear()
+                self._send(SetMotors(left, right))
+            elif isinstance(event, Ack):
+                self.end.acknowledge(event.seq)
+            elif isinstance(event, Nak):
+                self.naks.append(event)
+            elif isinstance(event, FrameError):
+                self.errors.append(event)
+        return False
 
 
 Policy = Callable[[ScriptedHost, SensorReport], tuple[int, int]]

@@ -3,7 +3,7 @@
 The seed's sensors read dark high: a spot fully on white reads ``white``, fully on tape
 ``black``, in between in proportion to the black part of the spot. A brighter room lowers every
 reading by ``ambient``; the lit start lamp moves the light sensor by ``lamp_counts`` (down with
-``Wiring.lamp_reads_low``, up otherwise). Gaussian noise on top, clamped to 0..255.
+``Wiring.lamp_reads_low``, up otherwise). Near-gaussian noise on top, clamped to 0..255.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ __all__ = ["SensorRow"]
 
 _CHANNELS = 16
 _LIGHT = 4  # the light sensor's place in the row
+_IRWIN_HALL = 3.0**0.5  # scales a sum of four uniforms (variance 1/3) to unit variance
 
 
 @dataclass(slots=True)
@@ -48,7 +49,7 @@ class SensorRow:
         span = n.black - n.white
         base = n.white - n.ambient
         sd = n.sensor_sd
-        gauss = self.rng.gauss
+        rnd = self.rng.random
         black_fraction = self.geometry.black_fraction
         r = self.radius
         analog = [0] * _CHANNELS
@@ -59,6 +60,8 @@ class SensorRow:
             if i == _LIGHT:
                 value += lamp
             if sd > 0.0:
-                value += gauss(0.0, sd)
+                # Near-gaussian (the sum of four uniforms, unit variance, bounded at 3.5 sd):
+                # a third of random.gauss's cost, on the hot path of every report.
+                value += sd * _IRWIN_HALL * (rnd() + rnd() + rnd() + rnd() - 2.0)
             analog[channels[i]] = 0 if value < 0.0 else 255 if value > 255.0 else int(value + 0.5)
         return analog

@@ -30,8 +30,8 @@ _BUTTON_REACH = 0.002
 _LOST_DISTANCE = 0.05
 # ... for this long (a turn on a crossing sweeps the row off the tape for a moment).
 _LOST_MS = 600
-# Line and course watching is ground truth for events, not physics: every 10 ms is plenty.
-_WATCH_MS = 10
+# Line and course watching is ground truth for events, not physics: every 20 ms is plenty.
+_WATCH_MS = 20
 _TRAIL_MS = 50  # the trajectory kept for pictures
 # Touches of the same thing closer together than this are one contact, one event.
 _CONTACT_GAP_MS = 250

@@ -65,9 +65,7 @@ class HostEnd:
 
     def acknowledge(self, ack: int) -> list[Outstanding]:
         """Retire every outstanding command up to and including ``ack`` (modulo 256)."""
-        done = [
-            p for seq, p in self._unacked.items() if (ack - seq) % SEQ_MODULO < SEQ_MODULO // 2
-        ]
+        done = [p for seq, p in self._unacked.items() if (ack - seq) % SEQ_MODULO < SEQ_MODULO // 2]
         for p in done:
             del self._unacked[p.seq]
         return done
