@@ -54,7 +54,7 @@ class Layout(BaseModel):
     station_stub: float = Field(default=0.12, gt=0.0)  # crossing centre to the station wall face
     station_wall_width: float = Field(default=0.20, gt=0.0)
     margin: float = Field(default=0.15, ge=0.0)  # white floor beyond the outer lines
-    depot_radius: float = Field(default=0.10, gt=0.0)  # claw within this of the start crossing
+    depot_radius: float = Field(default=0.15, gt=0.0)  # claw within this of the start crossing
 
 
 class RobotSpec(BaseModel):

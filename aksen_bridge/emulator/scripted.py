@@ -27,8 +27,9 @@ __all__ = ["Policy", "ScriptedHost", "line_follower", "open_loop"]
 
 @dataclass
 class ScriptedHost:
-    """``policy(host, report)`` returns the (left, right) PWM for this report; it may call
-    ``host.queue`` to send more commands first. ``t_ms`` is board time, unwrapped."""
+    """``policy(host, report)`` returns the (left, right) PWM for this report (None: answer
+    nothing); it may call ``host.queue`` to send more commands first. ``t_ms`` is board time,
+    unwrapped. A new boot id in an Identify (a reset) makes it handshake and configure again."""
 
     transport: Transport
     policy: Policy
@@ -45,7 +46,7 @@ class ScriptedHost:
     _queued: list[Command] = field(default_factory=list)
     _last_raw: int | None = None
     _done: bool = False
-    _configured: bool = False
+    _boot_id: int | None = None
 
     def queue(self, command: Command) -> None:
         self._queued.append(command)
@@ -86,8 +87,11 @@ class ScriptedHost:
         for event in self.end.receive_data(data):
             if isinstance(event, Identify):
                 self.identifies.append(event)
-                if not self._configured:
-                    self._configured = True
+                if event.boot_id != self._boot_id:
+                    # A new boot (the first, or a reset): sync and start the stream again.
+                    if self._boot_id is not None:
+                        self.transport.write(self.end.handshake())
+                    self._boot_id = event.boot_id
                     self._send(ConfigureReports(self.period_ms, self.wiring.analog_channels))
             elif isinstance(event, SensorReport):
                 self._clock(event.time_ms)
@@ -97,11 +101,12 @@ class ScriptedHost:
                 if self._done or (until_ms is not None and self.t_ms >= until_ms):
                     self._send(SetMotors(0, 0))
                     return True
-                left, right = self.policy(self, event)
+                wheels = self.policy(self, event)
                 for command in self._queued:
                     self._send(command)
                 self._queued.clear()
-                self._send(SetMotors(left, right))
+                if wheels is not None:  # None: stay silent (a hung host, for tests)
+                    self._send(SetMotors(*wheels))
             elif isinstance(event, Ack):
                 self.end.acknowledge(event.seq)
             elif isinstance(event, Nak):
@@ -111,14 +116,14 @@ class ScriptedHost:
         return False
 
 
-Policy = Callable[[ScriptedHost, SensorReport], tuple[int, int]]
+Policy = Callable[[ScriptedHost, SensorReport], tuple[int, int] | None]
 
 
 def open_loop(pattern: list[tuple[int, int, int]]) -> Policy:
     """Drive (ms, left, right) steps in turn, repeating the pattern."""
     total = sum(ms for ms, _, _ in pattern)
 
-    def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int]:
+    def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int] | None:
         t = host.t_ms % total
         for ms, left, right in pattern:
             if t < ms:
@@ -134,7 +139,7 @@ def line_follower(speed: int = 6, steer: int = 3, stop_at_crossing: bool = True,
     """Bang-bang follower of the seed: middle black = straight, left black = steer left, right
     black = steer right; stops at the first crossing seen after ``ignore_ms``."""
 
-    def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int]:
+    def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int] | None:
         w = host.wiring
         channels = w.analog_channels
         value = dict(zip(channels, report.analog, strict=True))
