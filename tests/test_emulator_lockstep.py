@@ -99,7 +99,7 @@ def test_watchdog_stops_the_motors_when_the_host_goes_quiet() -> None:
     def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int] | None:
         return (6, 6) if host.t_ms < 200 else None
 
-    result, host, emulator = drive(quiet(host_timeout_s=0.02), policy, 700)
+    result, host, _emulator = drive(quiet(host_timeout_s=0.02), policy, 700)
     kinds = [e.kind for e in result.events]
     assert EventKind.HOST_STALL in kinds
     watchdog = [e for e in result.events if e.kind is EventKind.WATCHDOG]
@@ -113,7 +113,7 @@ def test_emergency_stop_holds_the_motors() -> None:
             host.queue(EmergencyStop())
         return 6, 6
 
-    result, host, emulator = drive(quiet(), policy, 600)
+    _result, host, emulator = drive(quiet(), policy, 600)
     assert any(n.code == 5 for n in host.naks)  # ESTOP_ACTIVE for every SetMotors after it
     assert host.reports[-1].estop_hold
     assert emulator.world.robot.pwm_left == 0

@@ -59,7 +59,7 @@ def test_barrier_is_a_collision_and_stops_the_robot() -> None:
     collisions = [e for e in world.events if e.kind is EventKind.COLLISION]
     assert [e.cell for e in collisions] == [50]
     assert "barrier" in collisions[0].detail
-    bx, by = world.geometry.crossing(50)
+    _bx, by = world.geometry.crossing(50)
     assert world.robot.y < by - world.scenario.layout.barrier_size / 2 - 0.12
     assert not world._button
 
