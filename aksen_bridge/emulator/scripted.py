@@ -92,6 +92,7 @@ class ScriptedHost:
                     if self._boot_id is not None:
                         self.transport.write(self.end.handshake())
                     self._boot_id = event.boot_id
+                    self._last_raw = None  # board time restarts at 0: carry on from here
                     self._send(ConfigureReports(self.period_ms, self.wiring.analog_channels))
             elif isinstance(event, SensorReport):
                 self._clock(event.time_ms)
