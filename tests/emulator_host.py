@@ -11,7 +11,7 @@ from typing import Any
 from aksen_bridge.emulator import Emulator, NoiseLevels, RobotSpec, RunResult, Scenario, World
 from aksen_bridge.emulator.scripted import Policy, ScriptedHost
 
-__all__ = ["drive", "place", "quiet"]
+__all__ = ["Background", "drive", "place", "quiet", "read_messages"]
 
 
 def quiet(**changes: Any) -> Scenario:
@@ -46,3 +46,50 @@ def drive(
         return result
 
     return asyncio.run(both()), host, emulator
+
+
+class Background:
+    """An emulator on a pty, in real time, on a thread of its own (the test talks pyserial)."""
+
+    def __init__(self, scenario: Scenario, link: Path | None = None,
+                 record: Path | None = None) -> None:  # fmt: skip
+        import threading
+
+        from aksen_bridge.emulator import PtyPort
+
+        self.port = PtyPort(link)
+        self.emulator = Emulator(scenario, port=self.port, record=record)
+        self.result: RunResult | None = None
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        self.result = asyncio.run(self.emulator.run())
+
+    def __enter__(self) -> Background:
+        import time
+
+        self._thread.start()
+        deadline = time.monotonic() + 5
+        while not self.port.is_open and time.monotonic() < deadline:
+            time.sleep(0.005)
+        assert self.port.is_open, "the emulator did not open its pty"
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.emulator.stop()
+        self._thread.join(timeout=5)
+        self.port.close()
+        self.port.remove_link()
+
+
+def read_messages(ser: Any, decoder: Any, seconds: float) -> list[tuple[float, Any]]:
+    """Decoded board messages with their arrival times, for ``seconds``."""
+    import time
+
+    out: list[tuple[float, Any]] = []
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        data = ser.read(256)
+        now = time.monotonic()
+        out.extend((now, m) for m in decoder.feed(data))
+    return out

@@ -1,0 +1,113 @@
+"""The pty transport through pyserial, wire pacing at the baud rate, the pulled cable."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+import serial
+from emulator_host import Background, quiet, read_messages
+
+from aksen_bridge.emulator import CablePull, FaultPlan, Replay
+from aksen_bridge.protocol import (
+    ConfigureReports,
+    Direction,
+    FrameDecoder,
+    HostEnd,
+    Identify,
+    Ping,
+    SensorReport,
+)
+
+BYTE_S = 10 / 9600  # 8N1 at 9600 baud
+
+
+def handshake(ser: serial.Serial, host: HostEnd) -> Identify:
+    decoder = FrameDecoder(Direction.BOARD_TO_HOST)
+    ser.write(host.handshake())
+    for _, message in read_messages(ser, decoder, 0.3):
+        if isinstance(message, Identify):
+            return message
+    raise AssertionError("no Identify")
+
+
+def test_pyserial_opens_the_pty_and_gets_reports() -> None:
+    with Background(quiet(clock="realtime")) as bg:
+        ser = serial.Serial(bg.port.path, 9600, timeout=0.02)
+        host = HostEnd()
+        identify = handshake(ser, host)
+        assert identify.boot_id == bg.emulator.machine.boot_ids[0]
+        ser.write(host.send(ConfigureReports(50, (0, 2, 4))).frame)
+        reports = [m for _, m in read_messages(ser, FrameDecoder(Direction.BOARD_TO_HOST), 0.4)
+                   if isinstance(m, SensorReport)]  # fmt: skip
+        ser.close()
+    assert 6 <= len(reports) <= 9
+    assert reports[0].analog[1] > 140  # middle sensor on the start line
+
+
+def test_board_to_host_pacing_is_the_baud_rate() -> None:
+    # Reports of all 16 channels every 10 ms want 2600 bytes/s: the wire gives 960.
+    with Background(quiet(clock="realtime")) as bg:
+        ser = serial.Serial(bg.port.path, 9600, timeout=0.01)
+        host = HostEnd()
+        handshake(ser, host)
+        ser.write(host.send(ConfigureReports(10, tuple(range(16)))).frame)
+        time.sleep(0.2)
+        ser.reset_input_buffer()
+        count, first, last = 0, 0.0, 0.0
+        end = time.monotonic() + 1.5
+        while time.monotonic() < end:
+            data = ser.read(512)
+            if data:
+                now = time.monotonic()
+                if not first:
+                    first = now
+                else:
+                    count += len(data)
+                last = now
+        ser.close()
+    rate = count / (last - first)
+    assert abs(rate - 1 / BYTE_S) / (1 / BYTE_S) < 0.05, rate
+
+
+def test_host_to_board_pacing_is_the_baud_rate(tmp_path: Path) -> None:
+    record = tmp_path / "rx.jsonl"
+    with Background(quiet(clock="realtime"), record=record) as bg:
+        ser = serial.Serial(bg.port.path, 9600, timeout=0.01)
+        host = HostEnd()
+        handshake(ser, host)
+        pings = b"".join(host.send(Ping()).frame for _ in range(200))
+        ser.write(pings)  # all at once: the wire lets them in one byte per 1.04 ms
+        read_messages(ser, FrameDecoder(Direction.BOARD_TO_HOST), 1.6)
+        ser.close()
+    frames = [f for f in Replay(record).frames() if f["dir"] == "to_board" and f["hex"] != "00"]
+    times = [f["t"] for f in frames[1:]]  # after the handshake
+    assert len(times) == 200
+    expected_ms = (len(pings) - len(pings) // 200) * BYTE_S * 1000
+    assert abs((times[-1] - times[0]) - expected_ms) / expected_ms < 0.05
+
+
+def test_pulled_cable_closes_the_pty_and_it_comes_back_at_the_link(tmp_path: Path) -> None:
+    link = tmp_path / "aksen_tty"
+    plan = FaultPlan(cable_pulls=(CablePull(at_ms=400, duration_ms=400),))
+    with Background(quiet(clock="realtime", faults=plan), link=link) as bg:
+        ser = serial.Serial(str(link), 9600, timeout=0.02)
+        first = handshake(ser, HostEnd())
+        with pytest.raises(serial.SerialException):
+            deadline = time.monotonic() + 1.0
+            while time.monotonic() < deadline:
+                ser.read(64)
+        ser.close()
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline:  # the link points at a new pty once it is back
+            if bg.port.is_open and link.resolve().exists():
+                break
+            time.sleep(0.01)
+        time.sleep(0.05)
+        ser = serial.Serial(str(link), 9600, timeout=0.02)
+        again = handshake(ser, HostEnd())
+        ser.close()
+    assert again.boot_id == first.boot_id  # the board kept running: no reset
+    kinds = [str(e.kind) for e in bg.emulator.events]
+    assert "cable_pulled" in kinds and "cable_restored" in kinds
