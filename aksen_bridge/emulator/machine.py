@@ -180,13 +180,7 @@ class Machine:
         if limit_ms is not None:
             due = min(due, max(1, limit_ms - self.now))
         end = self.now + due
-        step, sub, world = self.world.step, self.scenario.substep_ms, self.world
-        now = self.now
-        if world.robot.moving():
-            while now < end:
-                dt = min(sub, end - now)
-                step(now, dt)
-                now += dt
+        self.world.run(self.now, end, self.scenario.substep_ms)
         self.now = end
 
     @property

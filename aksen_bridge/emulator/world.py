@@ -121,34 +121,47 @@ class World:
     # --- physics ---------------------------------------------------------------------------
 
     def step(self, now_ms: int, dt_ms: int) -> None:
-        """Advance from ``now_ms`` by ``dt_ms``."""
+        """Advance from ``now_ms`` by ``dt_ms`` in one step."""
+        self.run(now_ms, now_ms + dt_ms, dt_ms)
+
+    def run(self, now_ms: int, end_ms: int, sub_ms: int) -> None:
+        """Advance from ``now_ms`` to ``end_ms`` in substeps of ``sub_ms``: lockstep's hot loop,
+        so the common case (nothing solid within reach) stays in this one frame."""
         robot = self.robot
-        if not robot.moving():
-            return
-        end = now_ms + dt_ms
-        pose = robot.step(now_ms, dt_ms)
-        # No point of the robot moves farther than this (L1 bounds the distance; a turn moves
-        # the farthest point by reach times the angle).
-        self._clear -= (
-            abs(pose[0] - robot.x)
-            + abs(pose[1] - robot.y)
-            + self._reach * abs(pose[2] - robot.heading)
-        )
-        if self._clear > 0.0:
-            robot.x, robot.y, robot.heading = pose  # nothing solid within reach: no test needed
-            self._button = False
-        else:
-            boxes = self.geometry.solid_near(pose[0], pose[1])
-            if boxes and self._touches(pose, boxes, end):
-                robot.v_left = robot.v_right = 0.0  # stopped by what it touched
+        reach = self._reach
+        trail = self.trail
+        while now_ms < end_ms:
+            if not (robot.v_left or robot.v_right or robot._target_left or robot._target_right):
+                return  # at rest nothing changes (the wheel noise waits for the next move)
+            dt_ms = min(sub_ms, end_ms - now_ms)
+            end = now_ms + dt_ms
+            x, y, heading = pose = robot.step(now_ms, dt_ms)
+            # No point of the robot moves farther than this (L1 bounds the distance; a turn
+            # moves the farthest point by reach times the angle).
+            self._clear -= (
+                abs(x - robot.x) + abs(y - robot.y) + reach * abs(heading - robot.heading)
+            )
+            if self._clear > 0.0:
+                robot.x, robot.y, robot.heading = pose  # nothing solid within reach: no test
+                self._button = False
             else:
-                robot.x, robot.y, robot.heading = pose
-            self._button = bool(boxes) and self._claw_at_wall(boxes)
-            self._clear = self._clearance(boxes)
-        if end % _WATCH_MS < dt_ms:
-            self._watch_course(end)
-        if end % _TRAIL_MS < dt_ms:
-            self.trail.append((end, robot.x, robot.y))
+                self._contact_step(pose, end)
+            if end % _WATCH_MS < dt_ms:
+                self._watch_course(end)
+            if end % _TRAIL_MS < dt_ms:
+                trail.append((end, robot.x, robot.y))
+            now_ms = end
+
+    def _contact_step(self, pose: tuple[float, float, float], now_ms: int) -> None:
+        """A step with something solid within reach: take it unless it makes contact."""
+        robot = self.robot
+        boxes = self.geometry.solid_near(pose[0], pose[1])
+        if boxes and self._touches(pose, boxes, now_ms):
+            robot.v_left = robot.v_right = 0.0  # stopped by what it touched
+        else:
+            robot.x, robot.y, robot.heading = pose
+        self._button = bool(boxes) and self._claw_at_wall(boxes)
+        self._clear = self._clearance(boxes)
 
     def _clearance(self, boxes: tuple[Box, ...]) -> float:
         """How far the robot can move before it could touch anything: boxes outside this
