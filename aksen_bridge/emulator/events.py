@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass
 from enum import StrEnum
 from typing import Any
 
-__all__ = ["Event", "EventKind"]
+__all__ = ["Event", "EventKind", "EventLog"]
 
 
 class EventKind(StrEnum):
@@ -42,3 +42,17 @@ class Event:
         out["kind"] = str(self.kind)
         out["x"], out["y"] = round(self.x, 4), round(self.y, 4)
         return out
+
+
+class EventLog:
+    """Views of an ``events`` list, shared by the live World and the finished RunResult."""
+
+    events: list[Event]
+
+    @property
+    def deliveries(self) -> list[Event]:
+        return [e for e in self.events if e.kind is EventKind.DELIVERY]
+
+    @property
+    def collisions(self) -> list[Event]:
+        return [e for e in self.events if e.kind is EventKind.COLLISION]

@@ -27,7 +27,7 @@ from typing import Any
 from ..protocol import HostType
 from ..transport import Transport, TransportClosed, memory_pipe
 from .board import Board
-from .events import Event, EventKind
+from .events import Event, EventKind, EventLog
 from .machine import Machine
 from .pty import PtyPort
 from .record import RunRecorder
@@ -41,19 +41,11 @@ _REALTIME_TICK_S = 0.001
 
 
 @dataclass
-class RunResult:
+class RunResult(EventLog):
     world_ms: int
     wall_s: float
     events: list[Event]
     summary: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def deliveries(self) -> list[Event]:
-        return [e for e in self.events if e.kind is EventKind.DELIVERY]
-
-    @property
-    def collisions(self) -> list[Event]:
-        return [e for e in self.events if e.kind is EventKind.COLLISION]
 
     @property
     def speedup(self) -> float:

@@ -13,9 +13,8 @@ import random
 from dataclasses import dataclass
 from typing import Any
 
-from ..courses.model import STATION
 from .board import Actuators
-from .events import Event, EventKind
+from .events import Event, EventKind, EventLog
 from .geometry import SOLID_SLACK, Box, CourseGeometry
 from .robot import Robot, overlaps
 from .scenario import Scenario
@@ -44,7 +43,7 @@ class Inputs:
     dips: int
 
 
-class World:
+class World(EventLog):
     def __init__(self, scenario: Scenario) -> None:
         self.scenario = scenario
         self.geometry = CourseGeometry(scenario.course, scenario.layout)
@@ -270,14 +269,3 @@ class World:
             "cell": self.nearest_crossing(),
             "black": [round(b, 3) for b in self.sensors.black(r)],
         }
-
-    @property
-    def deliveries(self) -> list[Event]:
-        return [e for e in self.events if e.kind is EventKind.DELIVERY]
-
-    @property
-    def collisions(self) -> list[Event]:
-        return [e for e in self.events if e.kind is EventKind.COLLISION]
-
-    def station_cells(self) -> list[int]:
-        return [i for i, c in enumerate(self.scenario.course.cells) if c == STATION]
