@@ -130,3 +130,27 @@ def test_reset_gives_a_new_boot_id_and_an_identify() -> None:
     assert host.reports[-1].time_ms < 1000 - 300 + 40
     assert result.world_ms >= 1000
     assert math.isfinite(emulator.world.robot.x)
+
+
+def test_lcd_leds_and_dips() -> None:
+    from aksen_bridge.emulator import Dips
+    from aksen_bridge.protocol import LcdClear, LcdText, SetLeds
+
+    def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int] | None:
+        if host.t_ms == 0:
+            host.queue(LcdText(0, 0, "plan FLRG"))
+            host.queue(LcdText(1, 10, "lamp"))
+            host.queue(SetLeds(0b0101, 0b0001))
+        if host.t_ms == 100:
+            host.queue(LcdText(0, 5, "W"))
+            host.queue(SetLeds(0b0100, 0b0100))
+        return 0, 0
+
+    scenario = quiet(start="B", dips=Dips(show_plan=True, armed=False))
+    _, host, emulator = drive(scenario, policy, 300)
+    act = emulator.machine.board.actuators
+    assert act.lcd == ["plan WLRG       ", "          lamp  "]
+    assert act.leds == 0b0101
+    assert host.reports[-1].dips == 0b0011  # start B, show plan, lamp wait, not armed
+    _, _, cleared = drive(quiet(), lambda h, r: (h.queue(LcdClear()), (0, 0))[1], 100)
+    assert cleared.machine.board.actuators.lcd == [" " * 16] * 2
