@@ -28,7 +28,15 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
     from .courses import Course, CourseError
-    from .emulator import Emulator, PtyPort, Scenario, seed_course, start_cell
+    from .emulator import (
+        Emulator,
+        PtyPort,
+        Scenario,
+        render_png,
+        render_svg,
+        seed_course,
+        start_cell,
+    )
 
     try:
         if args.map is not None:
@@ -65,6 +73,13 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
             port.remove_link()
         for event in result.events:
             print(f"{event.t_ms:>8} ms  {event.kind}  {event.cell}  {event.detail}")
+        if args.picture:
+            world = emulator.world
+            with open(f"{args.picture}.svg", "w", encoding="utf-8") as fh:
+                fh.write(render_svg(world.geometry, world.trail, world.events))
+            with open(f"{args.picture}.png", "wb") as fh:
+                fh.write(render_png(world.geometry, world.trail, world.events))
+            print(f"wrote {args.picture}.svg and {args.picture}.png")
 
     asyncio.run(main())
     return 0
@@ -94,6 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--seed", type=int, default=0)
     emulate.add_argument("--lamp-ms", type=int, default=1000, help="start lamp on after (ms)")
     emulate.add_argument("--record", metavar="FILE", help="write the run record (JSON lines)")
+    emulate.add_argument("--picture", metavar="PREFIX", help="at the end, write PREFIX.svg/.png")
     emulate.set_defaults(func=_cmd_emulate)
     return parser
 

@@ -71,3 +71,15 @@ def test_pictures_are_valid(tmp_path: Path) -> None:
     width, height = struct.unpack(">II", chunks[b"IHDR"][:8])
     assert len(zlib.decompress(chunks[b"IDAT"])) == height * (1 + 3 * width)
     assert b"IEND" in chunks
+
+
+def test_recorded_events_come_back(tmp_path: Path) -> None:
+    from aksen_bridge.emulator.scripted import open_loop
+
+    path = tmp_path / "crash.jsonl"
+    result, _, _ = drive(Scenario(seed=2), open_loop([(1000, 8, 8)]), 6000, record=path)
+    assert result.collisions  # into the barrier on cell 50
+    back = Replay(path).event_objects()
+    assert [(e.kind, e.t_ms, e.cell, e.detail) for e in back] == [
+        (e.kind, e.t_ms, e.cell, e.detail) for e in result.events
+    ]

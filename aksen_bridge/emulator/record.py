@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from .board import Actuators
-from .events import Event
+from .events import Event, EventKind
 from .scenario import Scenario
 
 __all__ = ["RECORD_VERSION", "Replay", "RunRecorder"]
@@ -100,6 +100,11 @@ class Replay:
 
     def events(self) -> Iterator[dict[str, Any]]:
         return self._of("event")
+
+    def event_objects(self) -> list[Event]:
+        """The events as Event objects (for pictures of a recorded run)."""
+        fields = ("t_ms", "cell", "x", "y", "detail")
+        return [Event(EventKind(r["kind"]), *(r[f] for f in fields)) for r in self.events()]
 
     def trajectory(self) -> list[tuple[int, float, float]]:
         return [(s["t"], s["x"], s["y"]) for s in self.states()]

@@ -92,7 +92,8 @@ class Emulator:
         self._stopped = True
 
     async def run(self, max_ms: int | None = None) -> RunResult:
-        if self.transport is None and self.port is not None:
+        opened = self.transport is None and self.port is not None
+        if self.port is not None and opened:
             self.transport = self.port.open()
         started = time.perf_counter()
         try:
@@ -103,6 +104,8 @@ class Emulator:
         finally:
             if self._reader is not None:
                 self._reader.cancel()
+            if opened and self.port is not None:
+                self.port.close()  # the host's reads now fail, as when the board goes away
             wall = time.perf_counter() - started
             summary = self.machine.summary()
             summary["wall_s"] = round(wall, 4)
