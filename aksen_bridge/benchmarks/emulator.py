@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +24,9 @@ async def _drive(period_ms: int, world_ms: int, record: Path | None) -> dict[str
     scenario = Scenario(course=seed_course("A"), seed=7)
     host_end, emulator = emulate_in_memory(scenario, record=record)
     host = ScriptedHost(host_end, open_loop(PATTERN), period_ms=period_ms, keep_reports=False)
+    cpu = time.process_time()
     result, _ = await asyncio.gather(emulator.run(), host.run(until_ms=world_ms))
+    cpu_s = time.process_time() - cpu
     emulator_s = result.wall_s - host.busy_s
     return {
         "world_s": result.world_ms / 1000,
@@ -33,6 +36,9 @@ async def _drive(period_ms: int, world_ms: int, record: Path | None) -> dict[str
         "speedup": round(result.speedup, 1),
         # Without the host's own work: what the world, the board and the pipe cost.
         "speedup_without_host": round(result.world_ms / 1000 / emulator_s, 1),
+        # Per second of this process's CPU time: what one core gives, whatever else runs.
+        "cpu_s": round(cpu_s, 3),
+        "speedup_per_cpu_s": round(result.world_ms / 1000 / cpu_s, 1) if cpu_s else None,
         "reports": result.summary["reports"],
         "events": len(result.events),
     }
