@@ -111,3 +111,23 @@ def test_pulled_cable_closes_the_pty_and_it_comes_back_at_the_link(tmp_path: Pat
     assert again.boot_id == first.boot_id  # the board kept running: no reset
     kinds = [str(e.kind) for e in bg.emulator.events]
     assert "cable_pulled" in kinds and "cable_restored" in kinds
+
+
+def test_real_time_on_a_memory_pipe_keeps_wall_time() -> None:
+    import asyncio
+
+    from aksen_bridge.emulator import emulate_in_memory
+    from aksen_bridge.emulator.scripted import ScriptedHost, open_loop
+
+    host_end, emulator = emulate_in_memory(quiet(clock="realtime"))
+    host = ScriptedHost(host_end, open_loop([(1000, 6, 6)]))
+
+    async def both() -> float:
+        started = time.monotonic()
+        await asyncio.gather(emulator.run(max_ms=2000), host.run(until_ms=400))
+        return time.monotonic() - started
+
+    wall = asyncio.run(both())
+    assert 0.35 < wall < 1.0
+    assert 18 <= len(host.reports) <= 23  # every 20 ms of board time
+    assert emulator.world.robot.y > 0.01  # it moved
