@@ -109,7 +109,8 @@ class Machine:
         if self._pulls or self._pull_end is not None:
             self._cable(now)
         board, world = self.board, self.world
-        rx = self.to_board.pop(now)
+        to_board, to_host = self.to_board, self.to_host
+        rx = to_board.pop(now) if not to_board.idle else b""
         if rx:
             if self.recorder:
                 self.recorder.bytes("to_board", now, rx)
@@ -118,7 +119,7 @@ class Machine:
         if board.wants_inputs(now):
             inputs = world.inputs(now)
             board.set_inputs(inputs.analog, inputs.digital, inputs.dips)
-        tick = board.tick(now, self.to_host.backlog())
+        tick = board.tick(now, to_host.backlog() if not to_host.idle else 0)
         if tick.watchdog:
             if world.robot.pwm_left or world.robot.pwm_right:  # a trip at rest is no news
                 world.note(EventKind.WATCHDOG, now, -1, "motors stopped by the watchdog")
@@ -136,7 +137,7 @@ class Machine:
                     self.to_host.push(piece, now, stall)
             else:
                 self.to_host.push(out, now)
-        arrived = self.to_host.pop(now) if not self.to_host.idle else b""
+        arrived = to_host.pop(now) if not to_host.idle else b""
         intact = False
         if arrived:
             self.host_out += arrived
