@@ -61,7 +61,7 @@ def test_barrier_is_a_collision_and_stops_the_robot() -> None:
     assert "barrier" in collisions[0].detail
     _bx, by = world.geometry.crossing(50)
     assert world.robot.y < by - world.scenario.layout.barrier_size / 2 - 0.12
-    assert not world._button
+    assert not world.button
 
 
 def test_button_closes_at_a_station_wall_without_a_collision() -> None:
@@ -72,10 +72,10 @@ def test_button_closes_at_a_station_wall_without_a_collision() -> None:
     kinds = [e.kind for e in world.events]
     assert EventKind.STATION_CONTACT in kinds
     assert EventKind.COLLISION not in kinds
-    assert world._button
+    assert world.button
     assert world.inputs(0).digital & 1
     run(world, 1000, -5, -5)
-    assert not world._button
+    assert not world.button
 
 
 def test_body_against_a_station_wall_is_a_collision() -> None:

@@ -39,27 +39,27 @@ class Robot:
     v_right: float = 0.0
     pwm_left: int = 0
     pwm_right: int = 0
-    _target_left: float = 0.0
-    _target_right: float = 0.0
+    target_left: float = 0.0
+    target_right: float = 0.0
     _noise_left: float = 1.0
     _noise_right: float = 1.0
     _noise_due_ms: float = 0.0
     # Outline in the robot frame, computed once: (front, back, half width) of body and claw.
-    _body: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))
-    _claw: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))
+    body_outline: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))
+    claw_outline: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))
     _tau_ms: float = 0.0  # spec values copied onto the slots: read every substep
     _track: float = 1.0
 
     def __post_init__(self) -> None:
         s = self.spec
         self._tau_ms, self._track = s.motor_tau_ms, s.track
-        self._body = (s.body_front, -s.body_back, s.body_width / 2)
-        self._claw = (s.claw_reach, s.body_front, s.claw_width / 2)
+        self.body_outline = (s.body_front, -s.body_back, s.body_width / 2)
+        self.claw_outline = (s.claw_reach, s.body_front, s.claw_width / 2)
 
     def set_pwm(self, left: int, right: int) -> None:
         self.pwm_left, self.pwm_right = left, right
-        self._target_left = pwm_to_speed(left, self.spec)
-        self._target_right = pwm_to_speed(right, self.spec) * (1.0 - self.spec.gain_mismatch)
+        self.target_left = pwm_to_speed(left, self.spec)
+        self.target_right = pwm_to_speed(right, self.spec) * (1.0 - self.spec.gain_mismatch)
 
     def _redraw_noise(self, now_ms: float) -> None:
         # Noise held for a while rather than white: a real wheel slips or sticks for a stretch,
@@ -71,7 +71,7 @@ class Robot:
         self._noise_due_ms = now_ms + self.noise.wheel_noise_ms
 
     def moving(self) -> bool:
-        return bool(self.v_left or self.v_right or self._target_left or self._target_right)
+        return bool(self.v_left or self.v_right or self.target_left or self.target_right)
 
     def step(self, now_ms: float, dt_ms: float) -> tuple[float, float, float]:
         """The pose after ``dt_ms`` (not applied: the world checks for contact first)."""
@@ -80,8 +80,8 @@ class Robot:
         dt = dt_ms / 1000.0
         tau = self._tau_ms
         a = 1.0 if tau <= 0.0 else min(1.0, dt_ms / tau)
-        tl = self._target_left * self._noise_left
-        tr = self._target_right * self._noise_right
+        tl = self.target_left * self._noise_left
+        tr = self.target_right * self._noise_right
         vl = self.v_left + (tl - self.v_left) * a
         vr = self.v_right + (tr - self.v_right) * a
         # Stop a decaying wheel for good instead of creeping for ever on floats.

@@ -130,7 +130,7 @@ class World(EventLog):
         reach = self._reach
         trail = self.trail
         while now_ms < end_ms:
-            if not (robot.v_left or robot.v_right or robot._target_left or robot._target_right):
+            if not (robot.v_left or robot.v_right or robot.target_left or robot.target_right):
                 return  # at rest nothing changes (the wheel noise waits for the next move)
             dt_ms = min(sub_ms, end_ms - now_ms)
             end = now_ms + dt_ms
@@ -177,7 +177,7 @@ class World(EventLog):
         self, pose: tuple[float, float, float], boxes: tuple[Box, ...], now_ms: int
     ) -> bool:
         robot = self.robot
-        body, claw = robot._body, robot._claw
+        body, claw = robot.body_outline, robot.claw_outline
         x, y = pose[0], pose[1]
         r2 = self._reach2
         touched = False
@@ -216,7 +216,7 @@ class World(EventLog):
             dx = max(box.x0 - x, x - box.x1, 0.0)
             dy = max(box.y0 - y, y - box.y1, 0.0)
             if dx * dx + dy * dy <= r2 and overlaps(
-                (x, y, robot.heading), robot._claw, box, _BUTTON_REACH
+                (x, y, robot.heading), robot.claw_outline, box, _BUTTON_REACH
             ):
                 return True
         return False
@@ -246,6 +246,11 @@ class World(EventLog):
         self.events.append(Event(kind, now_ms, cell, self.robot.x, self.robot.y, detail))
 
     # --- views -----------------------------------------------------------------------------
+
+    @property
+    def button(self) -> bool:
+        """The claw button: closed while the claw is at a station wall."""
+        return self._button
 
     def nearest_crossing(self) -> int:
         s = self.scenario.layout.spacing
