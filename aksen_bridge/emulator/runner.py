@@ -78,6 +78,8 @@ class Emulator:
         self._pending = bytearray()  # host bytes read but not yet applied (lockstep)
         self._scanned = 0
         self._reader: asyncio.Task[None] | None = None
+        self._waiting_since: float | None = None  # lockstep: when the answer wait began
+        self._stall_fired = False
         self.result: RunResult | None = None
 
     @property
@@ -138,6 +140,26 @@ class Emulator:
     # --- lockstep --------------------------------------------------------------------------
 
     async def _run_lockstep(self, max_ms: int | None) -> None:
+        main = asyncio.current_task()
+        assert main is not None
+        monitor = asyncio.get_running_loop().create_task(self._stall_monitor(main))
+        try:
+            await self._lockstep(max_ms)
+        finally:
+            monitor.cancel()
+
+    async def _stall_monitor(self, main: asyncio.Task[Any]) -> None:
+        """Ends an answer wait that has lasted host_timeout_s. One task for the whole run,
+        because asyncio.timeout around every wait costs more than a period's physics."""
+        limit = self.scenario.host_timeout_s
+        while True:
+            await asyncio.sleep(limit / 4)
+            since = self._waiting_since
+            if since is not None and time.monotonic() - since >= limit:
+                self._stall_fired = True
+                main.cancel()  # caught in _wait_answer_bytes, which un-cancels the task
+
+    async def _lockstep(self, max_ms: int | None) -> None:
         m = self.machine
         m.start()
         while not self._stopped and (max_ms is None or m.now < max_ms):
@@ -166,15 +188,28 @@ class Emulator:
         self._scanned = 0
         return data
 
-    async def _read(self, timeout: float | None = None) -> bytes | None:
+    async def _read(self) -> bytes | None:
         transport = self.transport
         if transport is None:
             return None
         try:
-            async with asyncio.timeout(timeout):
-                return await transport.read()
+            return await transport.read()
         except TransportClosed:
             return None
+
+    async def _wait_answer_bytes(self) -> bytes | None:
+        """A read that the stall monitor may end with TimeoutError."""
+        self._waiting_since = time.monotonic()
+        try:
+            return await self._read()
+        except asyncio.CancelledError:
+            task = asyncio.current_task()
+            if self._stall_fired and task is not None and task.uncancel() == 0:
+                raise TimeoutError from None
+            raise
+        finally:
+            self._waiting_since = None
+            self._stall_fired = False
 
     def _split_answer(self) -> bytes | None:
         """The pending bytes up to the end of the next SetMotors or Ping frame, if complete.
@@ -197,16 +232,12 @@ class Emulator:
 
     async def _answer(self) -> bytes | None:
         """Wait for the host's answer to a report; None when the host has gone."""
-        deadline = time.monotonic() + self.scenario.host_timeout_s
         while True:
             got = self._split_answer()
             if got is not None:
                 return got
-            remaining = deadline - time.monotonic()
             try:
-                if remaining <= 0:
-                    raise TimeoutError
-                chunk = await self._read(remaining)
+                chunk = await self._wait_answer_bytes()
             except TimeoutError:
                 m = self.machine
                 m.world.note(EventKind.HOST_STALL, m.now, -1, "no answer to a report")
