@@ -74,6 +74,8 @@ def test_button_closes_at_a_station_wall_without_a_collision() -> None:
     assert EventKind.COLLISION not in kinds
     assert world.button
     assert world.inputs(0).digital & 1
+    run(world, 500, 0, 0)
+    assert world.button  # still at the wall with the motors off
     run(world, 1000, -5, -5)
     assert not world.button
 

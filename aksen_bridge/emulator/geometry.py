@@ -49,9 +49,15 @@ def _chord(h: float) -> float:
 def disc_fraction(box: Box, x: float, y: float, r: float) -> float:
     """How much of a disc of radius ``r`` at (x, y) lies on ``box``. The product of the two axis
     fractions is exact away from the box's corners and close enough at them."""
-    fx = _chord((box.x1 - x) / r) - _chord((box.x0 - x) / r)
-    if fx <= 0.0:
-        return 0.0
+    # Most spots lie wholly inside a strip's length (or width): that axis is 1 without trig.
+    if box.x0 <= x - r and x + r <= box.x1:
+        fx = 1.0
+    else:
+        fx = _chord((box.x1 - x) / r) - _chord((box.x0 - x) / r)
+        if fx <= 0.0:
+            return 0.0
+    if box.y0 <= y - r and y + r <= box.y1:
+        return fx
     return fx * (_chord((box.y1 - y) / r) - _chord((box.y0 - y) / r))
 
 

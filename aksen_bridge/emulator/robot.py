@@ -73,31 +73,51 @@ class Robot:
     def moving(self) -> bool:
         return bool(self.v_left or self.v_right or self.target_left or self.target_right)
 
-    def step(self, now_ms: float, dt_ms: float) -> tuple[float, float, float]:
-        """The pose after ``dt_ms`` (not applied: the world checks for contact first)."""
-        if now_ms >= self._noise_due_ms:
-            self._redraw_noise(now_ms)
-        dt = dt_ms / 1000.0
-        tau = self._tau_ms
-        a = 1.0 if tau <= 0.0 else min(1.0, dt_ms / tau)
-        tl = self.target_left * self._noise_left
-        tr = self.target_right * self._noise_right
-        vl = self.v_left + (tl - self.v_left) * a
-        vr = self.v_right + (tr - self.v_right) * a
-        # Stop a decaying wheel for good instead of creeping for ever on floats.
-        if tl == 0.0 and abs(vl) < 1e-4:
-            vl = 0.0
-        if tr == 0.0 and abs(vr) < 1e-4:
-            vr = 0.0
+    def drive(
+        self, now_ms: int, end_ms: int, sub_ms: int, budget: float, reach: float
+    ) -> tuple[int, float, tuple[float, float, float] | None]:
+        """Substeps from ``now_ms`` towards ``end_ms`` while the robot's moves stay within
+        ``budget`` (a distance within which nothing solid lies; ``reach`` is the robot's
+        farthest point from the axle). Returns the time reached, the budget left, and, when
+        the budget ran out, the next substep's pose, not applied: the world tests it for
+        contact. The whole loop is one frame because it is lockstep's hot path."""
+        tau, track = self._tau_ms, self._track
+        cos, sin = math.cos, math.sin
+        x, y, heading = self.x, self.y, self.heading
+        vl, vr = self.v_left, self.v_right
+        pose: tuple[float, float, float] | None = None
+        while now_ms < end_ms:
+            if now_ms >= self._noise_due_ms:
+                self._redraw_noise(now_ms)
+            tl = self.target_left * self._noise_left
+            tr = self.target_right * self._noise_right
+            if not (vl or vr or tl or tr):
+                break  # at rest nothing changes (the wheel noise waits for the next move)
+            dt_ms = min(sub_ms, end_ms - now_ms)
+            a = 1.0 if tau <= 0.0 else min(1.0, dt_ms / tau)  # first-order lag
+            vl += (tl - vl) * a
+            vr += (tr - vr) * a
+            # Stop a decaying wheel for good instead of creeping for ever on floats.
+            if tl == 0.0 and -1e-4 < vl < 1e-4:
+                vl = 0.0
+            if tr == 0.0 and -1e-4 < vr < 1e-4:
+                vr = 0.0
+            dt = dt_ms / 1000.0
+            v = (vl + vr) / 2
+            w = (vr - vl) / track
+            mid = heading + w * dt / 2  # midpoint rule
+            nx, ny, nh = x + v * cos(mid) * dt, y + v * sin(mid) * dt, heading + w * dt
+            # No point of the robot moves farther than this (L1 bounds the distance; a turn
+            # moves the farthest point by reach times the angle).
+            budget -= abs(nx - x) + abs(ny - y) + reach * abs(nh - heading)
+            now_ms += dt_ms
+            if budget <= 0.0:
+                pose = (nx, ny, nh)
+                break
+            x, y, heading = nx, ny, nh
+        self.x, self.y, self.heading = x, y, heading
         self.v_left, self.v_right = vl, vr
-        v = (vl + vr) / 2
-        w = (vr - vl) / self._track
-        mid = self.heading + w * dt / 2
-        return (
-            self.x + v * math.cos(mid) * dt,
-            self.y + v * math.sin(mid) * dt,
-            self.heading + w * dt,
-        )
+        return now_ms, budget, pose
 
     def sensor_points(self) -> list[tuple[float, float]]:
         """Floor positions of the six sensors, in the order of RobotSpec.sensor_y."""

@@ -124,32 +124,23 @@ class World(EventLog):
         self.run(now_ms, now_ms + dt_ms, dt_ms)
 
     def run(self, now_ms: int, end_ms: int, sub_ms: int) -> None:
-        """Advance from ``now_ms`` to ``end_ms`` in substeps of ``sub_ms``: lockstep's hot loop,
-        so the common case (nothing solid within reach) stays in this one frame."""
+        """Advance from ``now_ms`` to ``end_ms`` in substeps of ``sub_ms``. The robot drives
+        on its own while nothing solid is within reach; the world steps in for contact tests,
+        line and course watching (every 20 ms) and the trail (every 50 ms)."""
         robot = self.robot
-        reach = self._reach
-        trail = self.trail
-        while now_ms < end_ms:
-            if not (robot.v_left or robot.v_right or robot.target_left or robot.target_right):
-                return  # at rest nothing changes (the wheel noise waits for the next move)
-            dt_ms = min(sub_ms, end_ms - now_ms)
-            end = now_ms + dt_ms
-            x, y, heading = pose = robot.step(now_ms, dt_ms)
-            # No point of the robot moves farther than this (L1 bounds the distance; a turn
-            # moves the farthest point by reach times the angle).
-            self._clear -= (
-                abs(x - robot.x) + abs(y - robot.y) + reach * abs(heading - robot.heading)
-            )
-            if self._clear > 0.0:
-                robot.x, robot.y, robot.heading = pose  # nothing solid within reach: no test
-                self._button = False
-            else:
-                self._contact_step(pose, end)
-            if end % _WATCH_MS < dt_ms:
-                self._watch_course(end)
-            if end % _TRAIL_MS < dt_ms:
-                trail.append((end, robot.x, robot.y))
-            now_ms = end
+        while now_ms < end_ms and robot.moving():
+            stop = min(end_ms, (now_ms // _WATCH_MS + 1) * _WATCH_MS,
+                       (now_ms // _TRAIL_MS + 1) * _TRAIL_MS)  # fmt: skip
+            t, self._clear, pose = robot.drive(now_ms, stop, sub_ms, self._clear, self._reach)
+            if pose is not None:
+                self._contact_step(pose, t)
+            elif self._clear > 0.0:
+                self._button = False  # the budget held: nothing solid within reach
+            if t % _WATCH_MS == 0:
+                self._watch_course(t)
+            if t % _TRAIL_MS == 0:
+                self.trail.append((t, robot.x, robot.y))
+            now_ms = t
 
     def _contact_step(self, pose: tuple[float, float, float], now_ms: int) -> None:
         """A step with something solid within reach: take it unless it makes contact."""
