@@ -83,8 +83,16 @@ class Machine:
         if self._faulty(self.faults_to_board):
             for stall, piece in self.faults_to_board.apply(data):
                 self.to_board.push(piece, self.now, stall)
+        elif self.to_board.byte_ms == 0.0 and self.to_board.idle:
+            self._to_board(data)  # lockstep, nothing held back: the board has it now
         else:
             self.to_board.push(data, self.now)
+
+    def _to_board(self, data: bytes) -> None:
+        if self.recorder:
+            self.recorder.bytes("to_board", self.now, data)
+        self.board.receive(data, self.now)
+        self.world.apply(self.board.actuators, self.now)
 
     def take_host_bytes(self) -> bytes:
         out = bytes(self.host_out)
@@ -110,12 +118,10 @@ class Machine:
             self._cable(now)
         board, world = self.board, self.world
         to_board, to_host = self.to_board, self.to_host
-        rx = to_board.pop(now) if not to_board.idle else b""
-        if rx:
-            if self.recorder:
-                self.recorder.bytes("to_board", now, rx)
-            board.receive(rx, now)
-            world.apply(board.actuators, now)
+        if not to_board.idle:
+            rx = to_board.pop(now)
+            if rx:
+                self._to_board(rx)
         if board.wants_inputs(now):
             inputs = world.inputs(now)
             board.set_inputs(inputs.analog, inputs.digital, inputs.dips)
@@ -129,15 +135,19 @@ class Machine:
             if self.recorder:
                 self.recorder.state(now, now - self._board_t0, world.state(), board.actuators)
         out = board.take_output()
+        arrived = b""
         if out:
             if not self.cable_in:
                 self.lost_to_cable += len(out)
             elif self._faulty(self.faults_to_host):
                 for stall, piece in self.faults_to_host.apply(out):
-                    self.to_host.push(piece, now, stall)
+                    to_host.push(piece, now, stall)
+            elif to_host.byte_ms == 0.0 and to_host.idle:
+                arrived = out  # lockstep, nothing held back: the host has it now
             else:
-                self.to_host.push(out, now)
-        arrived = to_host.pop(now) if not to_host.idle else b""
+                to_host.push(out, now)
+        if not to_host.idle:
+            arrived += to_host.pop(now)
         intact = False
         if arrived:
             self.host_out += arrived
