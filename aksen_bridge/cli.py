@@ -100,8 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.set_defaults(func=_cmd_bench)
 
     emulate = sub.add_parser("emulate", help="run the emulated robot on a pty, in real time")
-    which = emulate.add_mutually_exclusive_group(required=True)
-    which.add_argument("--course", metavar="NAME", help="a course by name (seed)")
+    which = emulate.add_mutually_exclusive_group()
+    which.add_argument("--course", metavar="NAME", default="seed",
+                       help="a course by name (default: seed)")  # fmt: skip
     which.add_argument("--map", metavar="CELLS", help="a 70-cell course string (x . F)")
     emulate.add_argument("--start", choices=("A", "B"), required=True)
     emulate.add_argument("--pty-link", metavar="PATH", help="a stable symlink to the pty")
