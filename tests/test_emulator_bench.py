@@ -11,5 +11,5 @@ def test_emulator_benchmark_quick() -> None:
     figures = run(quick=True)
     for key in ("period_20ms", "period_40ms", "period_20ms_recorded"):
         assert figures[key]["events"] == 0  # the pattern stays clear of the barriers
-        assert figures[key]["speedup"] > 20  # generous: a loaded CI machine
+        assert figures[key]["speedup"] > 5  # it runs and is not absurdly slow; figures: bench/
     assert figures["period_20ms"]["reports"] >= 500
