@@ -26,11 +26,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _load_course(args: argparse.Namespace) -> Any:
     from .courses import Course, catalogue, load_course_file
 
-    if args.course is not None:
-        return catalogue.course(args.course, args.start)
+    # --map and --file first: --course may hold a default where the course is optional.
+    if args.map is not None:
+        return Course.parse(args.map, args.start, columns=args.columns, rows=args.rows)
     if args.file is not None:
         return load_course_file(args.file).course(args.start)
-    return Course.parse(args.map, args.start, columns=args.columns, rows=args.rows)
+    return catalogue.course(args.course, args.start)
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -68,6 +69,69 @@ def _cmd_courses(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_emulate(args: argparse.Namespace) -> int:
+    import asyncio
+    import signal
+
+    from pydantic import ValidationError
+
+    from .courses import CourseError
+    from .emulator import Emulator, PtyPort, Scenario, render_png, render_svg
+
+    try:
+        course = _load_course(args)
+        scenario = Scenario(course=course, seed=args.seed, baud=args.baud,
+                            clock="realtime", lamp_on_ms=args.lamp_ms)  # fmt: skip
+    except ValidationError as exc:
+        raise UsageError(exc.errors()[0]["msg"]) from None
+    except (CourseError, ValueError) as exc:
+        raise UsageError(" ".join(str(exc).split())) from None
+    port = PtyPort(args.pty_link)
+
+    async def main() -> None:
+        emulator = Emulator(scenario, port=port, record=args.record)
+        loop = asyncio.get_running_loop()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(sig, emulator.stop)  # end cleanly: summary, link removed
+        task = loop.create_task(emulator.run())
+        while not port.is_open:
+            await asyncio.sleep(0.01)
+        print(f"emulated AkSen board on {port.path} ({port.slave_path}), {args.baud} baud",
+              flush=True)  # fmt: skip
+        print(f"point `aksen-bridge run --port {port.path}` at it; Ctrl-C ends", flush=True)
+        try:
+            result = await task
+        finally:
+            port.close()
+            port.remove_link()
+        for event in result.events:
+            print(f"{event.t_ms:>8} ms  {event.kind}  {event.cell}  {event.detail}")
+        if args.picture:
+            world = emulator.world
+            with open(f"{args.picture}.svg", "w", encoding="utf-8") as fh:
+                fh.write(render_svg(world.geometry, world.trail, world.events))
+            with open(f"{args.picture}.png", "wb") as fh:
+                fh.write(render_png(world.geometry, world.trail, world.events))
+            print(f"wrote {args.picture}.svg and {args.picture}.png")
+
+    asyncio.run(main())
+    return 0
+
+
+def _course_arguments(parser: argparse.ArgumentParser, *, required: bool) -> None:
+    """--course | --map | --file, --start, and the grid size for --map: shared by the commands
+    that take a course. Without ``required`` the seed course is the default."""
+    source = parser.add_mutually_exclusive_group(required=required)
+    source.add_argument("--course", metavar="NAME", help="a course of the catalogue (see courses)")
+    source.add_argument("--map", metavar="CELLS", help="the AkSen map string, row 0 first")
+    source.add_argument("--file", metavar="PATH", help="a TOML course file")
+    if not required:
+        parser.set_defaults(course="seed")
+    parser.add_argument("--start", required=True, metavar="A|B|CELL", help="start crossing")
+    parser.add_argument("--columns", type=int, default=7, help="with --map: columns (default 7)")
+    parser.add_argument("--rows", type=int, default=10, help="with --map: rows (default 10)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="aksen-bridge",
@@ -83,14 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.set_defaults(func=_cmd_bench)
 
     plan = sub.add_parser("plan", help="plan a delivery run and show or print it")
-    source = plan.add_mutually_exclusive_group(required=True)
-    source.add_argument("--course", metavar="NAME", help="a course of the catalogue (see courses)")
-    source.add_argument("--map", metavar="CELLS", help="the AkSen map string, row 0 first")
-    source.add_argument("--file", metavar="PATH", help="a TOML course file")
-    plan.add_argument("--start", required=True, metavar="A|B|CELL", help="start crossing")
+    _course_arguments(plan, required=True)
     plan.add_argument("--strategy", choices=("fast", "seed"), default="fast")
-    plan.add_argument("--columns", type=int, default=7, help="with --map: columns (default 7)")
-    plan.add_argument("--rows", type=int, default=10, help="with --map: rows (default 10)")
     plan.add_argument("--config", metavar="FILE", help="robot configuration (TOML or JSON)")
     plan.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     plan.add_argument("--svg", metavar="FILE", help="also draw the course and route as SVG")
@@ -98,6 +156,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     courses = sub.add_parser("courses", help="list the courses of the catalogue")
     courses.set_defaults(func=_cmd_courses)
+    emulate = sub.add_parser("emulate", help="run the emulated robot on a pty, in real time")
+    _course_arguments(emulate, required=False)
+    emulate.add_argument("--pty-link", metavar="PATH", help="a stable symlink to the pty")
+    emulate.add_argument("--baud", type=int, default=9600)
+    emulate.add_argument("--seed", type=int, default=0)
+    emulate.add_argument("--lamp-ms", type=int, default=1000, help="start lamp on after (ms)")
+    emulate.add_argument("--record", metavar="FILE", help="write the run record (JSON lines)")
+    emulate.add_argument("--picture", metavar="PREFIX", help="at the end, write PREFIX.svg/.png")
+    emulate.set_defaults(func=_cmd_emulate)
     return parser
 
 

@@ -15,6 +15,8 @@ FORBIDDEN: dict[str, set[str]] = {
     "protocol": {"*"},
     "transport": {"link", "board", "pilot", "planner", "emulator", "service", "cli"},
     "planner": {"link", "board", "pilot", "emulator", "service", "cli", "protocol", "transport"},
+    "emulator": {"link", "board", "pilot", "planner", "service", "cli"},
+    "link": {"board", "pilot", "planner", "emulator", "service", "cli", "courses"},
     "courses": {"link", "board", "pilot", "emulator", "service", "cli", "protocol"},
 }
 
