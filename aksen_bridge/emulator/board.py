@@ -144,19 +144,13 @@ class PythonBoard:
         return self._act
 
     def next_report_in(self, now_ms: int) -> int | None:
-        if self._end.period_ms <= 0:
-            return None
-        # BoardEnd keeps its schedule private; next_tick_in and this read it (see the docs).
-        return max(0, self._end._next_report_ms - self._ms(now_ms))
+        due = self._end.next_report_ms
+        return None if due is None else max(0, due - self._ms(now_ms))
 
     def next_tick_in(self, now_ms: int) -> int:
         end, ms = self._end, self._ms(now_ms)
-        due = 1 << 30
-        if end.period_ms > 0:
-            due = end._next_report_ms - ms
-        if not end.watchdog_hold:
-            due = min(due, end._last_rx_ms + end.ttl_ms - ms)
-        return max(due, 0)
+        deadlines = [d for d in (end.next_report_ms, end.watchdog_deadline_ms) if d is not None]
+        return max(min(deadlines, default=ms + (1 << 30)) - ms, 0)
 
     def power_on(self, now_ms: int) -> None:
         # A fresh boot id from the seeded RNG, so a reset is visible and runs repeat exactly.

@@ -239,6 +239,16 @@ class BoardEnd:
             return WatchdogTrip(now_ms)
         return None
 
+    @property
+    def next_report_ms(self) -> int | None:
+        """When the next report falls due (board ms), or None while the stream is off."""
+        return self._next_report_ms if self.period_ms > 0 else None
+
+    @property
+    def watchdog_deadline_ms(self) -> int | None:
+        """When the watchdog fires unless a valid frame arrives first; None while it holds."""
+        return None if self.watchdog_hold else self._last_rx_ms + self.ttl_ms
+
     def report_due(self, now_ms: int) -> bool:
         return self.period_ms > 0 and now_ms >= self._next_report_ms
 
