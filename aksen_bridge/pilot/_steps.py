@@ -1,0 +1,269 @@
+"""The primitives a command is made of, as resumable steps: the seed's blocking loops
+(``while (!isCrossing()) followLine();``, ``sleep(500)``) turned inside out, so each report
+advances them by one cycle and board time alone decides when they end.
+
+A step's ``tick`` sets ``ctx.motors`` and returns True when it is over; a failing step also sets
+``ctx.failure``. Steps are plain mutable dataclasses: a command builds a few, they run once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+from ._motion import BACKWARD, FORWARD, STOP, Motors, Side, clamp_motor, drive, spin, turn
+from ._view import View
+from .config import PilotConfig
+
+__all__ = ["Claw", "Context", "End", "Follow", "Hold", "Step", "Turn"]
+
+
+class End(Enum):
+    """How the robot came to rest where it is: decides what a turnaround has to do there."""
+
+    START = "start"  # on the start crossing, before any command
+    CROSSING = "crossing"  # a follow ended on a crossing (side sensor on black)
+    BUTTON = "button"  # a follow ended at a station wall (claw button)
+
+
+@dataclass(slots=True)
+class Context:
+    """State shared by the steps of a run."""
+
+    config: PilotConfig
+    smooth: bool
+    motors: Motors = STOP  # the seed's motors keep the last command until told otherwise
+    servo: int | None = None  # set by a step when the claw must move this cycle
+    claw_open: bool = False  # the robot starts with the claw closed, holding a pizza
+    failure: str | None = None
+    where: str = ""  # "command 3 (F) of 12": for failure messages
+    ended_by: End = End.START
+    debounce_from: int = 0  # start of the current command or turn: crossings ignored until +500
+    last_position: float = 0.0  # where the line was last seen, for the search direction
+    segment_ms: float | None = None  # learned crossing-to-crossing time at cruise (smooth)
+
+    def fail(self, reason: str) -> bool:
+        self.motors = STOP
+        self.failure = f"{reason} ({self.where})"
+        return True
+
+
+class Step:
+    label: str = "step"
+
+    def begin(self, ctx: Context, view: View) -> None:
+        """Called once, on the cycle the step starts, before its first tick."""
+
+    def tick(self, ctx: Context, view: View) -> bool:
+        raise NotImplementedError
+
+
+@dataclass(slots=True)
+class Hold(Step):
+    """Fixed motors for a fixed time: the G stop, the smooth profile's advance and back-off."""
+
+    motors: Motors
+    ms: int
+    label: str = "hold"
+    _began: int = 0
+
+    def begin(self, ctx: Context, view: View) -> None:
+        self._began = view.now
+
+    def tick(self, ctx: Context, view: View) -> bool:
+        if view.now - self._began >= self.ms:
+            return True
+        ctx.motors = self.motors
+        return False
+
+
+@dataclass(slots=True)
+class Claw(Step):
+    """The seed's changeClawStatus: toggle between open and closed, stop the motors."""
+
+    label: str = "claw"
+
+    def tick(self, ctx: Context, view: View) -> bool:
+        ctx.claw_open = not ctx.claw_open
+        cfg = ctx.config
+        ctx.servo = cfg.claw_open if ctx.claw_open else cfg.claw_closed
+        ctx.motors = STOP
+        return True
+
+
+@dataclass(slots=True)
+class Turn(Step):
+    """The seed's turnCrossing: fixed motors for ``blind_ms`` (the seed's sleep(500), so the line
+    being left is not taken for the new one), then on until the middle sensor sees a line.
+    Restarts the crossing debounce. ``timeout_ms`` bounds the search (smooth only)."""
+
+    motors: Motors
+    blind_ms: int
+    label: str = "turn"
+    timeout_ms: int | None = None
+    _began: int = 0
+
+    def begin(self, ctx: Context, view: View) -> None:
+        self._began = view.now
+        ctx.debounce_from = view.now
+
+    def tick(self, ctx: Context, view: View) -> bool:
+        elapsed = view.now - self._began
+        if elapsed >= self.blind_ms and view.middle:
+            ctx.last_position = 0.0
+            return True
+        if self.timeout_ms is not None and elapsed > self.timeout_ms:
+            return ctx.fail(f"{self.label}: no line found within {self.timeout_ms} ms of turning")
+        ctx.motors = self.motors
+        return False
+
+
+@dataclass(slots=True)
+class Follow(Step):
+    """Line following until the next crossing (the seed's ``while (!isCrossing()) followLine()``)
+    or, forward, until the claw button is pressed.
+
+    ``immediate``: the crossing may be the one under the sensors now (backing onto the crossing
+    of a turnaround), so neither debounce nor the white-first rule applies. ``approach``: the
+    crossing ahead ends in a turn or a stop, so the smooth profile slows down near it.
+    ``settle``: just turned, start slowly. ``learn``: a straight run from crossing to crossing
+    that teaches the smooth profile how long a segment takes.
+    """
+
+    direction: int = FORWARD
+    immediate: bool = False
+    approach: bool = False
+    settle: bool = False
+    learn: bool = False
+    label: str = "follow"
+    _began: int = 0
+    _side_clear: bool = False
+    _button_clear: bool = False
+    _lost_since: int | None = None
+    _prev_position: float = 0.0
+    _prev_ms: int = 0
+    _started_on_crossing: bool = field(default=False)
+
+    def begin(self, ctx: Context, view: View) -> None:
+        self._began = view.now
+        self._side_clear = not view.side
+        self._button_clear = not view.button
+        self._prev_ms = view.now
+        self._prev_position = view.position
+        self._started_on_crossing = ctx.ended_by is End.CROSSING
+
+    def tick(self, ctx: Context, view: View) -> bool:
+        cfg = ctx.config
+        if not view.side:
+            self._side_clear = True
+        if not view.button:
+            self._button_clear = True
+        if self.direction == FORWARD and view.button and self._button_clear:
+            ctx.ended_by = End.BUTTON
+            return True
+        if view.side and self._armed(ctx, view):
+            self._learn(ctx, view)
+            ctx.ended_by = End.CROSSING
+            return True
+        if ctx.smooth:
+            return self._smooth(ctx, view)
+        ctx.motors = _seed_follow(ctx.motors, view, self.direction, cfg.motor_speed)
+        return False
+
+    def _armed(self, ctx: Context, view: View) -> bool:
+        if self.immediate:
+            return True
+        if view.now - ctx.debounce_from < ctx.config.crossing_debounce_ms:
+            return False
+        if ctx.config.crossing_edge and not self._side_clear:
+            return False
+        # While the smooth profile searches for a lost line it sweeps over lines at all angles.
+        return not (ctx.smooth and self._lost_since is not None)
+
+    def _learn(self, ctx: Context, view: View) -> None:
+        if not (ctx.smooth and self.learn and self._started_on_crossing):
+            return
+        took = float(view.now - self._began)
+        ctx.segment_ms = took if ctx.segment_ms is None else 0.7 * ctx.segment_ms + 0.3 * took
+
+    def _smooth(self, ctx: Context, view: View) -> bool:
+        s = ctx.config.smooth
+        if view.seen:
+            self._lost_since = None
+            ctx.last_position = view.position
+            speed = self._speed(ctx, view)
+            dt = max(1, view.now - self._prev_ms)
+            rate = (view.position - self._prev_position) * 100.0 / dt
+            self._prev_position = view.position
+            self._prev_ms = view.now
+            # Positive position = line to the right: turn right. The same yaw sign holds when
+            # backing up, because the sensor row is then the trailing end that must swing over.
+            steer = s.kp * view.position + s.kd * rate
+            ctx.motors = _mix(self.direction * speed, steer)
+            return False
+        if self._lost_since is None:
+            self._lost_since = view.now
+        lost_for = view.now - self._lost_since
+        if lost_for < s.lost_grace_ms:
+            return False  # keep the last motors: noise or a lighter patch, not yet a loss
+        searched = lost_for - s.lost_grace_ms
+        toward = Side.RIGHT if ctx.last_position > 0 else Side.LEFT
+        if searched < s.search_ms:
+            ctx.motors = spin(toward, s.search_speed)
+        elif searched < 3 * s.search_ms:
+            ctx.motors = spin(toward.opposite, s.search_speed)
+        else:
+            return ctx.fail(
+                f"line lost: last seen to the {toward.label}, searched {toward.label} "
+                f"{s.search_ms} ms and {toward.opposite.label} {2 * s.search_ms} ms"
+            )
+        return False
+
+    def _speed(self, ctx: Context, view: View) -> int:
+        s = ctx.config.smooth
+        since = view.now - self._began
+        if self.settle and since < s.settle_ms:
+            return s.approach_speed
+        if (
+            self.approach
+            and ctx.segment_ms is not None
+            and since >= s.approach_fraction * ctx.segment_ms
+        ):
+            return s.approach_speed
+        return s.cruise_speed
+
+
+def _seed_follow(last: Motors, view: View, direction: int, speed: int) -> Motors:
+    """The seed's followLine / followLineBackwards: later tests win, so the middle sensor on
+    black means straight on; no sensor on black keeps the last motors."""
+    motors = last
+    if direction == FORWARD:
+        if view.left:
+            motors = turn(Side.LEFT, FORWARD, speed)
+        if view.right:
+            motors = turn(Side.RIGHT, FORWARD, speed)
+        if view.middle:
+            motors = drive(FORWARD, speed)
+    else:
+        # Backing up, the sensor row trails: to bring it back over a line seen on the left the
+        # robot must yaw left, which backward means standing on the right wheel.
+        if view.left:
+            motors = turn(Side.RIGHT, BACKWARD, speed)
+        if view.right:
+            motors = turn(Side.LEFT, BACKWARD, speed)
+        if view.middle:
+            motors = drive(BACKWARD, speed)
+    return motors
+
+
+def _mix(speed: int, steer: float) -> Motors:
+    """Wheel speeds for a forward (or, negative, backward) speed and a steering term; when a
+    wheel would exceed the motor range both come down together so the difference survives."""
+    left = speed + steer
+    right = speed - steer
+    over = max(abs(left), abs(right)) - 10
+    if over > 0:
+        shrink = -over if speed > 0 else over
+        left += shrink
+        right += shrink
+    return (clamp_motor(left), clamp_motor(right))

@@ -1,0 +1,139 @@
+"""The pilot's settings: the seed's speeds, thresholds and timings as defaults, plus the gains and
+bounds of the ``smooth`` profile.
+
+Plain pydantic models (no settings source of their own) so they nest under the robot
+configuration as ``pilot:`` and load from a file or the environment there.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+__all__ = ["PilotConfig", "PilotWiring", "Profile", "SmoothConfig"]
+
+_FROZEN = ConfigDict(frozen=True, extra="forbid")
+
+
+class Profile(StrEnum):
+    """``seed``: the seed's bang-bang control, faithfully. ``smooth``: proportional steering,
+    slowing for crossings and turns, recovery when the line is lost."""
+
+    SEED = "seed"
+    SMOOTH = "smooth"
+
+
+class PilotWiring(BaseModel):
+    """Where the pilot finds its sensors and actuators (the seed's ports as defaults).
+
+    Local stand-in until ``aksen_bridge/wiring.py`` (emulator branch) is merged: then the runner
+    builds this from that model and the pilot keeps reading only these names.
+    """
+
+    model_config = _FROZEN
+
+    left_line: int = Field(default=0, ge=0, le=15)
+    middle_line: int = Field(default=2, ge=0, le=15)
+    right_line: int = Field(default=4, ge=0, le=15)
+    left_side: int = Field(default=6, ge=0, le=15)
+    right_side: int = Field(default=8, ge=0, le=15)
+    light: int = Field(default=10, ge=0, le=15)
+    button: int = Field(default=0, ge=0, le=7, description="digital input bit of the claw button")
+    claw_servo: int = Field(default=0, ge=0, le=7)
+    dip_start: int = Field(default=0, ge=0, le=3, description="off = start A, on = start B")
+    dip_show_plan: int = Field(default=1, ge=0, le=3)
+    dip_no_lamp: int = Field(default=2, ge=0, le=3, description="go without waiting for the lamp")
+    dip_arm: int = Field(default=3, ge=0, le=3, description="armed: start when the lamp is seen")
+
+    @property
+    def analog_channels(self) -> tuple[int, ...]:
+        """The analog channels the pilot reads, ascending: what the reports must carry."""
+        return tuple(
+            sorted(
+                {
+                    self.left_line,
+                    self.middle_line,
+                    self.right_line,
+                    self.left_side,
+                    self.right_side,
+                    self.light,
+                }
+            )
+        )
+
+
+class SmoothConfig(BaseModel):
+    """Gains and bounds of the ``smooth`` profile. Speeds are motor units (0..10); times are
+    board milliseconds."""
+
+    model_config = _FROZEN
+
+    # Below ``white`` a reading counts as floor; the darkness of a sensor is how far it is above.
+    white: int = Field(default=60, ge=0, le=254)
+    # The line counts as seen while the darkest of the three line sensors reads at least this.
+    seen: int = Field(default=110, ge=1, le=255)
+    cruise_speed: int = Field(default=10, ge=1, le=10)
+    approach_speed: int = Field(default=6, ge=1, le=10)
+    turn_speed: int = Field(default=5, ge=1, le=10)
+    # Steering in motor units per unit of line position (-1 = under the left sensor, +1 right).
+    kp: float = Field(default=7.0, ge=0)
+    kd: float = Field(default=1.0, ge=0, description="motor units per unit position per 100 ms")
+    # After a turn, follow at approach speed this long before cruising again.
+    settle_ms: int = Field(default=400, ge=0)
+    # Slow down once this fraction of the usual crossing-to-crossing time has passed when the
+    # coming crossing ends in a turn, a turnaround or a claw action.
+    approach_fraction: float = Field(default=0.7, ge=0, le=1)
+    # Drive on past the crossing before spinning, so the axle, not the sensor row, is over it.
+    turn_advance_ms: int = Field(default=250, ge=0)
+    # Spin this long before watching for the new line, so the line being left is not taken.
+    spin_blind_ms: int = Field(default=300, ge=0)
+    turn_timeout_ms: int = Field(default=4000, ge=100)
+    # A turnaround backs off first so the spin circle of the sensor row clears the crossing line
+    # (or the station wall), then spins until the middle sensor meets the line behind.
+    uturn_backoff_ms: int = Field(default=300, ge=0)
+    uturn_blind_ms: int = Field(default=700, ge=0)
+    back_timeout_ms: int = Field(default=4000, ge=100)
+    # Line lost: keep going this long (noise, a gap), then spin toward the side the line was last
+    # seen for search_ms, then sweep back the other way for twice that, then give up.
+    lost_grace_ms: int = Field(default=80, ge=0)
+    search_speed: int = Field(default=4, ge=1, le=10)
+    search_ms: int = Field(default=1500, ge=100)
+
+
+class PilotConfig(BaseModel):
+    """Everything the pilot needs besides the plan. Defaults are the seed's values."""
+
+    model_config = _FROZEN
+
+    profile: Profile = Profile.SMOOTH
+    motor_speed: int = Field(default=10, ge=1, le=10, description="the seed's motorSpeed")
+    support_motor_speed: int = Field(
+        default=4, ge=0, le=10, description="the seed's supportMotorSpeed (inner wheel, crossTurn)"
+    )
+    black: int = Field(
+        default=140, ge=1, le=255, description="above this a line sensor is on black"
+    )
+    light: int = Field(default=30, ge=0, le=255, description="lamp threshold of the light sensor")
+    # On the seed's sensors dark reads high, so the lamp most likely shows as a low reading.
+    lamp_on_below: bool = True
+    crossing_debounce_ms: int = Field(default=500, ge=0)
+    # Besides the time rule, a crossing counts only after both side sensors were seen on white
+    # since the command's follow began: the same crossing never counts twice, however slow.
+    crossing_edge: bool = True
+    turn_blind_ms: int = Field(default=500, ge=0, description="turnCrossing's sleep(500)")
+    claw_stop_ms: int = Field(default=1000, ge=0)
+    claw_open: int = Field(default=40, ge=0, le=180)
+    claw_closed: int = Field(default=10, ge=0, le=180)
+    # Safety net for both profiles: a command that runs longer than this fails the plan.
+    command_timeout_ms: int = Field(default=30_000, ge=1000)
+    smooth: SmoothConfig = SmoothConfig()
+    wiring: PilotWiring = PilotWiring()
+
+    @model_validator(mode="after")
+    def _check(self) -> PilotConfig:
+        if self.smooth.seen <= self.smooth.white:
+            raise ValueError(
+                f"smooth.seen ({self.smooth.seen}) must be above smooth.white ({self.smooth.white})"
+            )
+        return self
