@@ -26,7 +26,7 @@ def build(plan: str, index: int, ctx: Context) -> tuple[list[Step], int]:
     """The steps of the command at ``index`` and how many letters they consume."""
     letter = plan[index]
     # Slow down before the coming crossing unless the plan goes straight on over it.
-    after = plan[index + 2] if letter == "W" else plan[index + 1 : index + 2]
+    after = plan[index + 2 : index + 3] if letter == "W" else plan[index + 1 : index + 2]
     approach = after != "F"
     if letter == "F":
         return [Follow(approach=approach, learn=not approach)], 1
