@@ -57,8 +57,9 @@ GO = 1 << WIRING.dip_no_lamp  # DIP 2: start without the lamp
 @dataclass
 class Scripted:
     """Answers each decision as an idealised world would: a follow reaches its crossing after
-    ``follow_ms`` (or the wall, when the next command is G), a back-up reaches it after
-    ``back_ms``, a turn meets its line after ``turn_ms``. Records what the pilot did."""
+    ``follow_ms`` (or the wall, when a delivering G comes next), a back-up passes a crossing
+    every ``2 * back_ms``, a turn meets its line after ``turn_ms``. Records what the pilot
+    did."""
 
     pilot: Pilot
     period_ms: int = 20
@@ -97,14 +98,16 @@ class Scripted:
         plan, at = self.pilot.plan, d.progress.index
         t = self.t
         if step == "follow":
-            # The wall when the command brings the robot to a station (the next one is G).
-            after = plan[at + 2 : at + 3] if plan[at : at + 1] == "W" else plan[at + 1 : at + 2]
+            # The wall when the command brings the robot to a station: the next one is a G that
+            # will open the claw.
+            wall = plan[at + 1 : at + 2] == "G" and not self.pilot.claw_open
             if in_step >= self.follow_ms:
                 self._since = t  # the next segment starts here
-                return snap(t, middle=True, button=after == "G", side=after != "G")
+                return snap(t, middle=True, button=wall, side=not wall)
             return snap(t, middle=True)
         if step == "back":
-            return snap(t, middle=True, side=in_step >= self.back_ms)
+            # Backing over crossings: black for one back_ms window in every two.
+            return snap(t, middle=True, side=in_step // self.back_ms % 2 == 1)
         if step.startswith(("turn", "cross-turn", "u-turn")):
             return snap(t, middle=in_step >= self.turn_ms)
         return snap(t, middle=True)

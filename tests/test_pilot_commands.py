@@ -42,12 +42,15 @@ def test_seed_turn_stands_on_the_inner_wheel_then_follows(
 # the W then begins away from any crossing, as it does in a delivery.
 
 
-def test_seed_w_before_l_backs_onto_the_crossing_and_cross_turns_right() -> None:
+def test_seed_w_backs_past_the_stations_crossing_and_the_l_cross_turns_right() -> None:
     script = _run("FGWL", SEED)
     assert script.steps() == ["follow", "stop", "back", "cross-turn-right", "follow", "done"]
-    assert script.trace[2][2] == (-10, -10)
+    back = script.trace[2]
+    assert back[2] == (-10, -10)
+    # The station's own crossing is passed: the back-up ends on the second crossing.
+    assert script.trace[3][0] - back[0] >= 3 * script.back_ms
     assert script.trace[3][2] == (10, 4)  # inner wheel at supportMotorSpeed
-    assert script.decisions[-1].progress.done == 4  # the W counts with the L it consumed
+    assert script.decisions[-1].progress.done == 4
 
 
 def test_seed_w_before_r_cross_turns_left() -> None:
@@ -63,29 +66,64 @@ def test_seed_w_before_f_is_the_three_point_turn() -> None:
     assert motors == [(-10, -10), (0, 10), (-10, -10), (0, 10)]
 
 
-def test_seed_w_on_a_crossing_backs_up_no_further() -> None:
+def test_seed_w_on_a_crossing_backs_to_the_next_crossing_behind() -> None:
     script = _run("WL", SEED)  # the robot starts on the start crossing
-    assert script.steps() == ["cross-turn-right", "follow", "done"]
+    assert script.steps() == ["back", "cross-turn-right", "follow", "done"]
+    back, turn = script.trace[0], script.trace[1]
+    # The crossing under the sensors does not count: it must go white, then black again.
+    assert script.back_ms <= turn[0] - back[0] < 2 * script.back_ms
 
 
-def test_smooth_w_at_a_crossing_before_l_is_one_right_turn() -> None:
+def test_seed_turnaround_waits_for_the_next_moving_command() -> None:
+    # A W onto the depot, the claw, then F: the G in between does not move the robot, so the F
+    # owes the turnaround.
+    script = _run("FGWGF", SEED)
+    assert script.steps()[2:] == [
+        "back", "stop", "turn-left", "back", "turn-left", "follow", "done",
+    ]  # fmt: skip
+
+
+def test_smooth_w_spins_on_the_spot_and_drives_to_the_crossing_behind() -> None:
     script = _run("FWL", SMOOTH)
-    assert script.steps() == ["follow", "advance", "turn-right", "follow", "done"]
-
-
-def test_smooth_w_at_a_crossing_before_f_spins_around() -> None:
-    script = _run("FWF", SMOOTH)
-    assert script.steps() == ["follow", "back-off", "u-turn", "follow", "done"]
-    spin = script.trace[2][2]
+    assert script.steps() == [
+        "follow", "u-turn", "follow", "advance", "turn-left", "follow", "done",
+    ]  # fmt: skip
+    spin = script.trace[1][2]
     assert spin[0] == -spin[1] != 0  # on the spot
 
 
-def test_smooth_w_at_a_station_reaches_the_crossing_then_turns() -> None:
-    script = _run("FGWL", SMOOTH)
+def test_smooth_w_at_a_station_backs_off_the_wall_first() -> None:
+    script = _run("FGWR", SMOOTH)
     assert script.steps() == [
-        "follow", "stop", "back-off", "u-turn", "follow", "advance", "turn-left",
-        "follow", "done",
+        "follow", "stop", "back-off", "u-turn", "follow", "advance", "turn-right", "follow",
+        "done",
     ]  # fmt: skip
+
+
+def test_smooth_turn_at_the_start_does_not_advance() -> None:
+    # The robot starts with its axle on the start crossing already.
+    assert _run("L", SMOOTH).steps() == ["turn-left", "follow", "done"]
+    assert _run("FL", SMOOTH).steps() == ["follow", "advance", "turn-left", "follow", "done"]
+
+
+def test_the_way_into_a_station_ends_at_the_wall_not_its_crossing() -> None:
+    for config in (SEED, SMOOTH):
+        pilot = Pilot({"A": "FG", "B": "FG"}, config)
+        pilot.step(snap(0, middle=True, dips=GO))
+        pilot.step(snap(600, middle=True))
+        d = pilot.step(snap(620, middle=True, side=True))  # the station's own crossing
+        assert d.progress.done == 0
+        pilot.step(snap(640, middle=True))
+        d = pilot.step(snap(900, middle=True, button=True))
+        assert d.progress.done == 1 and d.servo == 40
+
+
+def test_the_way_to_the_depot_ends_at_its_crossing() -> None:
+    pilot = Pilot({"A": "FGWFG", "B": ""}, SEED)
+    script = Scripted(pilot)
+    script.run()
+    assert [a for _, a in script.servo] == [40, 10]
+    assert script.decisions[-1].phase is Phase.DONE
 
 
 def test_g_stops_for_one_second_of_board_time_and_toggles_the_claw() -> None:
@@ -127,12 +165,16 @@ def test_unknown_command_stops_and_fails() -> None:
     assert later.finished and later.motors == (0, 0)
 
 
-@pytest.mark.parametrize("plan", ["W", "WG", "WW"])
-def test_w_without_a_partner_fails(plan: str) -> None:
-    pilot = Pilot({"A": plan, "B": plan}, SEED)
-    d = pilot.step(snap(0, middle=True, dips=GO))
-    assert d.phase is Phase.FAILED
-    assert d.failure is not None and "W must be followed by L, R or F" in d.failure
+def test_w_after_w_fails() -> None:
+    script = Scripted(Pilot({"A": "WW", "B": "WW"}, SEED))
+    d = script.run()
+    assert d.phase is Phase.FAILED and d.motors == (0, 0)
+    assert d.failure is not None and "W cannot follow W" in d.failure
+
+
+def test_w_at_the_end_of_the_plan_only_backs_up() -> None:
+    script = _run("FGW", SEED)
+    assert script.steps()[2:] == ["back", "done"]
 
 
 def test_a_command_that_never_ends_fails_after_the_timeout() -> None:

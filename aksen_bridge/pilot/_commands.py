@@ -1,16 +1,21 @@
-"""From plan letters to steps: the seed's driveByPlan, one command (or a W and the command it
-consumes) at a time, in either profile.
+"""From plan letters to steps: the seed's driveByPlan, one command at a time, in either profile.
 
-Both profiles leave the robot in the same place after each command, so a plan means the same
-to both: F follows to the next crossing (or station wall); L and R turn at this crossing and
-follow; G stops and toggles the claw; W turns around and executes the next command on the way
-back, consuming it.
+The plan's meaning (the planner's discrete semantics, docs/planner.md): ``F`` drives to the next
+crossing, ``L``/``R`` turn at this crossing and drive to the next, ``G`` toggles the claw, ``W``
+reverses the heading and drives one crossing back. A command that brings the robot to a station
+(the next one is a G that will open the claw) ends at the station wall, by the claw button, not
+at the station's own crossing on the way in.
+
+``W`` in the seed profile is the seed's rule: back onto the crossing behind, and leave the
+turnaround to the next moving command, which does it as the seed did: before ``L``/``R`` a
+cross-turn the other way, before ``F`` the three-point turn. The smooth profile turns on the spot
+instead and drives forward to that crossing. Both leave the robot where the plan expects it.
 """
 
 from __future__ import annotations
 
 from ._motion import BACKWARD, FORWARD, STOP, Side, cross_turn, drive, spin, turn
-from ._steps import Claw, Context, End, Follow, Hold, Step, Turn
+from ._steps import Claw, Context, End, Follow, Hold, Step, Turn, Until
 
 __all__ = ["COMMANDS", "CommandError", "build"]
 
@@ -19,103 +24,109 @@ _TURNS = {"L": Side.LEFT, "R": Side.RIGHT}
 
 
 class CommandError(ValueError):
-    """A plan the pilot cannot execute at this point: unknown letter, W without a partner."""
+    """A plan the pilot cannot execute at this point: unknown letter, W after W."""
 
 
-def build(plan: str, index: int, ctx: Context) -> tuple[list[Step], int]:
-    """The steps of the command at ``index`` and how many letters they consume."""
+def build(plan: str, index: int, ctx: Context) -> list[Step]:
+    """The steps of the command at ``index``, given where the robot is (``ctx``)."""
     letter = plan[index]
-    # Slow down before the coming crossing unless the plan goes straight on over it.
-    after = plan[index + 2 : index + 3] if letter == "W" else plan[index + 1 : index + 2]
-    approach = after != "F"
-    if letter == "F":
-        return [Follow(approach=approach, learn=not approach)], 1
-    if letter in _TURNS:
-        return _turn_and_follow(_TURNS[letter], ctx, approach), 1
+    after = plan[index + 1 : index + 2]
     if letter == "G":
         # The claw moves first so it has the whole stop to open or close before the robot
         # drives on (the seed: stop the motors one second and change the claw).
-        return [Claw(), Hold(STOP, ctx.config.claw_stop_ms, label="stop")], 1
-    if letter == "W":
-        partner = plan[index + 1 : index + 2]
-        if partner not in ("L", "R", "F"):
-            shown = repr(partner) if partner else "the end of the plan"
-            raise CommandError(f"W must be followed by L, R or F, not {shown}")
-        steps = (
-            _smooth_turnaround(partner, ctx, approach)
-            if ctx.smooth
-            else _seed_turnaround(partner, ctx, approach)
-        )
-        return steps, 2
-    raise CommandError(f"unknown command {letter!r}")
+        return [Claw(), Hold(STOP, ctx.config.claw_stop_ms, label="stop")]
+    if letter not in COMMANDS:
+        raise CommandError(f"unknown command {letter!r}")
+    if letter == "W" and plan[index - 1 : index] == "W" and index > 0:
+        raise CommandError("W cannot follow W")
+    to_station = after == "G" and not ctx.claw_open
+    arrive = Follow(
+        until=Until.WALL if to_station else Until.CROSSING,
+        # Slow down before the coming crossing unless the plan goes straight on over it.
+        approach=after != "F",
+        learn=letter == "F" and after == "F" and not ctx.reversed,
+        settle=letter != "F" or ctx.reversed,
+    )
+    if ctx.smooth:
+        return _smooth(letter, arrive, ctx)
+    return _seed(letter, arrive, ctx)
 
 
-def _turn_and_follow(side: Side, ctx: Context, approach: bool) -> list[Step]:
-    cfg = ctx.config
-    label = f"turn-{side.label}"
-    if not ctx.smooth:
-        return [
-            Turn(turn(side, FORWARD, cfg.motor_speed), cfg.turn_blind_ms, label=label),
-            Follow(approach=approach),
-        ]
-    s = cfg.smooth
-    # Drive on until the axle rather than the sensor row is over the crossing, then spin on the
-    # spot: the robot comes out centred on the new line instead of in the seed's wide arc.
-    return [
-        Hold(drive(FORWARD, s.approach_speed), s.turn_advance_ms, label="advance"),
-        Turn(spin(side, s.turn_speed), s.spin_blind_ms, label=label, timeout_ms=s.turn_timeout_ms),
-        Follow(approach=approach, settle=True),
-    ]
-
-
-def _seed_turnaround(partner: str, ctx: Context, approach: bool) -> list[Step]:
+def _seed(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
     cfg = ctx.config
     speed = cfg.motor_speed
-    back = Follow(direction=BACKWARD, immediate=True, label="back")
-    if partner in _TURNS:
+    if letter == "W":
+        if ctx.reversed:
+            # Turned round twice: the robot faces the plan's heading again, one crossing ahead.
+            ctx.reversed = False
+            return [arrive]
+        ctx.reversed = True
+        return [_back_to_crossing_behind(ctx)]
+    if not ctx.reversed:
+        if letter == "F":
+            return [arrive]
+        side = _TURNS[letter]
+        return [
+            Turn(turn(side, FORWARD, speed), cfg.turn_blind_ms, label=f"turn-{side.label}"),
+            arrive,
+        ]
+    ctx.reversed = False
+    if letter in _TURNS:
         # Backed onto the crossing, still facing the old way: the new heading's left is the old
         # heading's right, hence the cross-turn the other way.
-        side = _TURNS[partner].opposite
-        return [
-            back,
-            Turn(
-                cross_turn(side, FORWARD, speed, cfg.support_motor_speed),
-                cfg.turn_blind_ms,
-                label=f"cross-turn-{side.label}",
-            ),
-            Follow(approach=approach),
-        ]
+        side = _TURNS[letter].opposite
+        motors = cross_turn(side, FORWARD, speed, cfg.support_motor_speed)
+        return [Turn(motors, cfg.turn_blind_ms, label=f"cross-turn-{side.label}"), arrive]
     # Before F the seed's three-point turn: left onto the side line, back onto the crossing,
     # left again onto the way back.
+    left = turn(Side.LEFT, FORWARD, speed)
     return [
-        back,
-        Turn(turn(Side.LEFT, FORWARD, speed), cfg.turn_blind_ms, label="turn-left"),
-        Follow(direction=BACKWARD, immediate=True, label="back"),
-        Turn(turn(Side.LEFT, FORWARD, speed), cfg.turn_blind_ms, label="turn-left"),
-        Follow(approach=approach),
+        Turn(left, cfg.turn_blind_ms, label="turn-left"),
+        Follow(direction=BACKWARD, until=Until.TOUCH, label="back"),
+        Turn(left, cfg.turn_blind_ms, label="turn-left"),
+        arrive,
     ]
 
 
-def _smooth_turnaround(partner: str, ctx: Context, approach: bool) -> list[Step]:
+def _back_to_crossing_behind(ctx: Context) -> Follow:
+    # At a station wall the station's own crossing lies between the sensors and the crossing
+    # the plan means, so it is passed; on a crossing, the one under the sensors is not counted.
+    skip = 1 if ctx.ended_by is End.BUTTON and ctx.config.station_crossing else 0
+    return Follow(direction=BACKWARD, until=Until.BEHIND, skip=skip, label="back")
+
+
+def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
     s = ctx.config.smooth
-    if ctx.ended_by is End.CROSSING and partner in _TURNS:
-        # On a crossing, turning around and then left is one right turn (and vice versa).
-        return _turn_and_follow(_TURNS[partner].opposite, ctx, approach)
-    # Back off (from the station wall, or so the spin circle of the sensor row clears the
-    # crossing line), spin until the middle sensor meets the line behind, follow.
-    uturn: list[Step] = [
-        Hold(drive(BACKWARD, s.approach_speed), s.uturn_backoff_ms, label="back-off"),
+    if letter == "F":
+        return [arrive]
+    if letter in _TURNS:
+        side = _TURNS[letter]
+        # Drive on until the axle rather than the sensor row is over the crossing, then spin on
+        # the spot: the robot comes out centred on the new line, not in the seed's wide arc.
+        # At the start the axle is on the crossing already.
+        advance = 0 if ctx.ended_by is End.START else s.turn_advance_ms
+        return [
+            Hold(drive(FORWARD, s.approach_speed), advance, label="advance"),
+            Turn(
+                spin(side, s.turn_speed),
+                s.spin_blind_ms,
+                label=f"turn-{side.label}",
+                timeout_ms=s.turn_timeout_ms,
+                centre=True,
+            ),
+            arrive,
+        ]
+    # W: spin round on the spot and drive forward to the crossing that was behind. At a station
+    # wall, first back off so the claw clears the wall while it swings round.
+    backoff = s.uturn_backoff_ms if ctx.ended_by is End.BUTTON else 0
+    return [
+        Hold(drive(BACKWARD, s.approach_speed), backoff, label="back-off"),
         Turn(
             spin(Side.LEFT, s.turn_speed),
             s.uturn_blind_ms,
             label="u-turn",
             timeout_ms=s.turn_timeout_ms,
+            centre=True,
         ),
+        arrive,
     ]
-    if ctx.ended_by is End.CROSSING:
-        return [*uturn, Follow(approach=approach, settle=True)]
-    # At a station wall the crossing is still behind: reach it, then do the partner there.
-    reach = Follow(approach=True, settle=True)
-    if partner == "F":
-        return [*uturn, reach, Follow(approach=approach)]
-    return [*uturn, reach, *_turn_and_follow(_TURNS[partner], ctx, approach)]

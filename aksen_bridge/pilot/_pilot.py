@@ -54,10 +54,9 @@ class Pilot:
         self._plan = ""
         self._start: str | None = None
         self._index = 0  # the current command's place in the plan
-        self._done = 0  # commands finished (a W counts with the one it consumed)
+        self._done = 0  # commands finished
         self._steps: list[Step] = []
         self._step_at = 0
-        self._consumes = 0
         self._command_began = 0
         self._paused_ms = 0  # board time spent in e-stop or watchdog hold, not counted
         self._paused_at: int | None = None
@@ -169,8 +168,8 @@ class Pilot:
             if self._step_at < len(self._steps):
                 self._steps[self._step_at].begin(ctx, view)
                 continue
-            self._done += self._consumes
-            self._index += self._consumes
+            self._done += 1
+            self._index += 1
             self._steps = []
         self._fail("too many steps in one cycle")
 
@@ -185,7 +184,7 @@ class Pilot:
         letter = self._plan[self._index]
         ctx.where = f"command {self._index + 1} of {len(self._plan)}, {letter!r}"
         try:
-            self._steps, self._consumes = build(self._plan, self._index, ctx)
+            self._steps = build(self._plan, self._index, ctx)
         except CommandError as exc:
             # The seed: an unknown command stops the motors and ends the plan.
             self._fail(str(exc))

@@ -15,7 +15,7 @@ from ._motion import BACKWARD, FORWARD, STOP, Motors, Side, clamp_motor, drive, 
 from ._view import View
 from .config import PilotConfig
 
-__all__ = ["Claw", "Context", "End", "Follow", "Hold", "Step", "Turn"]
+__all__ = ["Claw", "Context", "End", "Follow", "Hold", "Step", "Turn", "Until"]
 
 
 class End(Enum):
@@ -38,6 +38,9 @@ class Context:
     failure: str | None = None
     where: str = ""  # "command 3 (F) of 12": for failure messages
     ended_by: End = End.START
+    # After a seed-profile W the robot has backed onto the crossing still facing the old way:
+    # the next moving command owes the turnaround (the seed's W rule).
+    reversed: bool = False
     debounce_from: int = 0  # start of the current command or turn: crossings ignored until +500
     last_position: float = 0.0  # where the line was last seen, for the search direction
     segment_ms: float | None = None  # learned crossing-to-crossing time at cruise (smooth)
@@ -95,12 +98,14 @@ class Claw(Step):
 class Turn(Step):
     """The seed's turnCrossing: fixed motors for ``blind_ms`` (the seed's sleep(500), so the line
     being left is not taken for the new one), then on until the middle sensor sees a line.
-    Restarts the crossing debounce. ``timeout_ms`` bounds the search (smooth only)."""
+    Restarts the crossing debounce. ``timeout_ms`` bounds the search and ``centre`` waits until
+    the line is under the middle of the row, not just under the middle sensor (smooth only)."""
 
     motors: Motors
     blind_ms: int
     label: str = "turn"
     timeout_ms: int | None = None
+    centre: bool = False
     _began: int = 0
 
     def begin(self, ctx: Context, view: View) -> None:
@@ -109,29 +114,49 @@ class Turn(Step):
 
     def tick(self, ctx: Context, view: View) -> bool:
         elapsed = view.now - self._began
-        if elapsed >= self.blind_ms and view.middle:
-            ctx.last_position = 0.0
+        if elapsed >= self.blind_ms and view.middle and self._centred(view):
+            ctx.last_position = view.position
             return True
         if self.timeout_ms is not None and elapsed > self.timeout_ms:
             return ctx.fail(f"{self.label}: no line found within {self.timeout_ms} ms of turning")
         ctx.motors = self.motors
         return False
 
+    def _centred(self, view: View) -> bool:
+        if not self.centre:
+            return True
+        # The row sweeps toward the side it turns to, so the new line first shows on that side
+        # of the middle: stop once it is no longer there.
+        left_wheel, right_wheel = self.motors
+        toward_left = right_wheel > left_wheel
+        return view.position >= -_CENTRED if toward_left else view.position <= _CENTRED
+
+
+_CENTRED = 0.15  # line position counted as under the middle sensor
+
+
+class Until(Enum):
+    """What ends a follow."""
+
+    CROSSING = "crossing"  # the next crossing, after the debounce and white first
+    WALL = "wall"  # the claw button only: driving over the station's own crossing to its wall
+    BEHIND = "behind"  # backing up: the next crossing behind, passing ``skip`` crossings first
+    TOUCH = "touch"  # a crossing under the side sensors, even the one there now
+
 
 @dataclass(slots=True)
 class Follow(Step):
-    """Line following until the next crossing (the seed's ``while (!isCrossing()) followLine()``)
-    or, forward, until the claw button is pressed.
+    """Line following (the seed's ``while (!isCrossing()) followLine()``) until ``until``; going
+    forward the claw button ends it too (the seed: normally the next command is G).
 
-    ``immediate``: the crossing may be the one under the sensors now (backing onto the crossing
-    of a turnaround), so neither debounce nor the white-first rule applies. ``approach``: the
-    crossing ahead ends in a turn or a stop, so the smooth profile slows down near it.
-    ``settle``: just turned, start slowly. ``learn``: a straight run from crossing to crossing
-    that teaches the smooth profile how long a segment takes.
+    ``approach``: the crossing ahead ends in a turn or a stop, so the smooth profile slows down
+    near it. ``settle``: just turned, start slowly. ``learn``: a straight run from crossing to
+    crossing that teaches the smooth profile how long a segment takes.
     """
 
     direction: int = FORWARD
-    immediate: bool = False
+    until: Until = Until.CROSSING
+    skip: int = 0
     approach: bool = False
     settle: bool = False
     learn: bool = False
@@ -139,6 +164,7 @@ class Follow(Step):
     _began: int = 0
     _side_clear: bool = False
     _button_clear: bool = False
+    _passed: int = 0
     _lost_since: int | None = None
     _prev_position: float = 0.0
     _prev_ms: int = 0
@@ -148,31 +174,43 @@ class Follow(Step):
         self._began = view.now
         self._side_clear = not view.side
         self._button_clear = not view.button
+        self._passed = 0
         self._prev_ms = view.now
         self._prev_position = view.position
         self._started_on_crossing = ctx.ended_by is End.CROSSING
 
     def tick(self, ctx: Context, view: View) -> bool:
         cfg = ctx.config
-        if not view.side:
-            self._side_clear = True
-        if not view.button:
-            self._button_clear = True
         if self.direction == FORWARD and view.button and self._button_clear:
             ctx.ended_by = End.BUTTON
             return True
-        if view.side and self._armed(ctx, view):
+        if not view.button:
+            self._button_clear = True
+        if view.side and self._crossing(ctx, view):
             self._learn(ctx, view)
             ctx.ended_by = End.CROSSING
             return True
+        if not view.side:
+            self._side_clear = True
         if ctx.smooth:
             return self._smooth(ctx, view)
         ctx.motors = _seed_follow(ctx.motors, view, self.direction, cfg.motor_speed)
         return False
 
-    def _armed(self, ctx: Context, view: View) -> bool:
-        if self.immediate:
+    def _crossing(self, ctx: Context, view: View) -> bool:
+        """Whether the side sensor on black now ends the follow."""
+        until = self.until
+        if until is Until.TOUCH:
             return True
+        if until is Until.WALL:
+            return False
+        if until is Until.BEHIND:
+            # Count each crossing once, on its first black after white.
+            if not self._side_clear:
+                return False
+            self._side_clear = False
+            self._passed += 1
+            return self._passed > self.skip
         if view.now - ctx.debounce_from < ctx.config.crossing_debounce_ms:
             return False
         if ctx.config.crossing_edge and not self._side_clear:

@@ -85,14 +85,14 @@ class SmoothConfig(BaseModel):
     # coming crossing ends in a turn, a turnaround or a claw action.
     approach_fraction: float = Field(default=0.7, ge=0, le=1)
     # Drive on past the crossing before spinning, so the axle, not the sensor row, is over it.
-    turn_advance_ms: int = Field(default=250, ge=0)
+    turn_advance_ms: int = Field(default=850, ge=0)
     # Spin this long before watching for the new line, so the line being left is not taken.
     spin_blind_ms: int = Field(default=300, ge=0)
     turn_timeout_ms: int = Field(default=4000, ge=100)
     # A turnaround backs off first so the spin circle of the sensor row clears the crossing line
     # (or the station wall), then spins until the middle sensor meets the line behind.
     uturn_backoff_ms: int = Field(default=300, ge=0)
-    uturn_blind_ms: int = Field(default=700, ge=0)
+    uturn_blind_ms: int = Field(default=1400, ge=0)
     back_timeout_ms: int = Field(default=4000, ge=100)
     # Line lost: keep going this long (noise, a gap), then spin toward the side the line was last
     # seen for search_ms, then sweep back the other way for twice that, then give up.
@@ -121,6 +121,10 @@ class PilotConfig(BaseModel):
     # Besides the time rule, a crossing counts only after both side sensors were seen on white
     # since the command's follow began: the same crossing never counts twice, however slow.
     crossing_edge: bool = True
+    # The station's border crossing is taped (as in the emulator: every row and column line runs
+    # border to border, the station's stub goes on to its wall). Driving in, the robot passes
+    # it to reach the wall; backing out of a W, it passes it to reach the crossing behind.
+    station_crossing: bool = True
     turn_blind_ms: int = Field(default=500, ge=0, description="turnCrossing's sleep(500)")
     claw_stop_ms: int = Field(default=1000, ge=0)
     claw_open: int = Field(default=40, ge=0, le=180)
