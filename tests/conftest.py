@@ -1,4 +1,5 @@
-"""Shared test fixtures and helpers."""
+"""Shared test fixtures and helpers: protocol vectors, the seed course string and random valid
+courses for the planner tests."""
 
 from __future__ import annotations
 
@@ -7,11 +8,30 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from hypothesis import strategies as st
+
+from aksen_bridge.courses import Course
+
 ROOT = Path(__file__).resolve().parent.parent
 VECTORS = ROOT / "tests" / "vectors"
 sys.path.insert(0, str(VECTORS))
+
+SEED_CELLS = "xxFxFxxx..x..xF.x.x.Fx.x...xx.x..xxx..x..xx...x.xxx..x.xF..x..Fx..x..x"
 
 
 def load_vectors(name: str) -> dict[str, Any]:
     data: dict[str, Any] = json.loads((VECTORS / name).read_text(encoding="utf-8"))
     return data
+
+
+@st.composite
+def courses(draw: st.DrawFn, max_side: int = 7) -> Course:
+    """A valid course of any size up to ``max_side``, with a start on a free crossing."""
+    columns = draw(st.integers(2, max_side))
+    rows = draw(st.integers(2, max_side))
+    cells = draw(
+        st.lists(st.sampled_from("x...FF"), min_size=columns * rows, max_size=columns * rows)
+    )
+    start = draw(st.integers(0, columns * rows - 1))
+    cells[start] = "."
+    return Course(cells="".join(cells), columns=columns, rows=rows, start=start)
