@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from aksen_bridge.pilot import Decision, Pilot, PilotConfig, Sensors
+from aksen_bridge.pilot import Decision, Pilot, Sensors
+from aksen_bridge.wiring import Wiring
 
-WIRING = PilotConfig().wiring
+WIRING = Wiring()
 BLACK = 200  # well above the threshold of 140
 WHITE = 30  # floor
 LAMP_OFF = 200  # dark reads high on the seed's light sensor
@@ -34,17 +35,17 @@ def snap(
         return value
 
     analog = {
-        WIRING.left_line: level(left),
-        WIRING.middle_line: level(middle),
-        WIRING.right_line: level(right),
-        WIRING.left_side: level(side),
-        WIRING.right_side: WHITE,
+        WIRING.line_left: level(left),
+        WIRING.line_middle: level(middle),
+        WIRING.line_right: level(right),
+        WIRING.cross_left: level(side),
+        WIRING.cross_right: WHITE,
         WIRING.light: light,
     }
     return Sensors(
         time_ms=t,
         analog=analog,
-        digital=1 << WIRING.button if button else 0,
+        digital=1 << WIRING.claw_button if button else 0,
         dips=dips,
         estop=estop,
         watchdog=watchdog,

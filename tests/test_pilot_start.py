@@ -6,10 +6,11 @@ from __future__ import annotations
 from pilot_helpers import LAMP_ON, WIRING, snap
 
 from aksen_bridge.pilot import Phase, Pilot, PilotConfig
+from aksen_bridge.wiring import Wiring
 
 ARM = 1 << WIRING.dip_arm
 GO = 1 << WIRING.dip_no_lamp
-START_B = 1 << WIRING.dip_start
+START_B = 1 << WIRING.dip_start_b
 SHOW = 1 << WIRING.dip_show_plan
 PLANS = {"A": "FFLG", "B": "FRRG"}
 
@@ -85,8 +86,7 @@ def test_fixed_start_ignores_dip0() -> None:
 
 
 def test_lamp_direction_is_configurable() -> None:
-    config = PilotConfig(lamp_on_below=False)
-    pilot = Pilot(PLANS, config)
+    pilot = Pilot(PLANS, wiring=Wiring(lamp_reads_low=False))
     assert pilot.step(snap(0, dips=ARM, light=LAMP_ON)).phase is Phase.WAITING
     assert pilot.step(snap(20, dips=ARM, light=200)).phase is Phase.DRIVING
 

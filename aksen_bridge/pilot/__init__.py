@@ -9,7 +9,7 @@ clock; docs/pilot.md describes the behaviour, the profiles and the configuration
 from ._commands import COMMANDS, CommandError
 from ._pilot import Pilot, PlanSource
 from ._types import BoardClock, Decision, Phase, Progress, Sensors, sensors_from_report
-from .config import PilotConfig, PilotWiring, Profile, SmoothConfig
+from .config import PilotConfig, Profile, SmoothConfig
 
 __all__ = [
     "COMMANDS",
@@ -19,7 +19,6 @@ __all__ = [
     "Phase",
     "Pilot",
     "PilotConfig",
-    "PilotWiring",
     "PlanSource",
     "Profile",
     "Progress",

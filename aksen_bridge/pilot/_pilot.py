@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
+from ..wiring import Wiring
 from ._commands import CommandError, build
 from ._display import Rows, done_rows, driving_rows, failed_rows, plan_rows, start_rows
 from ._motion import STOP
@@ -37,6 +38,7 @@ class Pilot:
         plans: PlanSource,
         config: PilotConfig | None = None,
         *,
+        wiring: Wiring | None = None,
         track: str = "",
         start: str | None = None,
         wait_for_start: bool = True,
@@ -44,11 +46,12 @@ class Pilot:
         if start is not None and start not in ("A", "B"):
             raise ValueError(f"start must be 'A' or 'B', got {start!r}")
         self.config = config if config is not None else PilotConfig()
+        self.wiring = wiring if wiring is not None else Wiring()
         self._plans = plans
         self._track = track
         self._fixed_start = start
         self._wait_for_start = wait_for_start
-        self._ctx = Context(self.config, smooth=self.config.profile is Profile.SMOOTH)
+        self._ctx = Context(self.config, self.wiring, smooth=self.config.profile is Profile.SMOOTH)
         self._cache: dict[str, str] = {}
         self._phase = Phase.WAITING
         self._plan = ""
@@ -93,7 +96,7 @@ class Pilot:
         """One control cycle: the answer to one sensor report."""
         ctx = self._ctx
         ctx.servo = None
-        wiring = self.config.wiring
+        wiring = self.wiring
         self._show_plan = bool(sensors.dips >> wiring.dip_show_plan & 1)
         if self._phase is Phase.WAITING:
             rows = self._wait(sensors)
@@ -115,18 +118,18 @@ class Pilot:
         return self._decide(None)
 
     def _wait(self, sensors: Sensors) -> Rows | None:
-        cfg = self.config
-        wiring = cfg.wiring
+        wiring = self.wiring
         dips = sensors.dips
-        letter = self._fixed_start or ("B" if dips >> wiring.dip_start & 1 else "A")
+        letter = self._fixed_start or ("B" if dips >> wiring.dip_start_b & 1 else "A")
         try:
             plan = self._plan_for(letter)
         except ValueError as exc:
             self._phase = Phase.FAILED
             self._ctx.failure = f"no plan for start {letter}: {exc}"
             return failed_rows(str(exc))
-        reading = sensors.analog.get(wiring.light, 255)
-        lamp = reading < cfg.light if cfg.lamp_on_below else reading > cfg.light
+        # A missing light reading must not look like the lamp: take the lamp-off extreme.
+        reading = sensors.analog.get(wiring.light, 255 if wiring.lamp_reads_low else 0)
+        lamp = wiring.lamp_seen(reading)
         armed = bool(dips >> wiring.dip_arm & 1)
         no_lamp = bool(dips >> wiring.dip_no_lamp & 1)
         self._plan = plan
@@ -150,7 +153,7 @@ class Pilot:
     def _drive(self, sensors: Sensors) -> None:
         ctx = self._ctx
         now = sensors.time_ms - self._paused_ms
-        view = look(sensors, self.config, now)
+        view = look(sensors, self.config, self.wiring, now)
         for _ in range(_MAX_STEPS_PER_CYCLE):
             if not self._steps and not self._next_command(now, view):
                 return

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 
+from ..wiring import Wiring
 from ._motion import BACKWARD, FORWARD, STOP, Motors, Side, clamp_motor, drive, spin, turn
 from ._view import View
 from .config import PilotConfig
@@ -31,6 +32,7 @@ class Context:
     """State shared by the steps of a run."""
 
     config: PilotConfig
+    wiring: Wiring
     smooth: bool
     motors: Motors = STOP  # the seed's motors keep the last command until told otherwise
     servo: int | None = None  # set by a step when the claw must move this cycle
@@ -88,8 +90,8 @@ class Claw(Step):
 
     def tick(self, ctx: Context, view: View) -> bool:
         ctx.claw_open = not ctx.claw_open
-        cfg = ctx.config
-        ctx.servo = cfg.claw_open if ctx.claw_open else cfg.claw_closed
+        w = ctx.wiring
+        ctx.servo = w.claw_open_deg if ctx.claw_open else w.claw_closed_deg
         ctx.motors = STOP
         return True
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..wiring import Wiring
 from ._types import Sensors
 from .config import PilotConfig
 
@@ -23,15 +24,14 @@ class View:
     position: float  # weighted line position, -1 under the left sensor .. +1 under the right
 
 
-def look(sensors: Sensors, config: PilotConfig, now: int) -> View:
+def look(sensors: Sensors, config: PilotConfig, wiring: Wiring, now: int) -> View:
     """``now`` is the pilot's clock: board time less the time spent paused."""
-    wiring = config.wiring
     analog = sensors.analog
-    black = config.black
-    vl = analog.get(wiring.left_line, 0)
-    vm = analog.get(wiring.middle_line, 0)
-    vr = analog.get(wiring.right_line, 0)
-    side = analog.get(wiring.left_side, 0) > black or analog.get(wiring.right_side, 0) > black
+    black = wiring.black_threshold
+    vl = analog.get(wiring.line_left, 0)
+    vm = analog.get(wiring.line_middle, 0)
+    vr = analog.get(wiring.line_right, 0)
+    side = analog.get(wiring.cross_left, 0) > black or analog.get(wiring.cross_right, 0) > black
     white = config.smooth.white
     dl = max(0, vl - white)
     dm = max(0, vm - white)
@@ -46,7 +46,7 @@ def look(sensors: Sensors, config: PilotConfig, now: int) -> View:
         middle=vm > black,
         right=vr > black,
         side=side,
-        button=bool(sensors.digital >> wiring.button & 1),
+        button=bool(sensors.digital >> wiring.claw_button & 1),
         seen=max(vl, vm, vr) >= config.smooth.seen,
         position=position,
     )

@@ -1,8 +1,10 @@
-"""The pilot's settings: the seed's speeds, thresholds and timings as defaults, plus the gains and
-bounds of the ``smooth`` profile.
+"""The pilot's settings: the seed's speeds and timings as defaults, plus the gains and bounds of
+the ``smooth`` profile.
 
 Plain pydantic models (no settings source of their own) so they nest under the robot
-configuration as ``pilot:`` and load from a file or the environment there.
+configuration as ``pilot:`` and load from a file or the environment there. Channels, the black
+and lamp thresholds and the claw angles are the robot's wiring (``aksen_bridge.wiring.Wiring``),
+shared with the emulator and given to the Pilot beside this.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from enum import StrEnum
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-__all__ = ["PilotConfig", "PilotWiring", "Profile", "SmoothConfig"]
+__all__ = ["PilotConfig", "Profile", "SmoothConfig"]
 
 _FROZEN = ConfigDict(frozen=True, extra="forbid")
 
@@ -22,45 +24,6 @@ class Profile(StrEnum):
 
     SEED = "seed"
     SMOOTH = "smooth"
-
-
-class PilotWiring(BaseModel):
-    """Where the pilot finds its sensors and actuators (the seed's ports as defaults).
-
-    Local stand-in until ``aksen_bridge/wiring.py`` (emulator branch) is merged: then the runner
-    builds this from that model and the pilot keeps reading only these names.
-    """
-
-    model_config = _FROZEN
-
-    left_line: int = Field(default=0, ge=0, le=15)
-    middle_line: int = Field(default=2, ge=0, le=15)
-    right_line: int = Field(default=4, ge=0, le=15)
-    left_side: int = Field(default=6, ge=0, le=15)
-    right_side: int = Field(default=8, ge=0, le=15)
-    light: int = Field(default=10, ge=0, le=15)
-    button: int = Field(default=0, ge=0, le=7, description="digital input bit of the claw button")
-    claw_servo: int = Field(default=0, ge=0, le=7)
-    dip_start: int = Field(default=0, ge=0, le=3, description="off = start A, on = start B")
-    dip_show_plan: int = Field(default=1, ge=0, le=3)
-    dip_no_lamp: int = Field(default=2, ge=0, le=3, description="go without waiting for the lamp")
-    dip_arm: int = Field(default=3, ge=0, le=3, description="armed: start when the lamp is seen")
-
-    @property
-    def analog_channels(self) -> tuple[int, ...]:
-        """The analog channels the pilot reads, ascending: what the reports must carry."""
-        return tuple(
-            sorted(
-                {
-                    self.left_line,
-                    self.middle_line,
-                    self.right_line,
-                    self.left_side,
-                    self.right_side,
-                    self.light,
-                }
-            )
-        )
 
 
 class SmoothConfig(BaseModel):
@@ -102,7 +65,7 @@ class SmoothConfig(BaseModel):
 
 
 class PilotConfig(BaseModel):
-    """Everything the pilot needs besides the plan. Defaults are the seed's values."""
+    """Everything the pilot needs besides the plan and the wiring. Defaults are the seed's."""
 
     model_config = _FROZEN
 
@@ -111,12 +74,6 @@ class PilotConfig(BaseModel):
     support_motor_speed: int = Field(
         default=4, ge=0, le=10, description="the seed's supportMotorSpeed (inner wheel, crossTurn)"
     )
-    black: int = Field(
-        default=140, ge=1, le=255, description="above this a line sensor is on black"
-    )
-    light: int = Field(default=30, ge=0, le=255, description="lamp threshold of the light sensor")
-    # On the seed's sensors dark reads high, so the lamp most likely shows as a low reading.
-    lamp_on_below: bool = True
     crossing_debounce_ms: int = Field(default=500, ge=0)
     # Besides the time rule, a crossing counts only after both side sensors were seen on white
     # since the command's follow began: the same crossing never counts twice, however slow.
@@ -127,12 +84,9 @@ class PilotConfig(BaseModel):
     station_crossing: bool = True
     turn_blind_ms: int = Field(default=500, ge=0, description="turnCrossing's sleep(500)")
     claw_stop_ms: int = Field(default=1000, ge=0)
-    claw_open: int = Field(default=40, ge=0, le=180)
-    claw_closed: int = Field(default=10, ge=0, le=180)
     # Safety net for both profiles: a command that runs longer than this fails the plan.
     command_timeout_ms: int = Field(default=30_000, ge=1000)
     smooth: SmoothConfig = SmoothConfig()
-    wiring: PilotWiring = PilotWiring()
 
     @model_validator(mode="after")
     def _check(self) -> PilotConfig:
