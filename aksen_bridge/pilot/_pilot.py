@@ -64,6 +64,8 @@ class Pilot:
         self._paused_ms = 0  # board time spent in e-stop or watchdog hold, not counted
         self._paused_at: int | None = None
         self._shown: Rows | None = None
+        self._rows_key: tuple[object, ...] = ()
+        self._rows_cached: Rows = ("", "")
         self._show_plan = False
         self._label = "wait"
 
@@ -214,7 +216,13 @@ class Pilot:
         driving = self._phase is Phase.DRIVING
         letter = self._plan[self._index] if driving and self._index < len(self._plan) else None
         if rows is None:
-            rows = self._rows(letter)
+            # Rebuilt only when what they show changed: the LCD text is the costliest part
+            # of a cycle otherwise.
+            key = (self._phase, self._index, self._label, self._show_plan)
+            if key != self._rows_key:
+                self._rows_key = key
+                self._rows_cached = self._rows(letter)
+            rows = self._rows_cached
         lcd = None
         if rows != self._shown:
             lcd = self._shown = rows

@@ -28,7 +28,9 @@ class Profile(StrEnum):
 
 class SmoothConfig(BaseModel):
     """Gains and bounds of the ``smooth`` profile. Speeds are motor units (0..10); times are
-    board milliseconds."""
+    board milliseconds. The timed values (advance, blind spins) are tuned for the emulator's
+    default robot (sensor row 8 cm ahead of the axle, 12 cm track, 0.2 m/s at PWM 10, dead band
+    2): a robot of other proportions needs them measured again (docs/pilot.md)."""
 
     model_config = _FROZEN
 
@@ -37,26 +39,25 @@ class SmoothConfig(BaseModel):
     # The line counts as seen while the darkest of the three line sensors reads at least this.
     seen: int = Field(default=110, ge=1, le=255)
     cruise_speed: int = Field(default=10, ge=1, le=10)
-    approach_speed: int = Field(default=6, ge=1, le=10)
-    turn_speed: int = Field(default=5, ge=1, le=10)
+    approach_speed: int = Field(default=8, ge=1, le=10)
+    turn_speed: int = Field(default=8, ge=1, le=10)
     # Steering in motor units per unit of line position (-1 = under the left sensor, +1 right).
     kp: float = Field(default=7.0, ge=0)
     kd: float = Field(default=1.0, ge=0, description="motor units per unit position per 100 ms")
     # After a turn, follow at approach speed this long before cruising again.
-    settle_ms: int = Field(default=400, ge=0)
+    settle_ms: int = Field(default=250, ge=0)
     # Slow down once this fraction of the usual crossing-to-crossing time has passed when the
     # coming crossing ends in a turn, a turnaround or a claw action.
     approach_fraction: float = Field(default=0.7, ge=0, le=1)
     # Drive on past the crossing before spinning, so the axle, not the sensor row, is over it.
-    turn_advance_ms: int = Field(default=850, ge=0)
+    turn_advance_ms: int = Field(default=560, ge=0)
     # Spin this long before watching for the new line, so the line being left is not taken.
-    spin_blind_ms: int = Field(default=300, ge=0)
+    spin_blind_ms: int = Field(default=200, ge=0)
     turn_timeout_ms: int = Field(default=4000, ge=100)
     # A turnaround backs off first so the spin circle of the sensor row clears the crossing line
     # (or the station wall), then spins until the middle sensor meets the line behind.
     uturn_backoff_ms: int = Field(default=300, ge=0)
-    uturn_blind_ms: int = Field(default=1400, ge=0)
-    back_timeout_ms: int = Field(default=4000, ge=100)
+    uturn_blind_ms: int = Field(default=700, ge=0)
     # Line lost: keep going this long (noise, a gap), then spin toward the side the line was last
     # seen for search_ms, then sweep back the other way for twice that, then give up.
     lost_grace_ms: int = Field(default=80, ge=0)
