@@ -1,0 +1,77 @@
+"""Closed loop on the emulator, in lockstep: plan -> pilot -> deliveries, for every catalogue
+course, both starts and both profiles, and the smooth profile over noisy seeds.
+
+Runs are independent and CPU-bound, so they are computed once, in a process pool, and each test
+looks its run up.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor
+from functools import cache
+
+import pytest
+from pilot_loop import Outcome, deliver
+
+from aksen_bridge.courses import catalogue
+
+PROFILES = ("smooth", "seed")
+CASES = [(name, start, p) for name in catalogue.names() for start in "AB" for p in PROFILES]
+SEEDS = range(1, 21)  # the 100-seed sweep is a benchmark: aksen-bridge bench --only pilot
+
+# Stations beside the start on the last row are entered sideways by the plan (from the depot
+# along the row), but the emulator's stations face outward (a wall south of the row): no pilot
+# can deliver there until planner and emulator agree. Reported to the integrator.
+SIDEWAYS = {"beside-start"}
+# The seed profile, faithfully, turns in wide arcs with the sensor row (not the axle) over the
+# crossing: on some courses a swing meets a barrier or a crossing counts early. Its rate is
+# measured, not required (docs/pilot.md); this floor only catches a regression.
+SEED_PROFILE_FLOOR = 0.7
+
+
+def _run(case: tuple[str, str, str, int]) -> tuple[bool, str, int]:
+    name, start, profile, seed = case
+    outcome: Outcome = deliver(name, start, profile, seed=seed)
+    return outcome.success, outcome.explain(), outcome.result.world_ms
+
+
+@cache
+def _results() -> dict[tuple[str, str, str, int], tuple[bool, str, int]]:
+    cases = [(*c, 0) for c in CASES] + [("seed", "A", "smooth", s) for s in SEEDS]
+    with ProcessPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
+        return dict(zip(cases, pool.map(_run, cases), strict=True))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("course", "start"), [(c, s) for c, s, p in CASES if p == "smooth"])
+def test_smooth_delivers_every_catalogue_course(course: str, start: str) -> None:
+    if course in SIDEWAYS:
+        pytest.xfail("stations entered sideways: planner and emulator disagree")
+    ok, why, _ = _results()[(course, start, "smooth", 0)]
+    assert ok, why
+
+
+@pytest.mark.slow
+def test_seed_profile_catalogue_rate() -> None:
+    runs = {(c, s): _results()[(c, s, "seed", 0)] for c, s, p in CASES if p == "seed"}
+    runs = {k: v for k, v in runs.items() if k[0] not in SIDEWAYS}
+    failed = {k: why[:300] for k, (ok, why, _) in runs.items() if not ok}
+    assert len(runs) - len(failed) >= SEED_PROFILE_FLOOR * len(runs), failed
+
+
+@pytest.mark.slow
+def test_smooth_delivers_the_seed_course_over_noisy_seeds() -> None:
+    runs = {s: _results()[("seed", "A", "smooth", s)] for s in SEEDS}
+    failed = {s: why for s, (ok, why, _) in runs.items() if not ok}
+    assert not failed, failed
+
+
+def test_one_delivery_is_deterministic() -> None:
+    a = deliver("seed-job", "B", "smooth", seed=3)
+    b = deliver("seed-job", "B", "smooth", seed=3)
+    assert a.success, a.explain()
+    assert a.result.world_ms == b.result.world_ms
+    assert [(e.kind, e.t_ms) for e in a.result.events] == [
+        (e.kind, e.t_ms) for e in b.result.events
+    ]
