@@ -12,8 +12,8 @@ from concurrent.futures import ProcessPoolExecutor
 from functools import cache
 
 import pytest
-from pilot_loop import Outcome, deliver
 
+from aksen_bridge.benchmarks.pilot import Outcome, deliver
 from aksen_bridge.courses import catalogue
 
 PROFILES = ("smooth", "seed")

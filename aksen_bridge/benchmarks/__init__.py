@@ -21,6 +21,7 @@ BENCHMARKS: dict[str, str] = {
     "protocol": "protocol:run",
     "planner": "planner:run",
     "emulator": "emulator:run",
+    "pilot": "pilot:run",
 }
 
 
