@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..courses import catalogue
-from ..emulator import Emulator, EventKind, RunResult, Scenario
+from ..emulator import Emulator, EventKind, NoiseLevels, RobotSpec, RunResult, Scenario
 from ..emulator.scripted import ScriptedHost
 from ..pilot import (
     BoardClock,
@@ -69,11 +69,16 @@ def deliver(
     period_ms: int = 20,
     config: PilotConfig | None = None,
     limit_ms: int = 900_000,
+    noise: NoiseLevels | None = None,
+    robot: RobotSpec | None = None,
 ) -> Outcome:
     """One whole job: the scenario's DIP 0 tells the pilot the start, the lamp starts it."""
     template = catalogue.template(course)
     plans = {letter: plan(template.course(letter)) for letter in "AB"}
-    scenario = Scenario(course=template.course(start), seed=seed)
+    extra: dict[str, Any] = {"noise": noise} if noise is not None else {}
+    if robot is not None:
+        extra["robot"] = robot
+    scenario = Scenario(course=template.course(start), seed=seed, **extra)
     wiring = scenario.wiring
     config = config or PilotConfig(profile=Profile(profile))
     pilot = Pilot(lambda letter: plans[letter].commands, config, wiring=wiring, track=course)

@@ -106,7 +106,8 @@ def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
         # At the start the axle is on the crossing already.
         advance = 0 if ctx.ended_by is End.START else s.turn_advance_ms
         return [
-            Hold(drive(FORWARD, s.approach_speed), advance, label="advance"),
+            # Following, not driving blind: a wheel mismatch would leave the robot askew.
+            Follow(until=Until.TIME, ms=advance, label="advance"),
             Turn(
                 spin(side, s.turn_speed),
                 s.spin_blind_ms,

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 from ..wiring import Wiring
-from ._motion import BACKWARD, FORWARD, STOP, Motors, Side, clamp_motor, drive, spin, turn
+from ._motion import FORWARD, STOP, Motors, Side, clamp_motor, drive, spin, turn
 from ._view import View
 from .config import PilotConfig
 
@@ -100,8 +100,9 @@ class Claw(Step):
 class Turn(Step):
     """The seed's turnCrossing: fixed motors for ``blind_ms`` (the seed's sleep(500), so the line
     being left is not taken for the new one), then on until the middle sensor sees a line.
-    Restarts the crossing debounce. ``timeout_ms`` bounds the search and ``centre`` waits until
-    the line is under the middle of the row, not just under the middle sensor (smooth only)."""
+    Restarts the crossing debounce. ``timeout_ms`` bounds the search; ``centre`` (smooth) takes
+    only a line met after the middle sensor left the old one, and waits until it is under the
+    middle of the row, not just under the middle sensor."""
 
     motors: Motors
     blind_ms: int
@@ -109,14 +110,22 @@ class Turn(Step):
     timeout_ms: int | None = None
     centre: bool = False
     _began: int = 0
+    _left_line: bool = False
 
     def begin(self, ctx: Context, view: View) -> None:
         self._began = view.now
+        self._left_line = False
         ctx.debounce_from = view.now
 
     def tick(self, ctx: Context, view: View) -> bool:
         elapsed = view.now - self._began
-        if elapsed >= self.blind_ms and view.middle and self._centred(view):
+        if not view.middle:
+            self._left_line = True
+        # The smooth profile also waits until the middle sensor has left the line it started
+        # on: a robot already a few degrees askew, or a noisy reading at the edge, can still
+        # show black there when the blind time is over.
+        found = view.middle and (self._left_line or not self.centre)
+        if elapsed >= self.blind_ms and found and self._centred(view):
             ctx.last_position = view.position
             return True
         if self.timeout_ms is not None and elapsed > self.timeout_ms:
@@ -144,6 +153,7 @@ class Until(Enum):
     WALL = "wall"  # the claw button only: driving over the station's own crossing to its wall
     BEHIND = "behind"  # backing up: the next crossing behind, passing ``skip`` crossings first
     TOUCH = "touch"  # a crossing under the side sensors, even the one there now
+    TIME = "time"  # ``ms`` of following, crossings or not (the smooth profile's advance)
 
 
 @dataclass(slots=True)
@@ -159,6 +169,7 @@ class Follow(Step):
     direction: int = FORWARD
     until: Until = Until.CROSSING
     skip: int = 0
+    ms: int = 0
     approach: bool = False
     settle: bool = False
     learn: bool = False
@@ -183,6 +194,8 @@ class Follow(Step):
 
     def tick(self, ctx: Context, view: View) -> bool:
         cfg = ctx.config
+        if self.until is Until.TIME and view.now - self._began >= self.ms:
+            return True
         if self.direction == FORWARD and view.button and self._button_clear:
             ctx.ended_by = End.BUTTON
             return True
@@ -204,7 +217,7 @@ class Follow(Step):
         until = self.until
         if until is Until.TOUCH:
             return True
-        if until is Until.WALL:
+        if until is Until.WALL or until is Until.TIME:
             return False
         if until is Until.BEHIND:
             # Count each crossing once, on its first black after white.
@@ -241,6 +254,10 @@ class Follow(Step):
             steer = s.kp * view.position + s.kd * rate
             ctx.motors = _mix(self.direction * speed, steer)
             return False
+        if self.until is Until.TIME:
+            # An advance may run past the end of a line (the depot on the last row): straight on.
+            ctx.motors = drive(self.direction, s.approach_speed)
+            return False
         if self._lost_since is None:
             self._lost_since = view.now
         lost_for = view.now - self._lost_since
@@ -262,6 +279,8 @@ class Follow(Step):
     def _speed(self, ctx: Context, view: View) -> int:
         s = ctx.config.smooth
         since = view.now - self._began
+        if self.until is Until.TIME:
+            return s.approach_speed
         if self.settle and since < s.settle_ms:
             return s.approach_speed
         if (
@@ -276,23 +295,18 @@ class Follow(Step):
 def _seed_follow(last: Motors, view: View, direction: int, speed: int) -> Motors:
     """The seed's followLine / followLineBackwards: later tests win, so the middle sensor on
     black means straight on; no sensor on black keeps the last motors."""
+    # Backing up, the sensor row trails: to bring it back over a line seen on the left the
+    # robot must yaw left, which backward means standing on the right wheel.
+    seen_left, seen_right = (
+        (Side.LEFT, Side.RIGHT) if direction == FORWARD else (Side.RIGHT, Side.LEFT)
+    )
     motors = last
-    if direction == FORWARD:
-        if view.left:
-            motors = turn(Side.LEFT, FORWARD, speed)
-        if view.right:
-            motors = turn(Side.RIGHT, FORWARD, speed)
-        if view.middle:
-            motors = drive(FORWARD, speed)
-    else:
-        # Backing up, the sensor row trails: to bring it back over a line seen on the left the
-        # robot must yaw left, which backward means standing on the right wheel.
-        if view.left:
-            motors = turn(Side.RIGHT, BACKWARD, speed)
-        if view.right:
-            motors = turn(Side.LEFT, BACKWARD, speed)
-        if view.middle:
-            motors = drive(BACKWARD, speed)
+    if view.left:
+        motors = turn(seen_left, direction, speed)
+    if view.right:
+        motors = turn(seen_right, direction, speed)
+    if view.middle:
+        motors = drive(direction, speed)
     return motors
 
 

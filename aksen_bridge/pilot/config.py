@@ -52,7 +52,7 @@ class SmoothConfig(BaseModel):
     # Drive on past the crossing before spinning, so the axle, not the sensor row, is over it.
     turn_advance_ms: int = Field(default=560, ge=0)
     # Spin this long before watching for the new line, so the line being left is not taken.
-    spin_blind_ms: int = Field(default=200, ge=0)
+    spin_blind_ms: int = Field(default=350, ge=0)
     turn_timeout_ms: int = Field(default=4000, ge=100)
     # A turnaround backs off first so the spin circle of the sensor row clears the crossing line
     # (or the station wall), then spins until the middle sensor meets the line behind.
