@@ -20,6 +20,15 @@ def test_clock_unwraps_past_65536() -> None:
     assert clock.unwrap(65_000) == 65_536 + 65_000
 
 
+def test_clock_carries_on_over_a_board_reset() -> None:
+    clock = BoardClock()
+    clock.unwrap(40_000)
+    assert clock.unwrap(40_020) == 40_020
+    clock.rebase()  # the board reset: its counter restarts at 0
+    assert clock.unwrap(5) == 40_020
+    assert clock.unwrap(25) == 40_040
+
+
 def test_report_becomes_sensors_in_channel_order() -> None:
     report = SensorReport(
         time_ms=5, ack=0, dips=0b1010, watchdog_hold=False, estop_hold=True, rx_error=False,

@@ -79,15 +79,20 @@ class BoardClock:
     65 s, so the step from one report to the next is the difference modulo 65536."""
 
     _last_raw: int | None = None
-    _now: int = 0
+    _now: int | None = None
 
     def unwrap(self, raw_ms: int) -> int:
-        if self._last_raw is None:
+        if self._now is None:
             self._now = raw_ms
-        else:
+        elif self._last_raw is not None:
             self._now += (raw_ms - self._last_raw) % _TIME_MODULO
         self._last_raw = raw_ms
         return self._now
+
+    def rebase(self) -> None:
+        """After a board reset (a new boot id) its counter starts again from 0: the next report
+        carries on from the time reached, instead of looking like a jump of up to 65 s."""
+        self._last_raw = None
 
 
 def sensors_from_report(
