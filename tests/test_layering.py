@@ -17,6 +17,7 @@ FORBIDDEN: dict[str, set[str]] = {
     "planner": {"link", "board", "pilot", "emulator", "service", "cli", "protocol", "transport"},
     "emulator": {"link", "board", "pilot", "planner", "service", "cli"},
     "link": {"board", "pilot", "planner", "emulator", "service", "cli", "courses"},
+    "pilot": {"link", "board", "emulator", "service", "cli", "transport"},
     "courses": {"link", "board", "pilot", "emulator", "service", "cli", "protocol"},
 }
 

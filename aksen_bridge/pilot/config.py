@@ -1,0 +1,98 @@
+"""The pilot's settings: the seed's speeds and timings as defaults, plus the gains and bounds of
+the ``smooth`` profile.
+
+Plain pydantic models (no settings source of their own) so they nest under the robot
+configuration as ``pilot:`` and load from a file or the environment there. Channels, the black
+and lamp thresholds and the claw angles are the robot's wiring (``aksen_bridge.wiring.Wiring``),
+shared with the emulator and given to the Pilot beside this.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+__all__ = ["PilotConfig", "Profile", "SmoothConfig"]
+
+_FROZEN = ConfigDict(frozen=True, extra="forbid")
+
+
+class Profile(StrEnum):
+    """``seed``: the seed's bang-bang control, faithfully. ``smooth``: proportional steering,
+    slowing for crossings and turns, recovery when the line is lost."""
+
+    SEED = "seed"
+    SMOOTH = "smooth"
+
+
+class SmoothConfig(BaseModel):
+    """Gains and bounds of the ``smooth`` profile. Speeds are motor units (0..10); times are
+    board milliseconds. The timed values (advance, blind spins) are tuned for the emulator's
+    default robot (sensor row 8 cm ahead of the axle, 12 cm track, 0.2 m/s at PWM 10, dead band
+    2): a robot of other proportions needs them measured again (docs/pilot.md)."""
+
+    model_config = _FROZEN
+
+    # Below ``white`` a reading counts as floor; the darkness of a sensor is how far it is above.
+    white: int = Field(default=60, ge=0, le=254)
+    # The line counts as seen while the darkest of the three line sensors reads at least this.
+    seen: int = Field(default=110, ge=1, le=255)
+    cruise_speed: int = Field(default=10, ge=1, le=10)
+    approach_speed: int = Field(default=8, ge=1, le=10)
+    turn_speed: int = Field(default=8, ge=1, le=10)
+    # Steering in motor units per unit of line position (-1 = under the left sensor, +1 right).
+    kp: float = Field(default=7.0, ge=0)
+    kd: float = Field(default=1.0, ge=0, description="motor units per unit position per 100 ms")
+    # After a turn, follow at approach speed this long before cruising again.
+    settle_ms: int = Field(default=250, ge=0)
+    # Slow down once this fraction of the usual crossing-to-crossing time has passed when the
+    # coming crossing ends in a turn, a turnaround or a claw action.
+    approach_fraction: float = Field(default=0.7, ge=0, le=1)
+    # Drive on past the crossing before spinning, so the axle, not the sensor row, is over it.
+    turn_advance_ms: int = Field(default=560, ge=0)
+    # Spin this long before watching for the new line, so the line being left is not taken.
+    spin_blind_ms: int = Field(default=350, ge=0)
+    turn_timeout_ms: int = Field(default=4000, ge=100)
+    # A turnaround backs off first so the spin circle of the sensor row clears the crossing line
+    # (or the station wall), then spins until the middle sensor meets the line behind.
+    uturn_backoff_ms: int = Field(default=300, ge=0)
+    uturn_blind_ms: int = Field(default=700, ge=0)
+    # Line lost: keep going this long (noise, a gap), then spin toward the side the line was last
+    # seen for search_ms, then sweep back the other way for twice that, then give up.
+    lost_grace_ms: int = Field(default=80, ge=0)
+    search_speed: int = Field(default=4, ge=1, le=10)
+    search_ms: int = Field(default=1500, ge=100)
+
+
+class PilotConfig(BaseModel):
+    """Everything the pilot needs besides the plan and the wiring. Defaults are the seed's."""
+
+    model_config = _FROZEN
+
+    profile: Profile = Profile.SMOOTH
+    motor_speed: int = Field(default=10, ge=1, le=10, description="the seed's motorSpeed")
+    support_motor_speed: int = Field(
+        default=4, ge=0, le=10, description="the seed's supportMotorSpeed (inner wheel, crossTurn)"
+    )
+    crossing_debounce_ms: int = Field(default=500, ge=0)
+    # Besides the time rule, a crossing counts only after both side sensors were seen on white
+    # since the command's follow began: the same crossing never counts twice, however slow.
+    crossing_edge: bool = True
+    # The station's border crossing is taped (as in the emulator: every row and column line runs
+    # border to border, the station's stub goes on to its wall). Driving in, the robot passes
+    # it to reach the wall; backing out of a W, it passes it to reach the crossing behind.
+    station_crossing: bool = True
+    turn_blind_ms: int = Field(default=500, ge=0, description="turnCrossing's sleep(500)")
+    claw_stop_ms: int = Field(default=1000, ge=0)
+    # Safety net for both profiles: a command that runs longer than this fails the plan.
+    command_timeout_ms: int = Field(default=30_000, ge=1000)
+    smooth: SmoothConfig = SmoothConfig()
+
+    @model_validator(mode="after")
+    def _check(self) -> PilotConfig:
+        if self.smooth.seen <= self.smooth.white:
+            raise ValueError(
+                f"smooth.seen ({self.smooth.seen}) must be above smooth.white ({self.smooth.white})"
+            )
+        return self

@@ -1,0 +1,202 @@
+"""The plan executor: what each command and each W pairing does, in both profiles."""
+
+from __future__ import annotations
+
+import pytest
+from pilot_helpers import GO, Scripted, snap
+
+from aksen_bridge.pilot import Phase, Pilot, PilotConfig, Profile
+
+SEED = PilotConfig(profile=Profile.SEED)
+SMOOTH = PilotConfig(profile=Profile.SMOOTH)
+
+
+def _run(plan: str, config: PilotConfig) -> Scripted:
+    script = Scripted(Pilot({"A": plan, "B": plan}, config))
+    script.run()
+    return script
+
+
+def test_f_follows_to_the_next_crossing() -> None:
+    script = _run("FF", SEED)
+    assert script.steps() == ["follow", "done"]
+    assert script.decisions[-1].phase is Phase.DONE
+    assert script.decisions[-1].progress.done == 2
+    assert script.decisions[-1].motors == (0, 0)
+
+
+@pytest.mark.parametrize(
+    ("plan", "turn", "motors"), [("L", "turn-left", (0, 10)), ("R", "turn-right", (10, 0))]
+)
+def test_seed_turn_stands_on_the_inner_wheel_then_follows(
+    plan: str, turn: str, motors: tuple[int, int]
+) -> None:
+    script = _run(plan, SEED)
+    assert script.steps() == [turn, "follow", "done"]
+    assert script.trace[0][2] == motors
+    # The seed's sleep(500): the turn runs at least that long even if the line shows earlier.
+    assert script.trace[1][0] - script.trace[0][0] >= 500
+
+
+# The plans below start with F and G: the robot drives to a station wall, opens the claw, and
+# the W then begins away from any crossing, as it does in a delivery.
+
+
+def test_seed_w_backs_past_the_stations_crossing_and_the_l_cross_turns_right() -> None:
+    script = _run("FGWL", SEED)
+    assert script.steps() == ["follow", "stop", "back", "cross-turn-right", "follow", "done"]
+    back = script.trace[2]
+    assert back[2] == (-10, -10)
+    # The station's own crossing is passed: the back-up ends on the second crossing.
+    assert script.trace[3][0] - back[0] >= 3 * script.back_ms
+    assert script.trace[3][2] == (10, 4)  # inner wheel at supportMotorSpeed
+    assert script.decisions[-1].progress.done == 4
+
+
+def test_seed_w_before_r_cross_turns_left() -> None:
+    script = _run("FGWR", SEED)
+    assert script.steps()[2:] == ["back", "cross-turn-left", "follow", "done"]
+    assert script.trace[3][2] == (4, 10)
+
+
+def test_seed_w_before_f_is_the_three_point_turn() -> None:
+    script = _run("FGWF", SEED)
+    assert script.steps()[2:] == ["back", "turn-left", "back", "turn-left", "follow", "done"]
+    motors = [m for _, _, m in script.trace[2:6]]
+    assert motors == [(-10, -10), (0, 10), (-10, -10), (0, 10)]
+
+
+def test_seed_w_on_a_crossing_backs_to_the_next_crossing_behind() -> None:
+    script = _run("WL", SEED)  # the robot starts on the start crossing
+    assert script.steps() == ["back", "cross-turn-right", "follow", "done"]
+    back, turn = script.trace[0], script.trace[1]
+    # The crossing under the sensors does not count: it must go white, then black again.
+    assert script.back_ms <= turn[0] - back[0] < 2 * script.back_ms
+
+
+def test_seed_turnaround_waits_for_the_next_moving_command() -> None:
+    # A W onto the depot, the claw, then F: the G in between does not move the robot, so the F
+    # owes the turnaround.
+    script = _run("FGWGF", SEED)
+    assert script.steps()[2:] == [
+        "back", "stop", "turn-left", "back", "turn-left", "follow", "done",
+    ]  # fmt: skip
+
+
+def test_smooth_w_spins_on_the_spot_and_drives_to_the_crossing_behind() -> None:
+    script = _run("FWL", SMOOTH)
+    assert script.steps() == [
+        "follow", "u-turn", "follow", "advance", "turn-left", "follow", "done",
+    ]  # fmt: skip
+    spin = script.trace[1][2]
+    assert spin[0] == -spin[1] != 0  # on the spot
+
+
+def test_smooth_w_at_a_station_backs_off_the_wall_first() -> None:
+    script = _run("FGWR", SMOOTH)
+    assert script.steps() == [
+        "follow", "stop", "back-off", "u-turn", "follow", "advance", "turn-right", "follow",
+        "done",
+    ]  # fmt: skip
+
+
+def test_smooth_turn_at_the_start_does_not_advance() -> None:
+    # The robot starts with its axle on the start crossing already.
+    assert _run("L", SMOOTH).steps() == ["turn-left", "follow", "done"]
+    assert _run("FL", SMOOTH).steps() == ["follow", "advance", "turn-left", "follow", "done"]
+
+
+def test_the_way_into_a_station_ends_at_the_wall_not_its_crossing() -> None:
+    for config in (SEED, SMOOTH):
+        pilot = Pilot({"A": "FG", "B": "FG"}, config)
+        pilot.step(snap(0, middle=True, dips=GO))
+        pilot.step(snap(600, middle=True))
+        d = pilot.step(snap(620, middle=True, side=True))  # the station's own crossing
+        assert d.progress.done == 0
+        pilot.step(snap(640, middle=True))
+        d = pilot.step(snap(900, middle=True, button=True))
+        assert d.progress.done == 1 and d.servo == 40
+
+
+def test_the_way_to_the_depot_ends_at_its_crossing() -> None:
+    pilot = Pilot({"A": "FGWFG", "B": ""}, SEED)
+    script = Scripted(pilot)
+    script.run()
+    assert [a for _, a in script.servo] == [40, 10]
+    assert script.decisions[-1].phase is Phase.DONE
+
+
+def test_g_stops_for_one_second_of_board_time_and_toggles_the_claw() -> None:
+    for config in (SEED, SMOOTH):
+        script = _run("FGWFG", config)
+        assert [angle for _, angle in script.servo] == [40, 10]  # open at the station, close
+        stops = [d for d in script.decisions if d.progress.command == "G"]
+        assert all(d.motors == (0, 0) for d in stops)
+        first_g = [d for d in stops if d.progress.index == 1]
+        # One decision a report from the claw on; the next command's first comes 1000 ms later.
+        assert len(first_g) * script.period_ms == 1000
+
+
+def test_g_stop_is_timed_by_board_time_alone() -> None:
+    pilot = Pilot({"A": "G", "B": "G"}, SEED)
+    d = pilot.step(snap(0, dips=GO))
+    assert d.servo == 40 and d.motors == (0, 0)
+    assert pilot.step(snap(999, dips=GO)).phase is Phase.DRIVING
+    assert pilot.step(snap(1000, dips=GO)).phase is Phase.DONE
+    assert pilot.claw_open
+
+
+def test_button_ends_a_command() -> None:
+    pilot = Pilot({"A": "FG", "B": "FG"}, SEED)
+    pilot.step(snap(0, middle=True, dips=GO))
+    d = pilot.step(snap(100, middle=True, button=True))  # within the debounce: still counts
+    assert d.progress.done == 1 and d.progress.command == "G" and d.servo == 40
+
+
+def test_unknown_command_stops_and_fails() -> None:
+    pilot = Pilot({"A": "FQF", "B": "FQF"}, SEED)
+    pilot.step(snap(0, middle=True, dips=GO))
+    pilot.step(snap(600, middle=True))
+    d = pilot.step(snap(620, middle=True, side=True))
+    assert d.phase is Phase.FAILED and d.motors == (0, 0)
+    assert d.failure is not None and "unknown command 'Q'" in d.failure
+    assert d.progress.done == 1
+    later = pilot.step(snap(640, middle=True))
+    assert later.finished and later.motors == (0, 0)
+
+
+def test_w_after_w_fails() -> None:
+    script = Scripted(Pilot({"A": "WW", "B": "WW"}, SEED))
+    d = script.run()
+    assert d.phase is Phase.FAILED and d.motors == (0, 0)
+    assert d.failure is not None and "W cannot follow W" in d.failure
+
+
+def test_w_at_the_end_of_the_plan_only_backs_up() -> None:
+    script = _run("FGW", SEED)
+    assert script.steps()[2:] == ["back", "done"]
+
+
+def test_a_command_that_never_ends_fails_after_the_timeout() -> None:
+    config = PilotConfig(profile=Profile.SEED, command_timeout_ms=2000)
+    pilot = Pilot({"A": "L", "B": "L"}, config)
+    pilot.step(snap(0, dips=GO))
+    d = pilot.step(snap(2100))
+    assert d.phase is Phase.FAILED and d.failure is not None and "2000 ms" in d.failure
+
+
+def test_estop_pauses_the_pilot_clock() -> None:
+    pilot = Pilot({"A": "G", "B": "G"}, SEED)
+    pilot.step(snap(0, dips=GO))
+    held = pilot.step(snap(500, estop=True))
+    assert held.motors == (0, 0) and held.phase is Phase.DRIVING
+    assert pilot.step(snap(5000, estop=True)).phase is Phase.DRIVING
+    # Released at 5400 with 500 ms of the stop done: 500 more to go.
+    assert pilot.step(snap(5400)).phase is Phase.DRIVING
+    assert pilot.step(snap(5880)).phase is Phase.DRIVING
+    assert pilot.step(snap(5900)).phase is Phase.DONE
+
+
+def test_empty_plan_is_done_at_once() -> None:
+    d = Pilot({"A": "", "B": ""}).step(snap(0, dips=GO))
+    assert d.phase is Phase.DONE and d.failure is None
