@@ -31,6 +31,10 @@ def courses(draw: st.DrawFn, max_side: int = 7) -> Course:
     cells = draw(
         st.lists(st.sampled_from("x...FF"), min_size=columns * rows, max_size=columns * rows)
     )
+    for i, ch in enumerate(cells):  # stations sit on the border
+        row, col = divmod(i, columns)
+        if ch == "F" and 0 < row < rows - 1 and 0 < col < columns - 1:
+            cells[i] = "."
     start = draw(st.integers(0, columns * rows - 1))
     cells[start] = "."
     return Course(cells="".join(cells), columns=columns, rows=rows, start=start)

@@ -133,3 +133,15 @@ def test_course_file_errors(text: str, message: str) -> None:
 def test_missing_course_file(tmp_path: Path) -> None:
     with pytest.raises(CourseError, match="cannot read course file"):
         load_course_file(tmp_path / "absent.toml")
+
+
+def test_a_station_inside_the_course_is_refused_by_position() -> None:
+    cells = "." * 7 * 4 + "...F..." + "." * 7 * 5
+    with pytest.raises(CourseError, match=r"station at cell 31 \(row 4, column 3\) is not on the"):
+        Course.parse(cells, "A")
+
+
+def test_station_side_is_the_border_it_sits_on() -> None:
+    course = Course.parse(SEED_CELLS, "A")
+    sides = {s: course.station_side(s) for s in course.stations}
+    assert sides == {2: "north", 4: "north", 14: "west", 20: "east", 56: "west", 62: "east"}

@@ -20,10 +20,6 @@ PROFILES = ("smooth", "seed")
 CASES = [(name, start, p) for name in catalogue.names() for start in "AB" for p in PROFILES]
 SEEDS = range(1, 21)  # the 100-seed sweep is a benchmark: aksen-bridge bench --only pilot
 
-# Stations beside the start on the last row are entered sideways by the plan (from the depot
-# along the row), but the emulator's stations face outward (a wall south of the row): no pilot
-# can deliver there until planner and emulator agree. Reported to the integrator.
-SIDEWAYS = {"beside-start"}
 # The seed profile, faithfully, turns in wide arcs with the sensor row (not the axle) over the
 # crossing: on some courses a swing meets a barrier or a crossing counts early. Its rate is
 # measured, not required (docs/pilot.md); this floor only catches a regression.
@@ -46,8 +42,6 @@ def _results() -> dict[tuple[str, str, str, int], tuple[bool, str, int]]:
 @pytest.mark.slow
 @pytest.mark.parametrize(("course", "start"), [(c, s) for c, s, p in CASES if p == "smooth"])
 def test_smooth_delivers_every_catalogue_course(course: str, start: str) -> None:
-    if course in SIDEWAYS:
-        pytest.xfail("stations entered sideways: planner and emulator disagree")
     ok, why, _ = _results()[(course, start, "smooth", 0)]
     assert ok, why
 
@@ -55,7 +49,6 @@ def test_smooth_delivers_every_catalogue_course(course: str, start: str) -> None
 @pytest.mark.slow
 def test_seed_profile_catalogue_rate() -> None:
     runs = {(c, s): _results()[(c, s, "seed", 0)] for c, s, p in CASES if p == "seed"}
-    runs = {k: v for k, v in runs.items() if k[0] not in SIDEWAYS}
     failed = {k: why[:300] for k, (ok, why, _) in runs.items() if not ok}
     assert len(runs) - len(failed) >= SEED_PROFILE_FLOOR * len(runs), failed
 

@@ -95,3 +95,11 @@ def test_checker_refuses_a_station_not_in_the_targets(seed_a: Course) -> None:
 
 def test_checker_starts_with_the_course_targets(seed_a: Course) -> None:
     assert check_plan(seed_a, "FLGWR").error == "stations not served: 2, 4, 14, 20, 62"
+
+
+def test_a_station_entered_from_the_side_is_refused() -> None:
+    # Station 65 sits on the south border: its line comes from 58; from 64 it is side-on.
+    course = catalogue.course("beside-start", "A")
+    result = check_plan(course, "RG", [65])
+    assert not result.ok
+    assert result.error is not None and "enters station 65 heading east" in result.error

@@ -80,9 +80,9 @@ def test_no_reachable_station_gives_an_empty_plan_with_reasons() -> None:
     reasons = {u.station: u.reason for u in result.unreachable}
     assert reasons == {
         2: CUT_OFF,
-        4: "no free crossing next to it",
-        14: "no free crossing next to it",
-        20: "no free crossing next to it",
+        4: "its line comes from cell 11, which is not a free crossing",
+        14: "its line comes from cell 15, which is not a free crossing",
+        20: "its line comes from cell 19, which is not a free crossing",
     }
     assert result.reason is not None and result.reason.startswith("no station is reachable")
 
@@ -136,7 +136,7 @@ def test_fast_prefers_fewer_turns_among_shortest_paths() -> None:
         cells=".x..F" + "....." * 2 + "x...." + ".....", columns=5, rows=5, start=20
     )
     fast, seed = plan(course), plan(course, "seed")
-    assert seed.commands == "RLFFRLRFGWFLRLFFR"
+    assert seed.commands == "RLFFRFFLGWRFFLFFR"
     assert fast.commands == "RFFFLFFFGWFFFRFFF"
     assert len(fast.path) == len(seed.path)
     assert fast.expected_time_s < seed.expected_time_s

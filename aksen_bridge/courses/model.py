@@ -100,6 +100,13 @@ class Course(BaseModel):
                 f"start cell {self.start} is {what} ({self.cells[self.start]!r}), "
                 "expected a free crossing '.'"
             )
+        for index, char in enumerate(self.cells):
+            if char == STATION and self.station_side(index) is None:
+                raise CourseError(
+                    f"station at cell {index} (row {index // self.columns}, column "
+                    f"{index % self.columns}) is not on the border: a station's line must end "
+                    "at a wall outside the course"
+                )
         seen: set[int] = set()
         for station in self.job or ():
             if not 0 <= station < expected or self.cells[station] != STATION:
@@ -135,6 +142,21 @@ class Course(BaseModel):
     ) -> Course:
         """A course from the AkSen map string (70 cells, or 71 with the terminator)."""
         return cls.build(name=name, cells=cells, start=start, columns=columns, rows=rows, job=job)
+
+    def station_side(self, cell: int) -> str | None:
+        """The border a station sits on, ``north`` (row 0), ``south`` (last row), ``west`` or
+        ``east``: its line leaves the course that way and ends at a wall, so the robot can
+        only enter it from the crossing on the other side. Rows win at corners; None inside."""
+        row, column = divmod(cell, self.columns)
+        if row == 0:
+            return "north"
+        if row == self.rows - 1:
+            return "south"
+        if column == 0:
+            return "west"
+        if column == self.columns - 1:
+            return "east"
+        return None
 
     @property
     def size(self) -> int:

@@ -22,6 +22,9 @@ __all__ = ["SOLID_SLACK", "Box", "CourseGeometry", "disc_fraction"]
 SOLID_SLACK = 0.25
 
 
+_OUTWARD = {"north": (0.0, 1.0), "south": (0.0, -1.0), "west": (-1.0, 0.0), "east": (1.0, 0.0)}
+
+
 @dataclass(frozen=True, slots=True)
 class Box:
     """An axis-aligned rectangle; ``kind`` is 'tape', 'barrier' or 'station_wall'."""
@@ -104,17 +107,11 @@ class CourseGeometry:
         return col * s, (self.course.rows - 1 - row) * s
 
     def outward(self, cell: int) -> tuple[float, float]:
-        """The unit vector from a border crossing out of the course (rows win at corners)."""
-        row, col = self.course.row_col(cell)
-        if row == 0:
-            return 0.0, 1.0
-        if row == self.course.rows - 1:
-            return 0.0, -1.0
-        if col == 0:
-            return -1.0, 0.0
-        if col == self.course.columns - 1:
-            return 1.0, 0.0
-        raise ValueError(f"station {cell} is not on the border")
+        """The unit vector from a border crossing out of the course (the course's rule)."""
+        side = self.course.station_side(cell)
+        if side is None:
+            raise ValueError(f"station {cell} is not on the border")
+        return _OUTWARD[side]
 
     def _station(self, cell: int, x: float, y: float) -> tuple[Box, Box]:
         lay = self.layout

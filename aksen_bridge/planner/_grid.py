@@ -43,12 +43,26 @@ class Grid:
         east = tuple(c + 1 if c % cols != cols - 1 else -1 for c in cells)
         south = tuple(c + cols if c + cols < size else -1 for c in cells)
         west = tuple(c - 1 if c % cols != 0 else -1 for c in cells)
+        step = [list(north), list(east), list(south), list(west)]
+        # A station's line runs out of the course to its wall: the only way in is from the
+        # crossing opposite its border side, heading out, and the only way out is back there.
+        for cell, ch in enumerate(course.cells):
+            if ch != STATION:
+                continue
+            side = course.station_side(cell)
+            out = HEADINGS.index(side) if side is not None else -1
+            for d in range(4):
+                if d != back(out):
+                    n = step[d][cell]
+                    step[d][cell] = -1
+                    if n >= 0:
+                        step[back(d)][n] = -1
         return cls(
             columns=cols,
             rows=course.rows,
             free=tuple(ch == FREE for ch in course.cells),
             station=tuple(ch == STATION for ch in course.cells),
-            step=(north, east, south, west),
+            step=tuple(tuple(row) for row in step),
         )
 
     def direction(self, a: int, b: int) -> int:
@@ -95,7 +109,9 @@ def flood(grid: Grid, start: int, targets: tuple[int, ...]) -> Reach:
 
 
 def _why(grid: Grid, station: int) -> str:
-    beside = [grid.step[d][station] for d in range(4)]
-    if not any(n >= 0 and grid.free[n] for n in beside):
-        return "no free crossing next to it"
+    entry = [n for n in (grid.step[d][station] for d in range(4)) if n >= 0]
+    if not entry:
+        return "its line leads nowhere: no crossing inside the course before it"
+    if not grid.free[entry[0]]:
+        return f"its line comes from cell {entry[0]}, which is not a free crossing"
     return "cut off from the start by blocked crossings"

@@ -4,8 +4,9 @@ The discrete semantics (docs/planner.md, "Command semantics"): the robot stands 
 heading. ``F`` moves one cell ahead; ``L``/``R`` turn a quarter left/right, then move one cell;
 ``W`` reverses the heading and moves one cell, driven backward, so it must land on a free
 crossing; ``G`` toggles the claw. A station is a dead end: the only moves out are ``G`` and
-``W``. ``W`` may not follow ``W``. ``G`` drops the pizza on a station (claw closed to open) and
-takes the next one on the depot (open to closed); anywhere else it is an error.
+``W``. A station is entered only heading out of the course over its border (its line ends at a
+wall there). ``W`` may not follow ``W``. ``G`` drops the pizza on a station (claw closed to
+open) and takes the next one on the depot (open to closed); anywhere else it is an error.
 """
 
 from __future__ import annotations
@@ -81,6 +82,12 @@ def check_plan(course: Course, commands: str, targets: Iterable[int] | None = No
                 return result(f"{where}: drives onto blocked cell {target}")
             if command == "W" and course.cells[target] != ".":
                 return result(f"{where}: backs into station {target}; W must end on a crossing")
+            side = course.station_side(target)
+            if course.cells[target] == "F" and _NAMES[heading] != side:
+                return result(
+                    f"{where}: enters station {target} heading {_NAMES[heading]}; its line runs "
+                    f"{side} to the wall, so it is entered heading {side}"
+                )
             cell = target
         else:
             return result(f"{where}: unknown command")
