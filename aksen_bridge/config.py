@@ -1,9 +1,10 @@
 """The robot configuration: one pydantic-settings model, read from the environment or a file.
 
-Every section is a plain pydantic model so that a file, the environment (prefix ``AKSEN_``,
-nested with ``__``, e.g. ``AKSEN_COSTS__TURN_S=1.5``) and keyword arguments fill it alike. Only
-the planner's cost model lives here so far; the pilot's sections (wiring, thresholds, speeds) are
-meant to join as further fields of :class:`RobotConfig`.
+Every section is a plain pydantic model, defined by the layer that uses it, so that a file, the
+environment (prefix ``AKSEN_``, nested with ``__``, e.g. ``AKSEN_COSTS__TURN_S=1.5`` or
+``AKSEN_PILOT__PROFILE=seed``) and keyword arguments fill it alike. Sections: ``wiring`` (ports,
+channels, thresholds), ``pilot`` (speeds, timings, profile), ``costs`` (the planner's cost
+model), ``link`` (serial timing) and the report period.
 """
 
 from __future__ import annotations
@@ -13,31 +14,19 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field, ValidationError
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from .link.settings import LinkSettings
+from .pilot.config import PilotConfig
+from .planner.costs import CostModel
+from .wiring import Wiring
 
 __all__ = ["ConfigError", "CostModel", "RobotConfig", "load_config"]
 
 
 class ConfigError(ValueError):
     """A configuration that cannot be used; the message names the file and the problem."""
-
-
-class CostModel(BaseModel):
-    """Seconds the robot needs per manoeuvre; the planner's ``fast`` strategy minimises their sum.
-
-    The defaults are estimates for the seed's robot, to be replaced by measured figures. How each
-    command is charged (the ``W`` combinations in particular) is spelled out in docs/planner.md.
-    """
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    segment_s: float = Field(default=2.0, gt=0, description="follow the line to the next crossing")
-    turn_s: float = Field(default=1.0, ge=0, description="a quarter turn on a crossing")
-    turnaround_s: float = Field(
-        default=2.5, ge=0, description="W: drive backward onto the crossing just left"
-    )
-    claw_s: float = Field(default=1.0, ge=0, description="G: stop and open or close the claw")
 
 
 class RobotConfig(BaseSettings):
@@ -47,7 +36,13 @@ class RobotConfig(BaseSettings):
         env_prefix="AKSEN_", env_nested_delimiter="__", extra="forbid", frozen=True
     )
 
+    wiring: Wiring = Field(default_factory=Wiring)
+    pilot: PilotConfig = Field(default_factory=PilotConfig)
     costs: CostModel = Field(default_factory=CostModel)
+    link: LinkSettings = Field(default_factory=LinkSettings)
+    report_period_ms: int = Field(
+        default=20, ge=1, le=1000, description="sensor report period of the control loop"
+    )
 
 
 def _read(path: Path) -> dict[str, Any]:

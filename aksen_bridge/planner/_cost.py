@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..config import CostModel
+from .costs import CostModel
 
 __all__ = ["TurnCosts", "command_time"]
 

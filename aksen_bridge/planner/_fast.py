@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..config import CostModel
 from ._assemble import Trip
 from ._cost import TurnCosts
 from ._grid import NORTH, Grid, Reach, back
@@ -18,6 +17,7 @@ from ._legs import INF, Legs, build_layers, sweep
 from ._order import best_order
 from ._seed import BEHIND
 from ._types import Unreachable
+from .costs import CostModel
 
 __all__ = ["fast_trips"]
 
