@@ -98,6 +98,9 @@ class Link:
         self._reset_listeners: list[Callable[[Identify], None]] = []
         self._stats_listeners: list[Callable[[LinkStats], None]] = []
         self._resync_task: asyncio.Task[None] | None = None
+        self._ring = 0.0  # bytes modelled in the board's receive ring (see _pump)
+        self._ring_at = 0.0
+        self._pump_later: asyncio.TimerHandle | None = None
 
     # --- lifecycle -------------------------------------------------------------------------
 
@@ -220,20 +223,41 @@ class Link:
         await future
 
     def _pump(self) -> None:
-        """Move queued commands onto the wire while the board's receive window has room."""
+        """Move queued commands onto the wire while the board's receive ring has room.
+
+        The ring is modelled, not acknowledged: it fills with what we write and drains at the
+        wire's byte rate, since the board takes each frame out as soon as it is complete.
+        Waiting for acks instead would stall a lockstep board, which sends its next report
+        (and the ack on it) only after our SetMotors has arrived. A transport without a baud
+        rate (the in-process pipe) has no ring to overflow.
+        """
         if not self._ready.is_set():
             return
         window = self.identify.rx_window if self.identify else self.settings.window_bytes
-        in_flight = sum(len(p.outstanding.frame) for p in self._pending.values())
+        baud = getattr(self._transport, "baudrate", None)
+        now = time.monotonic()
+        if baud:
+            self._ring = max(0.0, self._ring - (now - self._ring_at) * baud / 10)
+        self._ring_at = now
         while self._queue:
             command, future = self._queue[0]
             if future.done():
                 self._queue.popleft()
                 continue
-            if in_flight and in_flight + 8 > window:
+            size = len(command.pack()) + 6
+            if baud and self._ring and self._ring + size > window:
+                if self._pump_later is None:
+                    wait = (self._ring + size - window) * 10 / baud
+                    self._pump_later = asyncio.get_running_loop().call_later(wait, self._repump)
                 return
             self._queue.popleft()
-            in_flight += len(self._transmit(command, future).frame)
+            sent = self._transmit(command, future)
+            if baud:
+                self._ring += len(sent.frame)
+
+    def _repump(self) -> None:
+        self._pump_later = None
+        self._pump()
 
     def _transmit(self, command: Command, future: asyncio.Future[None]) -> Outstanding:
         outstanding = self._host.send(command)

@@ -35,8 +35,10 @@ class SerialTransport:
         port: str,
         transport: asyncio.Transport,
         inbox: asyncio.Queue[bytes | BaseException],
+        baudrate: int,
     ) -> None:
         self.port = port
+        self.baudrate = baudrate  # the link paces its writes to the board's receive ring by it
         self._transport = transport
         self._inbox = inbox
         self._closed = False
@@ -86,4 +88,4 @@ async def open_serial(port: str, baudrate: int = 9600) -> SerialTransport:
         )
     except (serial.SerialException, OSError, ValueError) as exc:
         raise TransportClosed(f"cannot open {port}: {exc}") from exc
-    return SerialTransport(port, transport, inbox)
+    return SerialTransport(port, transport, inbox, baudrate)

@@ -1,0 +1,16 @@
+"""Jobs: a whole delivery, from the course to the result, on the emulator or a real robot."""
+
+from .job import plans_for, run_on_board, run_on_emulator
+from .progress import ProgressPrinter
+from .result import JobResult
+from .runner import DriveResult, drive_plan
+
+__all__ = [
+    "DriveResult",
+    "JobResult",
+    "ProgressPrinter",
+    "drive_plan",
+    "plans_for",
+    "run_on_board",
+    "run_on_emulator",
+]

@@ -1,0 +1,232 @@
+"""A whole delivery job: plan both starts, drive the pilot over a board, report the outcome.
+
+``run_on_emulator`` drives the built-in emulator (lockstep on an in-process pipe, or real time
+behind a pty opened with pyserial, as a real port is); ``run_on_board`` drives a real robot.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+from ..board import Board
+from ..config import RobotConfig
+from ..courses import Course, CourseError
+from ..courses.model import start_cell
+from ..emulator import Emulator, FaultPlan, NoiseLevels, PtyPort, Scenario, emulate_in_memory
+from ..pilot import Pilot, PilotConfig, Profile
+from ..planner import Plan, plan
+from .progress import ProgressPrinter
+from .result import JobResult
+from .runner import DriveResult, ProgressListener, drive_plan
+
+__all__ = ["plans_for", "run_on_board", "run_on_emulator"]
+
+
+def plans_for(course: Course, strategy: str, config: RobotConfig) -> dict[str, Plan]:
+    """A plan for each start letter the course allows (DIP 0 picks one on the board)."""
+    plans: dict[str, Plan] = {}
+    for letter in "AB":
+        try:
+            other = Course.build(
+                name=course.name, cells=course.cells, columns=course.columns, rows=course.rows,
+                start=letter, job=course.job,
+            )  # fmt: skip
+        except CourseError:
+            continue  # that start is blocked on this course
+        plans[letter] = plan(other, strategy, config.costs)
+    return plans
+
+
+def _letter(course: Course) -> str | None:
+    for letter in "AB":
+        if start_cell(letter, course.columns, course.rows) == course.start:
+            return letter
+    return None
+
+
+def _pilot(
+    course: Course, plans: dict[str, Plan], config: RobotConfig, profile: str, start: str | None
+) -> Pilot:
+    pilot_config = PilotConfig(**{**config.pilot.model_dump(), "profile": Profile(profile)})
+
+    def commands(letter: str) -> str:
+        if letter not in plans:
+            raise CourseError(f"no plan for start {letter}: that start is blocked on this course")
+        return plans[letter].commands
+
+    return Pilot(commands, pilot_config, wiring=config.wiring, track=course.name, start=start)
+
+
+def _cycle_figures(drive: DriveResult) -> dict[str, float]:
+    cpu = sorted(drive.cycle_cpu_s)
+    if not cpu:
+        return {}
+    return {
+        "mean": round(statistics.fmean(cpu) * 1e6, 1),
+        "p50": round(cpu[len(cpu) // 2] * 1e6, 1),
+        "p99": round(cpu[min(len(cpu) - 1, int(len(cpu) * 0.99))] * 1e6, 1),
+    }
+
+
+def _result(
+    *,
+    drive: DriveResult,
+    chosen: Plan | None,
+    plans: dict[str, Plan],
+    delivered: list[int],
+    collisions: list[dict[str, Any]],
+    events: list[dict[str, Any]],
+    sim_time_s: float,
+    wall_time_s: float,
+    profile: str,
+    strategy: str,
+    board_name: str,
+    link: dict[str, Any],
+) -> JobResult:
+    any_plan = chosen or next(iter(plans.values()), None)
+    wanted = list(any_plan.stations) if any_plan else []
+    gone = list(any_plan.unreachable) if any_plan else []
+    unreachable = [{"station": u.station, "reason": u.reason} for u in gone]
+    missed = [s for s in wanted if s not in delivered] + [u.station for u in gone]
+    success = drive.success and not collisions and not [s for s in wanted if s not in delivered]
+    failure = drive.failure
+    if drive.success and not success:
+        failure = (
+            f"the plan ran, but the world disagrees: delivered {delivered} of {wanted}, "
+            f"{len(collisions)} collisions"
+        )
+    return JobResult(
+        success=success, delivered=delivered, missed=missed, unreachable=unreachable,
+        collisions=collisions, sim_time_s=round(sim_time_s, 3),
+        wall_time_s=round(wall_time_s, 3), commands_done=drive.commands_done,
+        commands_total=drive.commands_total, commands=chosen.commands if chosen else "",
+        start=drive.start, profile=profile, strategy=strategy, board=board_name,
+        failure=failure, events=events, link=link, cycle_cpu_us=_cycle_figures(drive),
+    )  # fmt: skip
+
+
+async def run_on_emulator(
+    course: Course,
+    *,
+    config: RobotConfig | None = None,
+    profile: str = "smooth",
+    strategy: str = "fast",
+    seed: int = 0,
+    lockstep: bool = True,
+    record: str | Path | None = None,
+    noise: NoiseLevels | None = None,
+    faults: FaultPlan | None = None,
+    pty_link: str | None = None,
+    time_limit_ms: int = 15 * 60_000,
+    on_progress: ProgressListener | None = None,
+) -> tuple[JobResult, Emulator]:
+    """One job on the emulator; returns the result and the emulator (its world, for pictures).
+
+    Lockstep runs on an in-process pipe; real time runs behind a pty that the link opens with
+    pyserial, exactly as a USB serial adapter."""
+    config = config or RobotConfig()
+    plans = plans_for(course, strategy, config)
+    letter = _letter(course)
+    extra: dict[str, Any] = {}
+    if noise is not None:
+        extra["noise"] = noise
+    if faults is not None:
+        extra["faults"] = faults
+    scenario = Scenario(
+        course=course, seed=seed, clock="lockstep" if lockstep else "realtime",
+        wiring=config.wiring, baud=config.link.baudrate, **extra,
+    )  # fmt: skip
+    if letter is None:  # a start by cell index: one plan, and DIP 0 has no say
+        plans = {"A": plan(course, strategy, config.costs)}
+        letter_fixed: str | None = "A"
+    else:
+        letter_fixed = None  # the scenario sets DIP 0 from the start; the pilot reads it
+    pilot = _pilot(course, plans, config, profile, letter_fixed)
+    started = time.monotonic()
+    limit = time_limit_ms + 120_000
+    if lockstep:
+        host_end, emulator = emulate_in_memory(scenario, record=record)
+
+        async def opener() -> Any:
+            return host_end
+
+        run = asyncio.create_task(emulator.run(max_ms=limit))
+        async with Board.open(opener=opener, settings=config.link) as board:
+            drive = await drive_plan(
+                board, pilot, config.wiring, period_ms=config.report_period_ms,
+                time_limit_ms=time_limit_ms, on_progress=on_progress,
+            )  # fmt: skip
+            link = board.stats.snapshot()
+        world = await run
+        name = "emulator (lockstep)"
+    else:
+        port = PtyPort(pty_link)
+        emulator = Emulator(scenario, port=port, record=record)
+        run = asyncio.create_task(emulator.run(max_ms=limit))
+        while not port.is_open:
+            if run.done():
+                await run  # raises what stopped it
+            await asyncio.sleep(0.005)
+        try:
+            async with Board.open(port.path, settings=config.link) as board:
+                drive = await drive_plan(
+                    board, pilot, config.wiring, period_ms=config.report_period_ms,
+                    time_limit_ms=time_limit_ms, on_progress=on_progress,
+                )  # fmt: skip
+                link = board.stats.snapshot()
+        finally:
+            emulator.stop()
+        world = await run
+        port.close()
+        port.remove_link()
+        name = f"emulator (real time, pty {port.path})"
+    chosen = plans.get(drive.start or letter_fixed or "")
+    result = _result(
+        drive=drive, chosen=chosen, plans=plans,
+        delivered=[e.cell for e in world.deliveries],
+        collisions=[e.to_json() for e in world.collisions],
+        events=[e.to_json() for e in world.events], sim_time_s=world.world_ms / 1000,
+        wall_time_s=time.monotonic() - started, profile=profile, strategy=strategy,
+        board_name=name, link=link,
+    )  # fmt: skip
+    return result, emulator
+
+
+async def run_on_board(
+    port: str,
+    course: Course,
+    *,
+    config: RobotConfig | None = None,
+    profile: str = "smooth",
+    strategy: str = "fast",
+    start: str | None = None,
+    time_limit_ms: int = 15 * 60_000,
+    on_progress: ProgressListener | None = None,
+) -> JobResult:
+    """One job on a real robot at ``port``. ``start`` fixes A or B; None lets DIP 0 decide."""
+    config = config or RobotConfig()
+    plans = plans_for(course, strategy, config)
+    pilot = _pilot(course, plans, config, profile, start)
+    started = time.monotonic()
+    async with Board.open(port, settings=config.link) as board:
+        drive = await drive_plan(
+            board, pilot, config.wiring, period_ms=config.report_period_ms,
+            time_limit_ms=time_limit_ms, on_progress=on_progress or ProgressPrinter(),
+        )  # fmt: skip
+        link = board.stats.snapshot()
+    chosen = plans.get(drive.start or "")
+    # No world to ask: a station counts as delivered once its drop G has run.
+    delivered: list[int] = []
+    if chosen is not None:
+        for step in chosen.steps[: drive.commands_done]:
+            if step.command == "G" and step.cell in chosen.stations and step.cell not in delivered:
+                delivered.append(step.cell)
+    return _result(
+        drive=drive, chosen=chosen, plans=plans, delivered=delivered, collisions=[], events=[],
+        sim_time_s=drive.board_time_ms / 1000, wall_time_s=time.monotonic() - started,
+        profile=profile, strategy=strategy, board_name=port, link=link,
+    )  # fmt: skip

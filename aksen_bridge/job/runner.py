@@ -1,0 +1,111 @@
+"""The control loop: board reports -> pilot -> board commands, until the plan is done.
+
+One pass per sensor report: the report becomes a Sensors snapshot, the pilot decides, and the
+decision goes out as frames: servo and LCD first when they changed, SetMotors last and every
+cycle. SetMotors every cycle refreshes the board's watchdog and, in lockstep, ends the host's
+turn so the world moves on.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from ..board import Board
+from ..link import Report
+from ..pilot import Decision, Phase, Pilot, Sensors
+from ..protocol import LCD_COLUMNS, ConfigureReports, LcdText, SetServo
+from ..wiring import Wiring
+
+__all__ = ["DriveResult", "ProgressListener", "drive_plan"]
+
+ProgressListener = Callable[[Decision, Report], None]
+
+
+@dataclass
+class DriveResult:
+    """How a drive ended, as the host saw it (the emulator's world has its own view)."""
+
+    phase: Phase
+    failure: str | None
+    start: str | None
+    commands_done: int
+    commands_total: int
+    board_time_ms: int
+    cycle_cpu_s: list[float] = field(default_factory=list, repr=False)
+
+    @property
+    def success(self) -> bool:
+        return self.phase is Phase.DONE and self.failure is None
+
+
+def lcd_frames(rows: tuple[str, str]) -> list[LcdText]:
+    """Whole rows, padded, so a shorter line overwrites a longer one before it."""
+    return [LcdText(row, 0, text[:LCD_COLUMNS].ljust(LCD_COLUMNS)) for row, text in enumerate(rows)]
+
+
+async def drive_plan(
+    board: Board,
+    pilot: Pilot,
+    wiring: Wiring,
+    *,
+    period_ms: int = 20,
+    time_limit_ms: int = 15 * 60_000,
+    on_progress: ProgressListener | None = None,
+) -> DriveResult:
+    """Drive ``pilot`` over ``board`` until the plan is done or failed, or until
+    ``time_limit_ms`` of board time have passed (a failure naming the limit)."""
+    await board.configure_reports(period_ms, wiring.analog_channels)
+    decision: Decision | None = None
+    first_ms: int | None = None
+    last_ms = 0
+    failure: str | None = None
+    cycle_cpu: list[float] = []
+    async for report in board.reports():
+        started = time.process_time()
+        if first_ms is None:
+            first_ms = report.board_time_ms
+        last_ms = report.board_time_ms
+        decision = pilot.step(
+            Sensors(
+                report.board_time_ms,
+                report.analog,
+                report.digital,
+                report.dips,
+                report.estop_hold,
+                report.watchdog_hold,
+            )
+        )
+        if decision.servo is not None:
+            board.submit(SetServo(wiring.claw_servo, decision.servo))
+        if decision.lcd is not None:
+            for frame in lcd_frames(decision.lcd):
+                board.submit(frame)
+        board.drive(*decision.motors)
+        cycle_cpu.append(time.process_time() - started)
+        if on_progress is not None:
+            on_progress(decision, report)
+        if decision.finished:
+            failure = decision.failure
+            break
+        if last_ms - first_ms > time_limit_ms:
+            failure = f"time limit: the plan took more than {time_limit_ms / 1000:.0f} s"
+            break
+    if board.link.connected:
+        # Stream off, then the motors: SetMotors last, as every cycle, so a lockstep board
+        # takes both at once (it holds other frames until the host's SetMotors or Ping).
+        stream_off = board.submit(ConfigureReports(0, ()))
+        await board.set_motors(0, 0)
+        await stream_off
+    if decision is None:
+        return DriveResult(Phase.FAILED, "the board sent no report", None, 0, 0, 0, cycle_cpu)
+    return DriveResult(
+        phase=Phase.FAILED if failure is not None else decision.phase,
+        failure=failure,
+        start=decision.start,
+        commands_done=decision.progress.done,
+        commands_total=decision.progress.total,
+        board_time_ms=last_ms - (first_ms or 0),
+        cycle_cpu_s=cycle_cpu,
+    )
