@@ -48,10 +48,13 @@ class Actuators:
 
 @dataclass(frozen=True, slots=True)
 class Tick:
-    """What one tick did: a report queued, the watchdog fired."""
+    """What one tick did: a report queued, the watchdog fired, the actuators changed (a board
+    that applies received commands only in its main loop, as the C stub does, says so here so
+    the world takes the new values at this tick)."""
 
     reported: bool = False
     watchdog: bool = False
+    actuated: bool = False
 
 
 _IDLE = Tick()

@@ -17,7 +17,24 @@ from .scenario import Scenario
 from .uart import PacedLine
 from .world import World
 
-__all__ = ["Machine"]
+__all__ = ["Machine", "make_board"]
+
+
+def make_board(scenario: Scenario) -> Board:
+    """The board ``scenario.board`` names, with its boot ids from the scenario's seed (the same
+    RNG for every board, so the Python and the C board boot with the same ids)."""
+    rng = random.Random(f"{scenario.seed}:board")
+    if scenario.board == "c-host":
+        from .cboard import CBoard  # imported here: the firmware launchers only when asked
+
+        return CBoard(rng)
+    if scenario.board == "ucsim":
+        from .cboard import UcsimCBoard
+
+        return UcsimCBoard(rng)
+    w = scenario.wiring
+    servos = [w.claw_closed_deg if i == w.claw_servo else 0 for i in range(8)]
+    return PythonBoard(rng, power_up_servos=servos)
 
 
 class Machine:
@@ -32,10 +49,9 @@ class Machine:
         self.scenario = scenario
         seed = scenario.seed
         self.world = World(scenario)
-        w = scenario.wiring
-        servos = [w.claw_closed_deg if i == w.claw_servo else 0 for i in range(8)]
-        self.board: Board = board or PythonBoard(random.Random(f"{seed}:board"),
-                                                 power_up_servos=servos)  # fmt: skip
+        # A board made here from scenario.board is the machine's to close; a given one is not.
+        self._owns_board = board is None
+        self.board: Board = board or make_board(scenario)
         baud = scenario.baud if paced else None
         self.to_board = PacedLine(baud)
         self.to_host = PacedLine(baud)
@@ -126,9 +142,9 @@ class Machine:
             inputs = world.inputs(now)
             board.set_inputs(inputs.analog, inputs.digital, inputs.dips)
         tick = board.tick(now, to_host.backlog() if not to_host.idle else 0)
-        if tick.watchdog:
-            if world.robot.pwm_left or world.robot.pwm_right:  # a trip at rest is no news
-                world.note(EventKind.WATCHDOG, now, -1, "motors stopped by the watchdog")
+        if tick.watchdog and (world.robot.pwm_left or world.robot.pwm_right):  # at rest: no news
+            world.note(EventKind.WATCHDOG, now, -1, "motors stopped by the watchdog")
+        if tick.watchdog or tick.actuated:
             world.apply(board.actuators, now)
         if tick.reported:
             self.reports += 1
@@ -219,6 +235,12 @@ class Machine:
             if self.on_cable:
                 self.on_cable(True)
 
+    def close(self) -> None:
+        """End the board's process, if the machine made a board that has one."""
+        close = getattr(self.board, "close", None)
+        if self._owns_board and close is not None:
+            close()
+
     def summary(self) -> dict[str, object]:
         board = self.board
         return {
@@ -232,4 +254,6 @@ class Machine:
             "faults_to_host": self.faults_to_host.counts,
             "lost_to_cable": self.lost_to_cable,
             "skipped_reports": getattr(board, "skipped_reports", 0),
+            "board": type(board).__name__,
+            "divergences": len(getattr(board, "divergences", ())),
         }

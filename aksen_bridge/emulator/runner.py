@@ -109,6 +109,7 @@ class Emulator:
             if opened and self.port is not None:
                 self.port.close()  # the host's reads now fail, as when the board goes away
             wall = time.perf_counter() - started
+            self.machine.close()
             summary = self.machine.summary()
             summary["wall_s"] = round(wall, 4)
             if self.recorder:

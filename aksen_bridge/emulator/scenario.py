@@ -170,6 +170,9 @@ class Scenario(BaseModel):
     lamp_on_ms: int | None = Field(default=1000, ge=0)  # None: the lamp never comes on
     baud: int = Field(default=9600, ge=300)
     clock: Literal["lockstep", "realtime"] = "lockstep"
+    # The board in the world: the Python board, the C stub's host build (either clock), or its
+    # uCsim build in s51 (real time only: s51 keeps its own clock). docs/emulator.md.
+    board: Literal["python", "c-host", "ucsim"] = "python"
     substep_ms: int = Field(default=2, ge=1, le=10)  # physics step
     pizzas: int | None = Field(default=None, ge=0)  # at the depot; None: one per target, less one
     faults: FaultPlan = FaultPlan()
@@ -179,6 +182,8 @@ class Scenario(BaseModel):
 
     @model_validator(mode="after")
     def _check_start(self) -> Scenario:
+        if self.board == "ucsim" and self.clock != "realtime":
+            raise ValueError("the uCsim board runs on s51's own clock: it needs clock='realtime'")
         cell = self.start_cell
         if self.course.cells[cell] != FREE:
             raise CourseError(f"start {self.start} is cell {cell}, which is not a free crossing")

@@ -19,6 +19,7 @@ class LineReader:
     def read_line(self, timeout: float) -> str | None:
         """The next complete line, or None when none arrived within ``timeout`` seconds."""
         deadline = time.monotonic() + timeout
+        polled = False
         while True:
             newline = self._buffer.find(b"\n")
             if newline >= 0:
@@ -26,9 +27,11 @@ class LineReader:
                 del self._buffer[: newline + 1]
                 return line.decode("ascii", errors="replace")
             left = deadline - time.monotonic()
-            if left < 0:
+            # Look at the fd at least once: a zero timeout means "what has come", not "nothing".
+            if left < 0 and polled:
                 return None
-            ready, _, _ = select.select([self._fd], [], [], left)
+            polled = True
+            ready, _, _ = select.select([self._fd], [], [], max(left, 0.0))
             if not ready:
                 continue
             try:

@@ -118,6 +118,18 @@ class UcsimBoard(ChildProcess):
             except BlockingIOError:
                 continue
 
+    def read_available(self) -> bytes:
+        """What the board has sent so far, without waiting (a world polling every tick)."""
+        out = bytearray()
+        while True:
+            try:
+                chunk = os.read(self._master, 4096)
+            except (BlockingIOError, OSError):
+                return bytes(out)  # OSError: EIO while s51 has not opened the slave yet
+            if not chunk:
+                return bytes(out)
+            out += chunk
+
     # --- sensors and actuators -----------------------------------------------------------
 
     def _record(self, kind: bytes, a: int, b: int) -> None:

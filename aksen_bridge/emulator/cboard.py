@@ -1,0 +1,378 @@
+"""The C stub as the world's board: its host build in lockstep (``CBoard``) and its uCsim build in
+real time (``UcsimCBoard``), both behind the emulator's Board interface (board.py).
+
+CBoard: the world writes the host's bytes into the C board's UART (a socket) and, at each tick,
+sends the sensor values and ``T <board ms>`` over the side channel: one pass of the C main loop
+(all UART bytes so far, the watchdog, a due report). The pass's UART output goes on to the host,
+its actuator events become ``Actuators``. The bytes and the actuators the world sees are the C
+board's.
+
+The side channel does not tell when the C board will next report or when its watchdog will trip,
+and the clocks need both before the tick (``next_report_in``, ``next_tick_in``; ``wants_inputs``
+decides whether the world samples its noisy sensors, which must happen exactly when the board
+reads them, or a run's noise stream shifts). So CBoard keeps a reference ``BoardEnd`` fed the same
+bytes at the same board times as a schedule, and checks every pass against it: output bytes that
+differ are a ``Divergence`` (kept in ``divergences``, never hidden), not a failure of the run.
+"""
+
+from __future__ import annotations
+
+import random
+import socket
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Self
+
+from ..firmware import (
+    ActuatorEvent,
+    HostBoard,
+    LcdClearEvent,
+    LcdTextEvent,
+    LedEvent,
+    MotorsEvent,
+    ServoEvent,
+    UcsimBoard,
+    build,
+)
+from ..protocol import (
+    LCD_COLUMNS,
+    LCD_ROWS,
+    BoardEnd,
+    BoardInfo,
+    Direction,
+    FrameDecoder,
+    SensorReport,
+)
+from .board import Actuators, Tick
+
+__all__ = ["CBoard", "Divergence", "UcsimCBoard"]
+
+@dataclass(frozen=True, slots=True)
+class Divergence:
+    """A C main-loop pass whose UART output is not what protocol v1 (BoardEnd) sends."""
+
+    board_ms: int
+    world_ms: int
+    expected: bytes  # BoardEnd's output for the same bytes in at the same board time
+    got: bytes  # the C board's
+    what: str = "uart"  # or "watchdog": BoardEnd tripped, the C board did not stop the motors
+
+
+def _apply(act: Actuators, events: Sequence[ActuatorEvent]) -> None:
+    """The C board's actuator events into the world's view of its actuators."""
+    for e in events:
+        if isinstance(e, MotorsEvent):
+            act.motors[0], act.motors[1] = e.left, e.right
+        elif isinstance(e, ServoEvent):
+            if e.port < len(act.servos):
+                act.servos[e.port] = e.angle
+        elif isinstance(e, LedEvent):
+            act.leds = act.leds | 1 << e.n if e.on else act.leds & ~(1 << e.n)
+        elif isinstance(e, LcdTextEvent):
+            line = act.lcd[e.row]
+            act.lcd[e.row] = line[: e.column] + e.text + line[e.column + len(e.text) :]
+        elif isinstance(e, LcdClearEvent):
+            act.lcd = [" " * LCD_COLUMNS] * LCD_ROWS
+
+
+def _drain(sock: socket.socket) -> bytes:
+    """Everything already in ``sock`` (a unix socket: what the board wrote is readable at once)."""
+    out = bytearray()
+    while True:
+        try:
+            chunk = sock.recv(65536, socket.MSG_DONTWAIT)
+        except BlockingIOError:
+            return bytes(out)
+        if not chunk:
+            return bytes(out)
+        out += chunk
+
+
+class _Owned:
+    """Close on context exit; a board the emulator made from a Scenario is closed by it."""
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+class CBoard(_Owned):
+    """The host build (firmware_stub/build/host/aksen-host) in lockstep as the world's board.
+
+    Board time is set by the world at every tick (board ms = world ms since power-on), so it
+    works under both emulator clocks: in lockstep the run is deterministic, in real time world
+    time follows the wall clock and the C clock follows world time.
+    """
+
+    def __init__(
+        self,
+        rng: random.Random,
+        *,
+        executable: Path | None = None,
+        info: BoardInfo | None = None,
+        step_timeout_s: float = 5.0,
+    ) -> None:
+        self._rng = rng
+        self._exe = executable
+        self._info = info or BoardInfo()
+        self._timeout = step_timeout_s
+        self._host: HostBoard | None = None
+        self._ref = BoardEnd(self._info, 0)
+        self._act = Actuators()
+        self._t0 = 0
+        self._analog: list[int] = [0] * 16
+        self._digital = 0
+        self._dips = 0
+        self._sent: tuple[tuple[int, ...], int, int] | None = None  # inputs the C board holds
+        self._rx = bytearray()  # host bytes received since the last pass
+        self._out = bytearray()
+        self.divergences: list[Divergence] = []
+        self.passes = 0
+
+    # --- Board ---------------------------------------------------------------------------
+
+    @property
+    def boot_id(self) -> int:
+        return self._ref.boot_id
+
+    @property
+    def reporting(self) -> bool:
+        return self._ref.period_ms > 0
+
+    @property
+    def actuators(self) -> Actuators:
+        return self._act
+
+    def next_report_in(self, now_ms: int) -> int | None:
+        due = self._ref.next_report_ms
+        return None if due is None else max(0, due - (now_ms - self._t0))
+
+    def next_tick_in(self, now_ms: int) -> int:
+        ref, ms = self._ref, now_ms - self._t0
+        deadlines = [d for d in (ref.next_report_ms, ref.watchdog_deadline_ms) if d is not None]
+        return max(min(deadlines, default=ms + (1 << 30)) - ms, 0)
+
+    def power_on(self, now_ms: int) -> None:
+        # A new process is a cold boot: RAM cleared, the clock back at 0, a fresh boot id drawn
+        # as the Python board draws it, so the same scenario gives the same Identify.
+        self.close()
+        if self._exe is None:
+            self._exe = build("host") / "aksen-host"  # once: make is not free on every reset
+        boot_id = self._rng.randrange(1, 0x10000)
+        host = HostBoard(lockstep=True, boot_id=boot_id, uart="socket", executable=self._exe)
+        self._host = host.start()
+        self._t0 = now_ms
+        self._ref = BoardEnd(self._info, boot_id)
+        self._ref.boot()
+        self._rx.clear()
+        self._sent = None
+        state = host.state(self._timeout)  # a barrier: the boot output has been written
+        self._act = Actuators(motors=list(state.motors), servos=[state.servo], leds=state.leds,
+                              lcd=list(state.lcd))  # fmt: skip
+        _apply(self._act, host.events())
+        self._check(0, now_ms, self._ref.data_to_send(), self._take_uart())
+
+    def receive(self, data: bytes, now_ms: int) -> None:
+        # The C board takes UART bytes in its next main-loop pass, which the machine runs at
+        # this same instant (tick); the reference takes them now, so wants_inputs sees a
+        # ConfigureReports that makes a report due at this tick.
+        self._rx += data
+        self._ref.receive_data(data, now_ms - self._t0)
+
+    def wants_inputs(self, now_ms: int) -> bool:
+        return self._ref.report_due(now_ms - self._t0)
+
+    def set_inputs(self, analog: Sequence[int], digital: int, dips: int) -> None:
+        self._analog = list(analog)
+        self._digital = digital
+        self._dips = dips
+
+    def tick(self, now_ms: int, tx_backlog: int) -> Tick:
+        # tx_backlog is not used: the host build's UART is a socket, which takes every byte,
+        # so the C board never skips a report (the paced wire holds any backlog instead).
+        host = self._running()
+        ms = now_ms - self._t0
+        ref = self._ref
+        tripped = ref.poll(ms) is not None
+        due = ref.report_due(ms)
+        if due:
+            ref.send_report(ms, self._digital, self._dips, self._analog)
+        inputs = (tuple(self._analog[:16]), self._digital, self._dips)
+        if inputs != self._sent:
+            host.set_analog(inputs[0])
+            host.set_digital(inputs[1])
+            host.set_dips(inputs[2])
+            self._sent = inputs
+        if self._rx:
+            assert host.uart is not None
+            host.uart.sendall(bytes(self._rx))
+            self._rx.clear()
+        events = host.step(ms, self._timeout)
+        self.passes += 1
+        _apply(self._act, events)
+        got = self._take_uart()
+        expected = ref.data_to_send()
+        reported = due
+        if got != expected:
+            self._check(ms, now_ms, expected, got)
+            reported = any(
+                isinstance(m, SensorReport) for m in FrameDecoder(Direction.BOARD_TO_HOST).feed(got)
+            )
+        stopped = tripped and MotorsEvent(0, 0) in events
+        if tripped and not stopped:
+            self.divergences.append(Divergence(ms, now_ms, b"", b"", "watchdog"))
+        return Tick(reported, stopped, bool(events))
+
+    def take_output(self) -> bytes:
+        out = bytes(self._out)
+        self._out.clear()
+        return out
+
+    # --- life cycle ----------------------------------------------------------------------
+
+    def close(self) -> None:
+        if self._host is not None:
+            self._host.close()
+            self._host = None
+
+    @property
+    def running(self) -> bool:
+        return self._host is not None and self._host.running
+
+    # --- internals -----------------------------------------------------------------------
+
+    def _running(self) -> HostBoard:
+        if self._host is None:
+            raise RuntimeError("the C board is off; the machine powers it on")
+        return self._host
+
+    def _take_uart(self) -> bytes:
+        host = self._running()
+        assert host.uart is not None
+        got = _drain(host.uart)
+        self._out += got
+        return got
+
+    def _check(self, board_ms: int, world_ms: int, expected: bytes, got: bytes) -> None:
+        if got != expected:
+            self.divergences.append(Divergence(board_ms, world_ms, expected, got))
+
+
+class UcsimCBoard(_Owned):
+    """The uCsim build in s51 as the world's board, in real time only: s51 runs its own clock
+    (about real time, faster in bursts), which the world can neither set nor step. The world
+    sends changed sensor values at every tick through the simulator interface, and learns the
+    board's state from what it sends: the reports (reporting, watchdog hold) and the actuator
+    events. It cannot predict the next report, so ``next_report_in`` is None and the world
+    ticks it every substep."""
+
+    def __init__(self, rng: random.Random, *, image: Path | None = None) -> None:
+        self._rng = rng
+        self._image = image
+        self._sim: UcsimBoard | None = None
+        self._boot_id = 0
+        self._act = Actuators()
+        self._sent: list[int] = []
+        self._digital = -1
+        self._dips = -1
+        self._out = bytearray()
+        self._sniff = FrameDecoder(Direction.BOARD_TO_HOST)
+        self._reporting = False
+        self._hold = False
+        self.reports = 0
+
+    @property
+    def boot_id(self) -> int:
+        return self._boot_id
+
+    @property
+    def reporting(self) -> bool:
+        return self._reporting
+
+    @property
+    def actuators(self) -> Actuators:
+        return self._act
+
+    def next_report_in(self, now_ms: int) -> int | None:
+        return None
+
+    def next_tick_in(self, now_ms: int) -> int:
+        return 1
+
+    def power_on(self, now_ms: int) -> None:
+        self.close()
+        if self._image is None:
+            self._image = build("ucsim") / "ucsim.ihx"
+        self._boot_id = self._rng.randrange(1, 0x10000)
+        self._sim = UcsimBoard(boot_id=self._boot_id, image=self._image).start()
+        self._act = Actuators(servos=[10])  # POWERUP_SERVO_ANGLE: the claw closed
+        self._sent = []
+        self._digital = self._dips = -1
+        self._sniff = FrameDecoder(Direction.BOARD_TO_HOST)
+        self._reporting = self._hold = False
+
+    def receive(self, data: bytes, now_ms: int) -> None:
+        self._running().write(data)
+
+    def wants_inputs(self, now_ms: int) -> bool:
+        return True  # the board samples on its own clock: keep its inputs current
+
+    def set_inputs(self, analog: Sequence[int], digital: int, dips: int) -> None:
+        sim = self._running()
+        values = list(analog[:16])
+        if len(self._sent) != len(values):
+            sim.set_analog(values)
+        else:
+            for channel, (old, new) in enumerate(zip(self._sent, values, strict=True)):
+                if old != new:
+                    sim.set_analog_channel(channel, new)
+        self._sent = values
+        if digital != self._digital:
+            sim.set_digital(digital)
+            self._digital = digital
+        if dips != self._dips:
+            sim.set_dips(dips)
+            self._dips = dips
+
+    def tick(self, now_ms: int, tx_backlog: int) -> Tick:
+        sim = self._running()
+        got = sim.read_available()
+        events = sim.events()
+        _apply(self._act, events)
+        reported = tripped = False
+        if got:
+            self._out += got
+            for message in self._sniff.feed(got):
+                if isinstance(message, SensorReport):
+                    reported = self._reporting = True
+                    self.reports += 1
+                    tripped = message.watchdog_hold and not self._hold
+                    self._hold = message.watchdog_hold
+        return Tick(reported, tripped, bool(events))
+
+    def take_output(self) -> bytes:
+        out = bytes(self._out)
+        self._out.clear()
+        return out
+
+    def close(self) -> None:
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+
+    def _running(self) -> UcsimBoard:
+        if self._sim is None:
+            raise RuntimeError("the uCsim board is off; the machine powers it on")
+        return self._sim
