@@ -80,7 +80,7 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
 
     try:
         course = _load_course(args)
-        scenario = Scenario(course=course, seed=args.seed, baud=args.baud,
+        scenario = Scenario(course=course, seed=args.seed, baud=args.baud, board=args.board,
                             clock="realtime", lamp_on_ms=args.lamp_ms)  # fmt: skip
     except ValidationError as exc:
         raise UsageError(exc.errors()[0]["msg"]) from None
@@ -164,6 +164,9 @@ def build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--lamp-ms", type=int, default=1000, help="start lamp on after (ms)")
     emulate.add_argument("--record", metavar="FILE", help="write the run record (JSON lines)")
     emulate.add_argument("--picture", metavar="PREFIX", help="at the end, write PREFIX.svg/.png")
+    emulate.add_argument("--board", choices=("python", "c-host", "ucsim"), default="python",
+                         help="the board in the world: the Python board, the C stub's host "
+                         "build (needs gcc) or its uCsim build (needs sdcc, s51)")  # fmt: skip
     emulate.set_defaults(func=_cmd_emulate)
     return parser
 

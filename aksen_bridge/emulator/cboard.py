@@ -49,6 +49,7 @@ from .board import Actuators, Tick
 
 __all__ = ["CBoard", "Divergence", "UcsimCBoard"]
 
+
 @dataclass(frozen=True, slots=True)
 class Divergence:
     """A C main-loop pass whose UART output is not what protocol v1 (BoardEnd) sends."""
@@ -278,6 +279,10 @@ class UcsimCBoard(_Owned):
     events. It cannot predict the next report, so ``next_report_in`` is None and the world
     ticks it every substep."""
 
+    # s51 clocks the 8051's UART itself (9600 baud from timer 1), on its own clock: the machine
+    # does not pace the wire again (machine.py).
+    paces_uart = True
+
     def __init__(self, rng: random.Random, *, image: Path | None = None) -> None:
         self._rng = rng
         self._image = image
@@ -291,6 +296,8 @@ class UcsimCBoard(_Owned):
         self._sniff = FrameDecoder(Direction.BOARD_TO_HOST)
         self._reporting = False
         self._hold = False
+        self._live = False  # the program runs: its boot output has come
+        self._held = bytearray()  # host bytes that came before that
         self.reports = 0
 
     @property
@@ -322,9 +329,17 @@ class UcsimCBoard(_Owned):
         self._digital = self._dips = -1
         self._sniff = FrameDecoder(Direction.BOARD_TO_HOST)
         self._reporting = self._hold = False
+        self._live = False
+        self._held.clear()
 
     def receive(self, data: bytes, now_ms: int) -> None:
-        self._running().write(data)
+        # s51 takes a while to start and load the image, and bytes that reach its UART before
+        # the program runs are lost. That delay is the simulator's, not the board's (the other
+        # boards are up at once), so host bytes wait until the board's boot output has come.
+        if self._live:
+            self._running().write(data)
+        else:
+            self._held += data
 
     def wants_inputs(self, now_ms: int) -> bool:
         return True  # the board samples on its own clock: keep its inputs current
@@ -349,6 +364,11 @@ class UcsimCBoard(_Owned):
     def tick(self, now_ms: int, tx_backlog: int) -> Tick:
         sim = self._running()
         got = sim.read_available()
+        if got and not self._live:
+            self._live = True
+            if self._held:
+                sim.write(bytes(self._held))
+                self._held.clear()
         events = sim.events()
         _apply(self._act, events)
         reported = tripped = False

@@ -52,7 +52,10 @@ class Machine:
         # A board made here from scenario.board is the machine's to close; a given one is not.
         self._owns_board = board is None
         self.board: Board = board or make_board(scenario)
-        baud = scenario.baud if paced else None
+        # A board whose UART runs on its own clock (s51's) paces its bytes itself: pacing them
+        # again at the world's baud would, with a board clock faster than the wall's, build a
+        # backlog that never drains (seconds of sensor latency).
+        baud = scenario.baud if paced and not getattr(self.board, "paces_uart", False) else None
         self.to_board = PacedLine(baud)
         self.to_host = PacedLine(baud)
         plan = scenario.faults
