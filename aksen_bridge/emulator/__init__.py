@@ -9,9 +9,10 @@ Typical use (lockstep, in-process)::
 """
 
 from .board import Actuators, Board, PythonBoard, Tick
+from .cboard import CBoard, Divergence, UcsimCBoard
 from .events import Event, EventKind
 from .geometry import CourseGeometry
-from .machine import Machine
+from .machine import Machine, make_board
 from .pictures import render_png, render_svg
 from .pty import PtyPort, PtyTransport
 from .record import Replay, RunRecorder
@@ -38,9 +39,11 @@ __all__ = [
     "Board",
     "BoardReset",
     "ByteFaults",
+    "CBoard",
     "CablePull",
     "CourseGeometry",
     "Dips",
+    "Divergence",
     "Emulator",
     "Event",
     "EventKind",
@@ -57,8 +60,10 @@ __all__ = [
     "RunResult",
     "Scenario",
     "Tick",
+    "UcsimCBoard",
     "World",
     "emulate_in_memory",
+    "make_board",
     "render_png",
     "render_svg",
     "seed_course",
