@@ -118,6 +118,73 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    import asyncio
+
+    from .config import ConfigError, load_config
+    from .courses import CourseError
+    from .job import ProgressPrinter, run_on_board, run_on_emulator
+    from .link import LinkError
+    from .transport import TransportClosed
+
+    if args.port and (args.lockstep or args.record or args.seed is not None or args.picture):
+        raise UsageError("--lockstep, --seed, --record and --picture need the emulator, not --port")
+    try:
+        config = load_config(args.config)
+        course = _load_course(args)
+    except (CourseError, ConfigError) as exc:
+        raise UsageError(" ".join(str(exc).split())) from exc
+    profile = args.profile or config.pilot.profile.value
+    progress = None if args.quiet else ProgressPrinter()
+    emulator = None
+    try:
+        if args.port:
+            start = args.start.upper() if args.start.upper() in ("A", "B") else None
+            result = asyncio.run(
+                run_on_board(
+                    args.port,
+                    course,
+                    config=config,
+                    profile=profile,
+                    strategy=args.strategy,
+                    start=start,
+                    on_progress=progress,
+                )
+            )
+        else:
+            result, emulator = asyncio.run(
+                run_on_emulator(
+                    course,
+                    config=config,
+                    profile=profile,
+                    strategy=args.strategy,
+                    seed=args.seed or 0,
+                    lockstep=args.lockstep,
+                    record=args.record,
+                    on_progress=progress,
+                )
+            )
+    except TransportClosed as exc:
+        raise UsageError(str(exc)) from exc
+    except LinkError as exc:
+        print(f"aksen-bridge run: error: {exc}", file=sys.stderr)
+        return 1
+    if args.picture and emulator is not None:
+        from .emulator import render_png, render_svg
+
+        world = emulator.world
+        with open(f"{args.picture}.svg", "w", encoding="utf-8") as fh:
+            fh.write(render_svg(world.geometry, world.trail, world.events))
+        with open(f"{args.picture}.png", "wb") as fh:
+            fh.write(render_png(world.geometry, world.trail, world.events))
+        print(f"wrote {args.picture}.svg and {args.picture}.png", file=sys.stderr)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(result.summary())
+    return 0 if result.success else 1
+
+
 def _course_arguments(parser: argparse.ArgumentParser, *, required: bool) -> None:
     """--course | --map | --file, --start, and the grid size for --map: shared by the commands
     that take a course. Without ``required`` the seed course is the default."""
@@ -156,6 +223,30 @@ def build_parser() -> argparse.ArgumentParser:
 
     courses = sub.add_parser("courses", help="list the courses of the catalogue")
     courses.set_defaults(func=_cmd_courses)
+    run = sub.add_parser(
+        "run", help="run a whole delivery job on the emulator (default) or a robot (--port)"
+    )
+    _course_arguments(run, required=False)
+    where = run.add_mutually_exclusive_group()
+    where.add_argument("--port", metavar="DEV", help="the robot's serial port or pyserial URL")
+    where.add_argument(
+        "--emulator", action="store_true", help="the built-in emulator (the default)"
+    )
+    run.add_argument(
+        "--lockstep", action="store_true",
+        help="emulator in lockstep: deterministic and as fast as the machine allows "
+        "(default: real time, behind a pty at the configured baud)",
+    )  # fmt: skip
+    run.add_argument("--seed", type=int, help="the emulator's noise seed (default 0)")
+    run.add_argument("--profile", choices=("seed", "smooth"), help="pilot profile (default smooth)")
+    run.add_argument("--strategy", choices=("fast", "seed"), default="fast")
+    run.add_argument("--config", metavar="FILE", help="robot configuration (TOML or JSON)")
+    run.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    run.add_argument("--record", metavar="FILE", help="write the emulator's run record (JSONL)")
+    run.add_argument("--picture", metavar="PREFIX", help="write the trajectory as PREFIX.svg/.png")
+    run.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    run.set_defaults(func=_cmd_run)
+
     emulate = sub.add_parser("emulate", help="run the emulated robot on a pty, in real time")
     _course_arguments(emulate, required=False)
     emulate.add_argument("--pty-link", metavar="PATH", help="a stable symlink to the pty")

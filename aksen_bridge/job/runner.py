@@ -40,9 +40,34 @@ class DriveResult:
         return self.phase is Phase.DONE and self.failure is None
 
 
-def lcd_frames(rows: tuple[str, str]) -> list[LcdText]:
-    """Whole rows, padded, so a shorter line overwrites a longer one before it."""
-    return [LcdText(row, 0, text[:LCD_COLUMNS].ljust(LCD_COLUMNS)) for row, text in enumerate(rows)]
+# A whole LCD row is a 24-byte frame, 25 ms of a 9600-baud line: at most one every this many
+# board milliseconds, so the display never crowds out the motor commands.
+LCD_ROW_INTERVAL_MS = 200
+
+
+class LcdWriter:
+    """Sends the rows the pilot wants shown: only rows that changed, padded so a shorter line
+    overwrites a longer one, one row per LCD_ROW_INTERVAL_MS, the latest wish winning."""
+
+    def __init__(self) -> None:
+        self._shown = ["", ""]
+        self._wanted: tuple[str, str] | None = None
+        self._next_ms = 0
+
+    def want(self, rows: tuple[str, str]) -> None:
+        self._wanted = rows
+
+    def frame(self, now_ms: int) -> LcdText | None:
+        if self._wanted is None or now_ms < self._next_ms:
+            return None
+        for row, text in enumerate(self._wanted):
+            padded = text[:LCD_COLUMNS].ljust(LCD_COLUMNS)
+            if padded != self._shown[row]:
+                self._shown[row] = padded
+                self._next_ms = now_ms + LCD_ROW_INTERVAL_MS
+                return LcdText(row, 0, padded)
+        self._wanted = None
+        return None
 
 
 async def drive_plan(
@@ -62,6 +87,7 @@ async def drive_plan(
     last_ms = 0
     failure: str | None = None
     cycle_cpu: list[float] = []
+    lcd = LcdWriter()
     async for report in board.reports():
         started = time.process_time()
         if first_ms is None:
@@ -80,8 +106,10 @@ async def drive_plan(
         if decision.servo is not None:
             board.submit(SetServo(wiring.claw_servo, decision.servo))
         if decision.lcd is not None:
-            for frame in lcd_frames(decision.lcd):
-                board.submit(frame)
+            lcd.want(decision.lcd)
+        frame = lcd.frame(report.board_time_ms)
+        if frame is not None:
+            board.submit(frame)
         board.drive(*decision.motors)
         cycle_cpu.append(time.process_time() - started)
         if on_progress is not None:

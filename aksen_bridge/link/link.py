@@ -101,6 +101,7 @@ class Link:
         self._ring = 0.0  # bytes modelled in the board's receive ring (see _pump)
         self._ring_at = 0.0
         self._pump_later: asyncio.TimerHandle | None = None
+        self._gap_resent_at = 0.0
 
     # --- lifecycle -------------------------------------------------------------------------
 
@@ -328,7 +329,11 @@ class Link:
                 self._resync("board lost our handshake")
             return
         if nak.code == NakCode.SEQ_GAP:
-            self._retransmit(time.monotonic())
+            # Every frame behind a lost one earns a SEQ_GAP; one resend answers them all.
+            now = time.monotonic()
+            if now - self._gap_resent_at > (self._rtt.srtt_s or 0.02):
+                self._gap_resent_at = now
+                self._retransmit(now, everything=True)
             return
         if nak_consumes(nak.code):
             retired = self._host.retire(nak.seq)
@@ -410,18 +415,24 @@ class Link:
             if silent and self._last_tx > self._last_rx and self._transport is not None:
                 self._lost(f"no frame from the board for {self.settings.lost_after_s} s")
 
-    def _retransmit(self, now: float) -> None:
+    def _retransmit(self, now: float, *, everything: bool = False) -> None:
+        """Resend the oldest unacked command, or all of them after a SEQ_GAP.
+
+        On a timeout the oldest is enough: if it was lost, the board refused the later ones with
+        SEQ_GAP (and that NAK resends them all); if only its ack was lost, the board answers the
+        repeat with a cumulative ack that covers everything behind it. Resending all on every
+        timeout would flood a 9600-baud line exactly when it is already slow.
+        """
         outstanding = self._host.outstanding()
         if not outstanding:
             return
         self._write(b"\x00")
-        for item in outstanding:
+        for item in outstanding if everything else outstanding[:1]:
             item.sends += 1
             self.stats.retransmits += 1
-            pending = self._pending.get(item.seq)
-            if pending is not None:
-                pending.sent_at = now
             self._write(item.frame)
+        for pending in self._pending.values():
+            pending.sent_at = now  # the next timeout counts from this resend
 
     def _resync(self, why: str) -> None:
         if self._resync_task is not None and not self._resync_task.done():

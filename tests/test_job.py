@@ -1,0 +1,184 @@
+"""Whole delivery jobs through the real stack: planner -> pilot -> Board API -> link -> bytes ->
+emulator, and back. The acceptance runs of issue 6 live here."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import subprocess
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from functools import cache
+from typing import Any
+
+import pytest
+
+from aksen_bridge.courses import catalogue
+from aksen_bridge.emulator import BoardReset, ByteFaults, FaultPlan
+from aksen_bridge.job import JobResult, run_on_emulator
+
+CASES = [(c, s, p) for c in catalogue.names() for s in "AB" for p in ("smooth", "seed")]
+SEEDS = range(100)
+
+
+def _job(case: tuple[str, str, str, int]) -> dict[str, Any]:
+    name, start, profile, seed = case
+    result, _ = asyncio.run(
+        run_on_emulator(catalogue.course(name, start), profile=profile, seed=seed)
+    )
+    return result.to_dict()
+
+
+@cache
+def _runs() -> dict[tuple[str, str, str, int], dict[str, Any]]:
+    cases = [(*c, 0) for c in CASES] + [
+        ("seed", "A", p, s) for p in ("smooth", "seed") for s in SEEDS
+    ]
+    with ProcessPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
+        return dict(zip(cases, pool.map(_job, cases, chunksize=4), strict=True))
+
+
+def _why(run: dict[str, Any]) -> str:
+    return (
+        f"{run['failure']}; delivered {run['delivered']}, missed {run['missed']}, "
+        f"collisions {run['collisions'][:2]}"
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("course", "start", "profile"), CASES)
+def test_every_catalogue_course_both_starts_both_profiles(
+    course: str, start: str, profile: str
+) -> None:
+    run = _runs()[(course, start, profile, 0)]
+    assert run["success"], _why(run)
+    reachable = set(catalogue.course(course, start).targets) - {
+        u["station"] for u in run["unreachable"]
+    }
+    assert set(run["delivered"]) == reachable
+    assert run["collisions"] == []
+
+
+@pytest.mark.slow
+def test_smooth_succeeds_on_at_least_99_of_100_noisy_seeds() -> None:
+    runs = {s: _runs()[("seed", "A", "smooth", s)] for s in SEEDS}
+    failed = {s: _why(r) for s, r in runs.items() if not r["success"]}
+    assert len(failed) <= 1, failed
+
+
+@pytest.mark.slow
+def test_seed_profile_rate_on_the_same_seeds_is_measured() -> None:
+    # Its rate is a figure (docs/pilot.md, the pilot benchmark), not a promise; the floor only
+    # catches a regression that breaks it outright.
+    ok = sum(_runs()[("seed", "A", "seed", s)]["success"] for s in SEEDS)
+    assert ok >= 70, ok
+
+
+def test_a_lockstep_job_is_deterministic() -> None:
+    course = catalogue.course("seed-job", "A")
+    a, _ = asyncio.run(run_on_emulator(course, seed=5))
+    b, _ = asyncio.run(run_on_emulator(course, seed=5))
+    assert a.success, a.failure
+    host_side = ("wall_time_s", "cycle_cpu_us", "link")  # wall clock and CPU, not the run
+    assert {k: v for k, v in a.to_dict().items() if k not in host_side} == {
+        k: v for k, v in b.to_dict().items() if k not in host_side
+    }
+    assert a.link["frames_rx"] == b.link["frames_rx"]
+
+
+def test_noise_on_the_wire_is_retransmitted_and_the_job_still_succeeds() -> None:
+    noisy = ByteFaults(drop=0.002, corrupt=0.002)
+    faults = FaultPlan(to_board=noisy, to_host=noisy)
+    result, _ = asyncio.run(
+        run_on_emulator(catalogue.course("seed-job", "A"), seed=2, faults=faults)
+    )
+    assert result.success, result.failure
+    assert result.link["rx_errors_total"] > 0
+    assert result.link["retransmits"] > 0 or result.link["board_rx_errors"] > 0
+
+
+def test_a_board_reset_mid_run_is_survived() -> None:
+    faults = FaultPlan(resets=(BoardReset(at_ms=8_000),))
+    result, _ = asyncio.run(
+        run_on_emulator(catalogue.course("seed-job", "A"), seed=1, faults=faults)
+    )
+    assert result.link["resets"] == 1
+    assert result.link["handshakes"] >= 2
+    assert result.success, result.failure
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "aksen_bridge.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_run_json_has_the_documented_keys_and_exit_0() -> None:
+    proc = _cli("run", "--course", "single", "--start", "A", "--lockstep", "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    for key in (
+        "success",
+        "delivered",
+        "missed",
+        "collisions",
+        "sim_time_s",
+        "wall_time_s",
+        "commands_done",
+    ):
+        assert key in data
+    assert data["success"] is True and data["delivered"] == [2]
+    assert "commands" in proc.stderr  # progress goes to stderr
+
+
+def test_run_on_a_course_with_nothing_reachable_succeeds_with_an_empty_job() -> None:
+    proc = _cli("run", "--course", "sealed", "--start", "A", "--lockstep", "--json", "--quiet")
+    data = json.loads(proc.stdout)
+    assert proc.returncode == 0 and data["delivered"] == [] and data["unreachable"]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--map", "xx", "--start", "A", "--lockstep"], "course has 2 cells, expected 70"),
+        (
+            ["--course", "seed", "--start", "A", "--port", "/dev/no-such-tty"],
+            "cannot open /dev/no-such-tty",
+        ),
+        (["--course", "nope", "--start", "A"], "no course named 'nope'"),
+        (
+            ["--course", "seed", "--start", "A", "--port", "/dev/x", "--lockstep"],
+            "need the emulator",
+        ),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args: list[str], message: str) -> None:
+    proc = _cli("run", *args)
+    assert proc.returncode == 2
+    assert message in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_job_result_summary_names_what_was_missed() -> None:
+    result = JobResult(
+        success=False, delivered=[2], missed=[14], unreachable=[], collisions=[], sim_time_s=1.0,
+        wall_time_s=0.1, commands_done=3, commands_total=9, commands="FLG", start="A",
+        profile="smooth", strategy="fast", board="emulator", failure="line lost at cell 8",
+    )  # fmt: skip
+    text = result.summary()
+    assert "FAILED" in text and "missed: [14]" in text and "line lost at cell 8" in text
+
+
+@pytest.mark.slow
+def test_a_whole_delivery_in_real_time_over_a_pty_at_9600_baud() -> None:
+    # Slow by nature (the robot needs ~105 s of real time), but the one run that puts pyserial,
+    # the pty and the wire pacing under a whole job.
+    result, _ = asyncio.run(run_on_emulator(catalogue.course("seed", "A"), lockstep=False))
+    assert result.success, result.failure
+    assert result.delivered == [56, 2, 14] or sorted(result.delivered) == [2, 14, 56]
+    assert "pty" in result.board
+    assert result.link["reports"] > 0.9 * result.sim_time_s * 50  # 50 Hz, a few lost at most
