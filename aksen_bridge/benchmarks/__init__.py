@@ -22,6 +22,7 @@ BENCHMARKS: dict[str, str] = {
     "planner": "planner:run",
     "emulator": "emulator:run",
     "pilot": "pilot:run",
+    "link": "link:run",
 }
 
 

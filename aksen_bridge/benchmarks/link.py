@@ -1,0 +1,171 @@
+"""The link's figures: reports/s against the wire limit, sensor-to-motor latency measured on the
+board's side, host CPU per control cycle, and the wall time of a lockstep delivery.
+
+The real-time figures run the emulator behind a real pty with the wire paced at the baud rate,
+and the host opens it with pyserial, as a USB serial adapter."""
+
+from __future__ import annotations
+
+import asyncio
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from ..board import Board
+from ..config import RobotConfig
+from ..courses import catalogue
+from ..emulator import Emulator, PtyPort, Replay, Scenario
+from ..job import run_on_emulator
+from ..link import LinkSettings
+from ..protocol import (
+    Direction as _Direction,
+)
+from ..protocol import (
+    FrameDecoder as _FrameDecoder,
+)
+from ..protocol import (
+    HostType,
+    SensorReport,
+    encode_board_frame,
+)
+
+__all__ = ["run"]
+
+SEED_CHANNELS = (0, 2, 4, 6, 8, 10)
+
+
+async def _stream_rate(baud: int, seconds: float) -> dict[str, Any]:
+    """Reports back to back (period 1 ms): how many arrive per second, against the limit."""
+    scenario = Scenario(course=catalogue.course("seed", "A"), clock="realtime", baud=baud)
+    port = PtyPort()
+    emulator = Emulator(scenario, port=port)
+    task = asyncio.create_task(emulator.run(max_ms=int((seconds + 10) * 1000)))
+    while not port.is_open:
+        await asyncio.sleep(0.005)
+    settings = LinkSettings(baudrate=baud)
+    report_bytes = len(encode_board_frame(SensorReport(0, 0, 0, False, False, False, 0, (0,) * 6)))
+    try:
+        async with Board.open(port.path, settings=settings) as board:
+            await board.configure_reports(1, SEED_CHANNELS)
+            count = 0
+            started = time.monotonic()
+            async for report in board.reports():
+                count += 1
+                if count % 20 == 0:
+                    board.drive(0, 0)  # keep the watchdog fed, as a pilot does
+                if count == 1:
+                    started = first_at = report.received_at
+                if time.monotonic() - started >= seconds:
+                    span_s = report.received_at - first_at  # host arrivals: what got through
+                    break
+            await board.configure_reports(0, ())
+    finally:
+        emulator.stop()
+    await task
+    port.close()
+    limit = baud / 10 / report_bytes
+    achieved = (count - 1) / span_s
+    return {
+        "baud": baud,
+        "report_wire_bytes": report_bytes,
+        "wire_limit_reports_per_s": round(limit, 1),
+        "achieved_reports_per_s": round(achieved, 1),
+        "fraction_of_limit": round(achieved / limit, 4),
+    }
+
+
+async def _latency(seconds: float, record: Path) -> dict[str, Any]:
+    """A control loop answering each report with SetMotors, in real time at 9600 baud; the
+    latency is board-side: from the report's sampling time (its time_ms) to the arrival of the
+    first SetMotors after it, both on the board's clock (the run record has the arrivals)."""
+    scenario = Scenario(course=catalogue.course("seed", "A"), clock="realtime")
+    port = PtyPort()
+    emulator = Emulator(scenario, port=port, record=record)
+    task = asyncio.create_task(emulator.run(max_ms=int((seconds + 10) * 1000)))
+    while not port.is_open:
+        await asyncio.sleep(0.005)
+    cpu: list[float] = []
+    try:
+        async with Board.open(port.path) as board:
+            await board.configure_reports(20, SEED_CHANNELS)
+            started = time.monotonic()
+            async for report in board.reports():
+                t0 = time.process_time()
+                left = 3 if report.analog.get(0, 0) > 140 else 5
+                board.drive(left, 8 - left)
+                cpu.append(time.process_time() - t0)
+                if time.monotonic() - started >= seconds:
+                    break
+            await board.configure_reports(0, ())
+    finally:
+        emulator.stop()
+    await task
+    port.close()
+    latencies = _board_side_latencies(record)
+    latencies.sort()
+    return {
+        "baud": 9600,
+        "samples": len(latencies),
+        "sensor_to_motor_ms_p50": latencies[len(latencies) // 2],
+        "sensor_to_motor_ms_p99": latencies[int(len(latencies) * 0.99)],
+        "wire_floor_ms": round((16 + 8) * 10 / 9600 * 1000, 1),
+        "host_loop_cpu_us_mean": round(statistics.fmean(cpu) * 1e6, 1),
+    }
+
+
+def _board_side_latencies(record: Path) -> list[float]:
+    decoder = _FrameDecoder(_Direction.BOARD_TO_HOST)
+    waiting: int | None = None
+    out: list[float] = []
+    for frame in Replay(record).frames():
+        data = bytes.fromhex(frame["hex"])
+        if frame["dir"] == "to_host":
+            for event in decoder.feed(data):
+                if isinstance(event, SensorReport) and waiting is None:
+                    waiting = event.time_ms  # board ms, low 16 bits
+        elif waiting is not None and len(data) > 2 and _host_type(data) == HostType.SET_MOTORS:
+            out.append(float((frame["t"] - waiting) % 65536))
+            waiting = None
+    return out
+
+
+def _host_type(frame: bytes) -> int | None:
+    from ..protocol import Received
+
+    events = _FrameDecoder(_Direction.HOST_TO_BOARD).feed(frame)
+    return events[0].command.TYPE if events and isinstance(events[0], Received) else None
+
+
+def _lockstep_delivery(repeats: int) -> dict[str, Any]:
+    walls, cycles = [], []
+    result = None
+    for _ in range(repeats):
+        result, _ = asyncio.run(run_on_emulator(catalogue.course("seed", "A"), seed=0))
+        walls.append(result.wall_time_s)
+        cycles.append(result.cycle_cpu_us)
+    assert result is not None and result.success, result and result.failure
+    best = min(walls)
+    return {
+        "course": "seed",
+        "start": "A",
+        "success": result.success,
+        "sim_time_s": result.sim_time_s,
+        "wall_time_s_best": best,
+        "speedup": round(result.sim_time_s / best, 1),
+        "control_cycle_cpu_us": min(cycles, key=lambda c: c.get("p50", 0.0)),
+    }
+
+
+def run(quick: bool) -> dict[str, Any]:
+    seconds = 1.5 if quick else 4.0
+    RobotConfig()  # the defaults the figures are for
+    with tempfile.TemporaryDirectory() as tmp:
+        latency = asyncio.run(_latency(seconds * 2, Path(tmp) / "latency.jsonl"))
+    return {
+        "stream_9600": asyncio.run(_stream_rate(9600, seconds)),
+        "stream_115200": asyncio.run(_stream_rate(115200, seconds)),
+        "latency_9600": latency,
+        "lockstep_delivery": _lockstep_delivery(1 if quick else 3),
+    }
