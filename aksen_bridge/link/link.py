@@ -17,6 +17,7 @@ from collections.abc import AsyncIterator, Awaitable, Callable
 from dataclasses import dataclass
 
 from ..protocol import (
+    MAX_WIRE_FRAME,
     PROTOCOL_VERSION,
     Ack,
     Command,
@@ -355,9 +356,16 @@ class Link:
                 self._rtt.sample(now - pending.sent_at)
             if isinstance(outstanding.command, ConfigureReports):
                 self._channels = outstanding.command.channels
+                self._set_rto_floor(outstanding.command.period_ms)
             if not pending.future.done():
                 pending.future.set_result(None)
         self._pump()
+
+    def _set_rto_floor(self, period_ms: int) -> None:
+        """With the stream running, an ack waits for the next report: the timeout must cover a
+        report period and two whole frames on the wire, or steady traffic looks lost."""
+        frame_s = MAX_WIRE_FRAME * 10 / self.settings.baudrate
+        self._rtt.floor_s = max(self.settings.rto_floor_s, period_ms / 1000 + 2 * frame_s)
 
     def _on_report(self, report: SensorReport) -> None:
         self.stats.reports += 1
