@@ -27,7 +27,7 @@ deb-deps:
 	fi
 
 run: venv
-	$(BIN)/aksen-bridge run --course seed --start A
+	$(BIN)/aksen-bridge run --course seed --start A --lockstep
 
 check: venv
 	$(BIN)/ruff check aksen_bridge tests bench
