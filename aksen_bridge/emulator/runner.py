@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..protocol import HostType
+from ..protocol import CobsError, HostType, cobs_decode
 from ..transport import Transport, TransportClosed, memory_pipe
 from .board import Board
 from .events import Event, EventKind, EventLog
@@ -77,6 +77,7 @@ class Emulator:
         self._stopped = False
         self._pending = bytearray()  # host bytes read but not yet applied (lockstep)
         self._scanned = 0
+        self._answer_seq: int | None = None  # sequence number of the host's last answer
         self._reader: asyncio.Task[None] | None = None
         self._waiting_since: float | None = None  # lockstep: when the answer wait began
         self._stall_fired = False
@@ -213,10 +214,13 @@ class Emulator:
             self._stall_fired = False
 
     def _split_answer(self) -> bytes | None:
-        """The pending bytes up to the end of the next SetMotors or Ping frame, if complete.
-        The host's bytes are read as it sent them, before any fault touches them, so the frame
-        type can be peeked without decoding: a frame's type byte is never 0, so COBS leaves it
-        as the encoded frame's second byte."""
+        """The pending bytes up to the end of the host's answer, if it is complete.
+
+        The answer is the next SetMotors or Ping frame with a sequence number the host has not
+        used for an answer before. A retransmission repeats an old number: it is applied with
+        the answer but does not end the turn, or every resend would push the host's real
+        answers one report later each. The host's bytes are read as it sent them, before any
+        fault touches them, so every frame decodes."""
         buf = self._pending
         start = self._scanned
         while True:
@@ -224,12 +228,25 @@ class Emulator:
             if end < 0:
                 self._scanned = start
                 return None
-            if end - start >= 2 and buf[start + 1] in _ANSWER_TYPES:
+            if end - start >= 2 and buf[start + 1] in _ANSWER_TYPES and self._is_new(
+                bytes(buf[start:end])
+            ):
                 out = bytes(buf[: end + 1])
                 del buf[: end + 1]
                 self._scanned = 0
                 return out
             start = end + 1
+
+    def _is_new(self, encoded: bytes) -> bool:
+        try:
+            seq = cobs_decode(encoded)[1]
+        except (CobsError, IndexError):
+            return True  # not a frame we can read: let it end the turn rather than hang
+        last = self._answer_seq
+        if last is not None and not 0 < (seq - last) % 256 < 128:
+            return False
+        self._answer_seq = seq
+        return True
 
     async def _answer(self) -> bytes | None:
         """Wait for the host's answer to a report; None when the host has gone."""

@@ -8,12 +8,15 @@ turn so the world moves on.
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
+import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..board import Board
-from ..link import Report
+from ..link import LinkError, Report
 from ..pilot import Decision, Phase, Pilot, Sensors
 from ..protocol import LCD_COLUMNS, ConfigureReports, LcdText, SetServo
 from ..wiring import Wiring
@@ -21,6 +24,9 @@ from ..wiring import Wiring
 __all__ = ["DriveResult", "ProgressListener", "drive_plan"]
 
 ProgressListener = Callable[[Decision, Report], None]
+
+log = logging.getLogger("aksen_bridge.job")
+WIND_DOWN_S = 5.0
 
 
 @dataclass
@@ -68,6 +74,29 @@ class LcdWriter:
                 return LcdText(row, 0, padded)
         self._wanted = None
         return None
+
+
+async def _wind_down(board: Board) -> None:
+    """Stop the stream and the motors. Every report that still comes is answered with
+    SetMotors(0, 0) until the stream is off: a lockstep board waits for an answer to each
+    report, and a stop lost on the wire must be resent, not waited for in silence."""
+    stream_off = board.submit(ConfigureReports(0, ()))
+    board.drive(0, 0)
+
+    async def answer() -> None:
+        async for _ in board.reports():
+            board.drive(0, 0)
+
+    answering = asyncio.create_task(answer())
+    try:
+        await asyncio.wait_for(stream_off, WIND_DOWN_S)
+    except (TimeoutError, LinkError) as exc:
+        # The watchdog stops the motors anyway; the job's outcome is already decided.
+        log.warning("could not stop the report stream cleanly: %s", exc)
+    finally:
+        answering.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await answering
 
 
 async def drive_plan(
@@ -121,11 +150,7 @@ async def drive_plan(
             failure = f"time limit: the plan took more than {time_limit_ms / 1000:.0f} s"
             break
     if board.link.connected:
-        # Stream off, then the motors: SetMotors last, as every cycle, so a lockstep board
-        # takes both at once (it holds other frames until the host's SetMotors or Ping).
-        stream_off = board.submit(ConfigureReports(0, ()))
-        await board.set_motors(0, 0)
-        await stream_off
+        await _wind_down(board)
     if decision is None:
         return DriveResult(Phase.FAILED, "the board sent no report", None, 0, 0, 0, cycle_cpu)
     return DriveResult(

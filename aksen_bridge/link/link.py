@@ -96,6 +96,7 @@ class Link:
         self._last_tx = 0.0
         self._time_base: int | None = None
         self._time_last16 = 0
+        self._time_rebase = False
         self._reset_listeners: list[Callable[[Identify], None]] = []
         self._stats_listeners: list[Callable[[LinkStats], None]] = []
         self._resync_task: asyncio.Task[None] | None = None
@@ -314,6 +315,7 @@ class Link:
         self.identify = identify
         if previous is not None and previous.boot_id != identify.boot_id:
             self.stats.resets += 1
+            self._time_rebase = True
             log.warning("board reset (boot id %04x -> %04x)", previous.boot_id, identify.boot_id)
             for listener in self._reset_listeners:
                 listener(identify)
@@ -373,6 +375,10 @@ class Link:
             self.stats.board_rx_errors += 1
         if self._time_base is None:
             self._time_base = report.time_ms
+        elif self._time_rebase:
+            # The board's clock restarted at 0 with its reset: continue from where it was, so
+            # board time never jumps (a jump would fire every timer of the pilot at once).
+            self._time_rebase = False
         else:
             self._time_base += (report.time_ms - self._time_last16) % 65536
         self._time_last16 = report.time_ms
