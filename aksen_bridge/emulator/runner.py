@@ -6,7 +6,8 @@ Lockstep (deterministic, as fast as the machine allows), THE LOCKSTEP RULE:
 1. Before the report stream is configured, time stands still: every host frame is applied at
    the same instant and answered at once (time moves only while a delay fault holds bytes).
 2. Once it streams, after each sensor report the world does not advance until the host has
-   answered: every frame up to and including the next SetMotors or Ping frame. Those frames are
+   answered: every frame up to and including the next SetMotors or Ping frame with a new
+   sequence number (a retransmission does not end the turn). Those frames are
    applied at that same board instant; then the world advances by one report period, physics
    in substeps.
 3. A report that did not reach the host intact (fault hooks, cable out) is not waited for.
