@@ -10,23 +10,21 @@ import asyncio
 import statistics
 import tempfile
 import time
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
 
 from ..board import Board
-from ..config import RobotConfig
 from ..courses import catalogue
 from ..emulator import Emulator, PtyPort, Replay, Scenario
 from ..job import run_on_emulator
 from ..link import LinkSettings
 from ..protocol import (
-    Direction as _Direction,
-)
-from ..protocol import (
-    FrameDecoder as _FrameDecoder,
-)
-from ..protocol import (
+    Direction,
+    FrameDecoder,
     HostType,
+    Received,
     SensorReport,
     encode_board_frame,
 )
@@ -36,35 +34,43 @@ __all__ = ["run"]
 SEED_CHANNELS = (0, 2, 4, 6, 8, 10)
 
 
-async def _stream_rate(baud: int, seconds: float) -> dict[str, Any]:
-    """Reports back to back (period 1 ms): how many arrive per second, against the limit."""
+@asynccontextmanager
+async def _emulated_board(
+    baud: int, seconds: float, record: Path | None = None
+) -> AsyncIterator[Board]:
+    """The seed course's emulated robot in real time behind a pty, opened by the link."""
     scenario = Scenario(course=catalogue.course("seed", "A"), clock="realtime", baud=baud)
     port = PtyPort()
-    emulator = Emulator(scenario, port=port)
+    emulator = Emulator(scenario, port=port, record=record)
     task = asyncio.create_task(emulator.run(max_ms=int((seconds + 10) * 1000)))
     while not port.is_open:
         await asyncio.sleep(0.005)
-    settings = LinkSettings(baudrate=baud)
-    report_bytes = len(encode_board_frame(SensorReport(0, 0, 0, False, False, False, 0, (0,) * 6)))
     try:
-        async with Board.open(port.path, settings=settings) as board:
-            await board.configure_reports(1, SEED_CHANNELS)
-            count = 0
-            started = time.monotonic()
-            async for report in board.reports():
-                count += 1
-                if count % 20 == 0:
-                    board.drive(0, 0)  # keep the watchdog fed, as a pilot does
-                if count == 1:
-                    started = first_at = report.received_at
-                if time.monotonic() - started >= seconds:
-                    span_s = report.received_at - first_at  # host arrivals: what got through
-                    break
+        async with Board.open(port.path, settings=LinkSettings(baudrate=baud)) as board:
+            yield board
             await board.configure_reports(0, ())
     finally:
         emulator.stop()
-    await task
-    port.close()
+        await task
+        port.close()
+
+
+async def _stream_rate(baud: int, seconds: float) -> dict[str, Any]:
+    """Reports back to back (period 1 ms): how many arrive per second, against the limit."""
+    report_bytes = len(encode_board_frame(SensorReport(0, 0, 0, False, False, False, 0, (0,) * 6)))
+    async with _emulated_board(baud, seconds) as board:
+        await board.configure_reports(1, SEED_CHANNELS)
+        count = 0
+        started = time.monotonic()
+        async for report in board.reports():
+            count += 1
+            if count % 20 == 0:
+                board.drive(0, 0)  # keep the watchdog fed, as a pilot does
+            if count == 1:
+                started = first_at = report.received_at
+            if time.monotonic() - started >= seconds:
+                span_s = report.received_at - first_at  # host arrivals: what got through
+                break
     limit = baud / 10 / report_bytes
     achieved = (count - 1) / span_s
     return {
@@ -80,29 +86,17 @@ async def _latency(seconds: float, record: Path) -> dict[str, Any]:
     """A control loop answering each report with SetMotors, in real time at 9600 baud; the
     latency is board-side: from the report's sampling time (its time_ms) to the arrival of the
     first SetMotors after it, both on the board's clock (the run record has the arrivals)."""
-    scenario = Scenario(course=catalogue.course("seed", "A"), clock="realtime")
-    port = PtyPort()
-    emulator = Emulator(scenario, port=port, record=record)
-    task = asyncio.create_task(emulator.run(max_ms=int((seconds + 10) * 1000)))
-    while not port.is_open:
-        await asyncio.sleep(0.005)
     cpu: list[float] = []
-    try:
-        async with Board.open(port.path) as board:
-            await board.configure_reports(20, SEED_CHANNELS)
-            started = time.monotonic()
-            async for report in board.reports():
-                t0 = time.process_time()
-                left = 3 if report.analog.get(0, 0) > 140 else 5
-                board.drive(left, 8 - left)
-                cpu.append(time.process_time() - t0)
-                if time.monotonic() - started >= seconds:
-                    break
-            await board.configure_reports(0, ())
-    finally:
-        emulator.stop()
-    await task
-    port.close()
+    async with _emulated_board(9600, seconds, record) as board:
+        await board.configure_reports(20, SEED_CHANNELS)
+        started = time.monotonic()
+        async for report in board.reports():
+            t0 = time.process_time()
+            left = 3 if report.analog.get(0, 0) > 140 else 5
+            board.drive(left, 8 - left)
+            cpu.append(time.process_time() - t0)
+            if time.monotonic() - started >= seconds:
+                break
     latencies = _board_side_latencies(record)
     latencies.sort()
     return {
@@ -116,7 +110,7 @@ async def _latency(seconds: float, record: Path) -> dict[str, Any]:
 
 
 def _board_side_latencies(record: Path) -> list[float]:
-    decoder = _FrameDecoder(_Direction.BOARD_TO_HOST)
+    decoder = FrameDecoder(Direction.BOARD_TO_HOST)
     waiting: int | None = None
     out: list[float] = []
     for frame in Replay(record).frames():
@@ -132,9 +126,7 @@ def _board_side_latencies(record: Path) -> list[float]:
 
 
 def _host_type(frame: bytes) -> int | None:
-    from ..protocol import Received
-
-    events = _FrameDecoder(_Direction.HOST_TO_BOARD).feed(frame)
+    events = FrameDecoder(Direction.HOST_TO_BOARD).feed(frame)
     return events[0].command.TYPE if events and isinstance(events[0], Received) else None
 
 
@@ -160,7 +152,6 @@ def _lockstep_delivery(repeats: int) -> dict[str, Any]:
 
 def run(quick: bool) -> dict[str, Any]:
     seconds = 1.5 if quick else 4.0
-    RobotConfig()  # the defaults the figures are for
     with tempfile.TemporaryDirectory() as tmp:
         latency = asyncio.run(_latency(seconds * 2, Path(tmp) / "latency.jsonl"))
     return {
