@@ -109,7 +109,7 @@ class Scripted:
         if step == "back":
             # Backing over crossings: black for one back_ms window in every two.
             return snap(t, middle=True, side=in_step // self.back_ms % 2 == 1)
-        if step.startswith(("turn", "cross-turn", "u-turn")):
+        if step.startswith(("turn", "u-turn")):
             return snap(t, middle=in_step >= self.turn_ms)
         return snap(t, middle=True)
 

@@ -42,21 +42,24 @@ def test_seed_turn_stands_on_the_inner_wheel_then_follows(
 # the W then begins away from any crossing, as it does in a delivery.
 
 
-def test_seed_w_backs_past_the_stations_crossing_and_the_l_cross_turns_right() -> None:
+def test_seed_w_backs_past_the_stations_crossing_and_the_l_turns_right() -> None:
     script = _run("FGWL", SEED)
-    assert script.steps() == ["follow", "stop", "back", "cross-turn-right", "follow", "done"]
+    assert script.steps() == ["follow", "stop", "back", "turn-right", "follow", "done"]
     back = script.trace[2]
     assert back[2] == (-10, -10)
     # The station's own crossing is passed: the back-up ends on the second crossing.
     assert script.trace[3][0] - back[0] >= 3 * script.back_ms
-    assert script.trace[3][2] == (10, 4)  # inner wheel at supportMotorSpeed
+    # The seed's crossing turn (turnCrossing), not crossTurn: the inner wheel stands, and the
+    # sleep(500) holds even if the line shows earlier.
+    assert script.trace[3][2] == (10, 0)
+    assert script.trace[4][0] - script.trace[3][0] >= 500
     assert script.decisions[-1].progress.done == 4
 
 
-def test_seed_w_before_r_cross_turns_left() -> None:
+def test_seed_w_before_r_turns_left_on_the_standing_left_wheel() -> None:
     script = _run("FGWR", SEED)
-    assert script.steps()[2:] == ["back", "cross-turn-left", "follow", "done"]
-    assert script.trace[3][2] == (4, 10)
+    assert script.steps()[2:] == ["back", "turn-left", "follow", "done"]
+    assert script.trace[3][2] == (0, 10)
 
 
 def test_seed_w_before_f_is_the_three_point_turn() -> None:
@@ -68,7 +71,7 @@ def test_seed_w_before_f_is_the_three_point_turn() -> None:
 
 def test_seed_w_on_a_crossing_backs_to_the_next_crossing_behind() -> None:
     script = _run("WL", SEED)  # the robot starts on the start crossing
-    assert script.steps() == ["back", "cross-turn-right", "follow", "done"]
+    assert script.steps() == ["back", "turn-right", "follow", "done"]
     back, turn = script.trace[0], script.trace[1]
     # The crossing under the sensors does not count: it must go white, then black again.
     assert script.back_ms <= turn[0] - back[0] < 2 * script.back_ms

@@ -20,11 +20,6 @@ PROFILES = ("smooth", "seed")
 CASES = [(name, start, p) for name in catalogue.names() for start in "AB" for p in PROFILES]
 SEEDS = range(1, 21)  # the 100-seed sweep is a benchmark: aksen-bridge bench --only pilot
 
-# The seed profile, faithfully, turns in wide arcs with the sensor row (not the axle) over the
-# crossing: on some courses a swing meets a barrier or a crossing counts early. Its rate is
-# measured, not required (docs/pilot.md); this floor only catches a regression.
-SEED_PROFILE_FLOOR = 0.7
-
 
 def _run(case: tuple[str, str, str, int]) -> tuple[bool, str, int]:
     name, start, profile, seed = case
@@ -47,10 +42,13 @@ def test_smooth_delivers_every_catalogue_course(course: str, start: str) -> None
 
 
 @pytest.mark.slow
-def test_seed_profile_catalogue_rate() -> None:
-    runs = {(c, s): _results()[(c, s, "seed", 0)] for c, s, p in CASES if p == "seed"}
-    failed = {k: why[:300] for k, (ok, why, _) in runs.items() if not ok}
-    assert len(runs) - len(failed) >= SEED_PROFILE_FLOOR * len(runs), failed
+@pytest.mark.parametrize(("course", "start"), [(c, s) for c, s, p in CASES if p == "seed"])
+def test_seed_profile_delivers_every_catalogue_course(course: str, start: str) -> None:
+    # single B and wide B used to fail: the W's turn was crossTurn (inner wheel at
+    # supportMotorSpeed), whose wide arc from a robot backed onto the crossing brought the row
+    # down only at the next crossing, where it counted it twice or took the cross line.
+    ok, why, _ = _results()[(course, start, "seed", 0)]
+    assert ok, why
 
 
 @pytest.mark.slow

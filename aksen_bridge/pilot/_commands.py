@@ -7,14 +7,15 @@ reverses the heading and drives one crossing back. A command that brings the rob
 at the station's own crossing on the way in.
 
 ``W`` in the seed profile is the seed's rule: back onto the crossing behind, and leave the
-turnaround to the next moving command, which does it as the seed did: before ``L``/``R`` a
-cross-turn the other way, before ``F`` the three-point turn. The smooth profile turns on the spot
-instead and drives forward to that crossing. Both leave the robot where the plan expects it.
+turnaround to the next moving command, which does it as the seed did: before ``L``/``R`` the
+crossing turn (turnCrossing) the other way, before ``F`` the three-point turn. The smooth
+profile turns on the spot instead and drives forward to that crossing. Both leave the robot
+where the plan expects it.
 """
 
 from __future__ import annotations
 
-from ._motion import BACKWARD, FORWARD, STOP, Side, cross_turn, drive, spin, turn
+from ._motion import BACKWARD, FORWARD, STOP, Side, drive, spin, turn
 from ._steps import Claw, Context, End, Follow, Hold, Step, Turn, Until
 
 __all__ = ["COMMANDS", "CommandError", "build"]
@@ -73,10 +74,14 @@ def _seed(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
     ctx.reversed = False
     if letter in _TURNS:
         # Backed onto the crossing, still facing the old way: the new heading's left is the old
-        # heading's right, hence the cross-turn the other way.
+        # heading's right, hence the crossing turn the other way. The seed's "Kreuzungsdrehung"
+        # is turnCrossing (inner wheel standing, 500 ms blind, on until the middle sensor sees
+        # a line), not crossTurn: backed onto the crossing, the axle is a sensor-row length past
+        # it, and crossTurn's wider arc (inner wheel at supportMotorSpeed) brings the row down
+        # only at the next crossing, at a steep angle or on the cross line there.
         side = _TURNS[letter].opposite
-        motors = cross_turn(side, FORWARD, speed, cfg.support_motor_speed)
-        return [Turn(motors, cfg.turn_blind_ms, label=f"cross-turn-{side.label}"), arrive]
+        motors = turn(side, FORWARD, speed)
+        return [Turn(motors, cfg.turn_blind_ms, label=f"turn-{side.label}"), arrive]
     # Before F the seed's three-point turn: left onto the side line, back onto the crossing,
     # left again onto the way back.
     left = turn(Side.LEFT, FORWARD, speed)

@@ -45,7 +45,7 @@ class Phase(StrEnum):
 class Progress:
     """``done`` of ``total`` commands finished; ``index`` is the current command's place in the
     plan and ``command`` its letter (None outside driving); ``step`` names the primitive running
-    now (``follow``, ``turn-left``, ``cross-turn-right``, ``back``, ``claw``, ...)."""
+    now (``follow``, ``turn-left``, ``back``, ``claw``, ...)."""
 
     done: int
     total: int
