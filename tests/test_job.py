@@ -131,7 +131,8 @@ def test_run_json_has_the_documented_keys_and_exit_0() -> None:
         "commands_done",
     ):
         assert key in data
-    assert data["success"] is True and data["delivered"] == list(catalogue.course("single", "A").targets)
+    assert data["success"] is True
+    assert data["delivered"] == list(catalogue.course("single", "A").targets)
     assert "commands" in proc.stderr  # progress goes to stderr
 
 
