@@ -183,3 +183,38 @@ def test_a_whole_delivery_in_real_time_over_a_pty_at_9600_baud() -> None:
     assert result.delivered == [56, 2, 14] or sorted(result.delivered) == [2, 14, 56]
     assert "pty" in result.board
     assert result.link["reports"] > 0.9 * result.sim_time_s * 50  # 50 Hz, a few lost at most
+
+
+async def test_the_link_reconnects_when_the_cable_is_pulled_and_plugged_back(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    # The emulator closes the pty (reads fail as when a USB adapter is unplugged) and makes a
+    # new one at the same symlink 400 ms later; the link must find it again by itself.
+    from aksen_bridge.board import Board
+    from aksen_bridge.emulator import CablePull, Emulator, PtyPort, Scenario
+    from aksen_bridge.link import LinkSettings
+
+    plan = FaultPlan(cable_pulls=(CablePull(at_ms=600, duration_ms=400),))
+    scenario = Scenario(course=catalogue.course("seed", "A"), clock="realtime", faults=plan)
+    port = PtyPort(tmp_path / "aksen_tty")
+    emulator = Emulator(scenario, port=port)
+    run = asyncio.create_task(emulator.run(max_ms=20_000))
+    while not port.is_open:
+        await asyncio.sleep(0.005)
+    settings = LinkSettings(reconnect_initial_s=0.05, reconnect_max_s=0.4)
+    try:
+        async with Board.open(port.path, settings=settings) as board:
+            await board.configure_reports(20, (0, 2, 4))
+            seen_gap = False
+            async for report in board.reports():
+                board.drive(0, 0)
+                if board.stats.reconnects >= 1:
+                    seen_gap = True
+                if seen_gap and report.analog:
+                    break
+            await board.set_motors(2, 2)
+            assert board.stats.reconnects >= 1
+            assert board.stats.handshakes >= 2
+    finally:
+        emulator.stop()
+        await run
+        port.close()
+        port.remove_link()
