@@ -20,6 +20,7 @@ from ..protocol import (
     MAX_WIRE_FRAME,
     PROTOCOL_VERSION,
     Ack,
+    BoardClock,
     Command,
     ConfigureReports,
     FrameError,
@@ -94,9 +95,7 @@ class Link:
         self._tasks: list[asyncio.Task[None]] = []
         self._last_rx = 0.0
         self._last_tx = 0.0
-        self._time_base: int | None = None
-        self._time_last16 = 0
-        self._time_rebase = False
+        self._clock = BoardClock()  # board time, continued across resets
         self._reset_listeners: list[Callable[[Identify], None]] = []
         self._stats_listeners: list[Callable[[LinkStats], None]] = []
         self._resync_task: asyncio.Task[None] | None = None
@@ -315,7 +314,7 @@ class Link:
         self.identify = identify
         if previous is not None and previous.boot_id != identify.boot_id:
             self.stats.resets += 1
-            self._time_rebase = True
+            self._clock.rebase()
             log.warning("board reset (boot id %04x -> %04x)", previous.boot_id, identify.boot_id)
             for listener in self._reset_listeners:
                 listener(identify)
@@ -373,19 +372,11 @@ class Link:
         self.stats.reports += 1
         if report.rx_error:
             self.stats.board_rx_errors += 1
-        if self._time_base is None:
-            self._time_base = report.time_ms
-        elif self._time_rebase:
-            # The board's clock restarted at 0 with its reset: continue from where it was, so
-            # board time never jumps (a jump would fire every timer of the pilot at once).
-            self._time_rebase = False
-        else:
-            self._time_base += (report.time_ms - self._time_last16) % 65536
-        self._time_last16 = report.time_ms
+        board_time = self._clock.unwrap(report.time_ms)
         channels = self._channels
         analog = dict(zip(channels, report.analog, strict=False))
         item = Report(
-            self._time_base, analog, report.digital, report.dips, report.watchdog_hold,
+            board_time, analog, report.digital, report.dips, report.watchdog_hold,
             report.estop_hold, report.rx_error, report.ack, time.monotonic(),
         )  # fmt: skip
         if self._reports.full():

@@ -1,19 +1,18 @@
 """The pilot: the seed's driving behaviour on the host, as pure logic.
 
 Each control cycle the caller turns a sensor report into a ``Sensors`` snapshot (board time
-unwrapped by a ``BoardClock``), calls ``Pilot.step`` and sends what the ``Decision`` says:
+unwrapped by the link), calls ``Pilot.step`` and sends what the ``Decision`` says:
 motors every cycle, the servo and the LCD when they are given. Nothing here does I/O or reads a
 clock; docs/pilot.md describes the behaviour, the profiles and the configuration.
 """
 
 from ._commands import COMMANDS, CommandError
 from ._pilot import Pilot, PlanSource
-from ._types import BoardClock, Decision, Phase, Progress, Sensors, sensors_from_report
+from ._types import Decision, Phase, Progress, Sensors
 from .config import PilotConfig, Profile, SmoothConfig
 
 __all__ = [
     "COMMANDS",
-    "BoardClock",
     "CommandError",
     "Decision",
     "Phase",
@@ -24,5 +23,4 @@ __all__ = [
     "Progress",
     "Sensors",
     "SmoothConfig",
-    "sensors_from_report",
 ]

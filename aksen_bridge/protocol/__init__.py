@@ -5,6 +5,7 @@ link and the tests share it; firmware_stub/ mirrors it in C; docs/protocol.md sp
 """
 
 from ._board import BoardEnd, BoardInfo, WatchdogTrip
+from ._clock import BoardClock
 from ._cobs import CobsError, cobs_decode, cobs_encode
 from ._constants import (
     DEFAULT_WATCHDOG_TTL_MS,
@@ -70,6 +71,7 @@ __all__ = [
     "MIN_REPORT_PERIOD_MS",
     "PROTOCOL_VERSION",
     "Ack",
+    "BoardClock",
     "BoardEnd",
     "BoardInfo",
     "BoardMessage",

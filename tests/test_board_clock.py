@@ -1,9 +1,8 @@
-"""Board time: the 16-bit counter unwraps, and reports become snapshots in channel order."""
+"""Board time: the reports' 16-bit millisecond counter unwraps, and carries on over a reset."""
 
 from __future__ import annotations
 
-from aksen_bridge.pilot import BoardClock, sensors_from_report
-from aksen_bridge.protocol import SensorReport
+from aksen_bridge.protocol import BoardClock
 
 
 def test_clock_starts_at_the_board_time_and_counts_on() -> None:
@@ -27,14 +26,3 @@ def test_clock_carries_on_over_a_board_reset() -> None:
     clock.rebase()  # the board reset: its counter restarts at 0
     assert clock.unwrap(5) == 40_020
     assert clock.unwrap(25) == 40_040
-
-
-def test_report_becomes_sensors_in_channel_order() -> None:
-    report = SensorReport(
-        time_ms=5, ack=0, dips=0b1010, watchdog_hold=False, estop_hold=True, rx_error=False,
-        digital=0b1, analog=(1, 2, 3, 4, 5, 6),
-    )  # fmt: skip
-    sensors = sensors_from_report(report, (0, 2, 4, 6, 8, 10), BoardClock())
-    assert sensors.analog == {0: 1, 2: 2, 4: 3, 6: 4, 8: 5, 10: 6}
-    assert (sensors.time_ms, sensors.dips, sensors.digital) == (5, 0b1010, 1)
-    assert sensors.estop and not sensors.watchdog
