@@ -35,6 +35,7 @@ from ..protocol import (
 )
 from ..transport import Transport, TransportClosed
 from .errors import BoardNotResponding, CommandRejected, LinkClosed, LinkLost, VersionMismatch
+from .ring import ReceiveRing
 from .rtt import RttEstimator
 from .settings import LinkSettings
 from .stats import LinkStats
@@ -99,8 +100,7 @@ class Link:
         self._reset_listeners: list[Callable[[Identify], None]] = []
         self._stats_listeners: list[Callable[[LinkStats], None]] = []
         self._resync_task: asyncio.Task[None] | None = None
-        self._ring = 0.0  # bytes modelled in the board's receive ring (see _pump)
-        self._ring_at = 0.0
+        self._ring = ReceiveRing(self.settings.window_bytes, None)
         self._pump_later: asyncio.TimerHandle | None = None
         self._gap_resent_at = 0.0
 
@@ -225,37 +225,25 @@ class Link:
         await future
 
     def _pump(self) -> None:
-        """Move queued commands onto the wire while the board's receive ring has room.
-
-        The ring is modelled, not acknowledged: it fills with what we write and drains at the
-        wire's byte rate, since the board takes each frame out as soon as it is complete.
-        Waiting for acks instead would stall a lockstep board, which sends its next report
-        (and the ack on it) only after our SetMotors has arrived. A transport without a baud
-        rate (the in-process pipe) has no ring to overflow.
-        """
+        """Move queued commands onto the wire while the board's receive ring has room."""
         if not self._ready.is_set():
             return
-        window = self.identify.rx_window if self.identify else self.settings.window_bytes
-        baud = getattr(self._transport, "baudrate", None)
+        ring = self._ring
+        ring.window = self.identify.rx_window if self.identify else self.settings.window_bytes
+        ring.baudrate = getattr(self._transport, "baudrate", None)
         now = time.monotonic()
-        if baud:
-            self._ring = max(0.0, self._ring - (now - self._ring_at) * baud / 10)
-        self._ring_at = now
         while self._queue:
             command, future = self._queue[0]
             if future.done():
                 self._queue.popleft()
                 continue
-            size = len(command.pack()) + 6
-            if baud and self._ring and self._ring + size > window:
+            wait = ring.wait_s(len(command.pack()) + 6, now)
+            if wait > 0:
                 if self._pump_later is None:
-                    wait = (self._ring + size - window) * 10 / baud
                     self._pump_later = asyncio.get_running_loop().call_later(wait, self._repump)
                 return
             self._queue.popleft()
-            sent = self._transmit(command, future)
-            if baud:
-                self._ring += len(sent.frame)
+            ring.fill(len(self._transmit(command, future).frame))
 
     def _repump(self) -> None:
         self._pump_later = None
