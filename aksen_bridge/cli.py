@@ -123,7 +123,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     from .config import ConfigError, load_config
     from .courses import CourseError
-    from .job import ProgressPrinter, run_on_board, run_on_emulator
+    from .job import run_on_board, run_on_emulator
     from .link import LinkError
     from .transport import TransportClosed
 
@@ -135,7 +135,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except (CourseError, ConfigError) as exc:
         raise UsageError(" ".join(str(exc).split())) from exc
     profile = args.profile or config.pilot.profile.value
-    progress = None if args.quiet else ProgressPrinter()
     emulator = None
     try:
         if args.port:
@@ -148,7 +147,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                     profile=profile,
                     strategy=args.strategy,
                     start=start,
-                    on_progress=progress,
+                    progress=not args.quiet,
                 )
             )
         else:
@@ -161,7 +160,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                     seed=args.seed or 0,
                     lockstep=args.lockstep,
                     record=args.record,
-                    on_progress=progress,
+                    progress=not args.quiet,
                 )
             )
     except TransportClosed as exc:

@@ -218,3 +218,29 @@ async def test_the_link_reconnects_when_the_cable_is_pulled_and_plugged_back(tmp
         await run
         port.close()
         port.remove_link()
+
+
+def test_deliveries_done_counts_the_drop_gs_behind_the_robot() -> None:
+    from aksen_bridge.job.progress import deliveries_done
+    from aksen_bridge.planner import plan
+
+    p = plan(catalogue.course("seed", "A"))
+    first_g = p.commands.index("G")
+    assert deliveries_done(p, first_g) == []
+    assert deliveries_done(p, first_g + 1) == [p.stations[0]]
+    assert deliveries_done(p, len(p.commands)) == list(p.stations)
+
+
+def test_progress_lines_name_commands_and_deliveries() -> None:
+    import io
+
+    from aksen_bridge.job import ProgressPrinter
+
+    out = io.StringIO()
+    result, _ = asyncio.run(
+        run_on_emulator(catalogue.course("single", "A"), on_progress=ProgressPrinter(stream=out))
+    )
+    assert result.success
+    text = out.getvalue()
+    assert "waiting, start A" in text and "driving" in text and "done" in text
+    assert f"commands {result.commands_total - 1}/{result.commands_total}" in text

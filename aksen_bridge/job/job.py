@@ -19,7 +19,7 @@ from ..courses.model import start_cell
 from ..emulator import Emulator, FaultPlan, NoiseLevels, PtyPort, Scenario, emulate_in_memory
 from ..pilot import Pilot, PilotConfig, Profile
 from ..planner import Plan, plan
-from .progress import ProgressPrinter
+from .progress import ProgressPrinter, deliveries_done
 from .result import JobResult
 from .runner import DriveResult, ProgressListener, drive_plan
 
@@ -123,6 +123,7 @@ async def run_on_emulator(
     pty_link: str | None = None,
     time_limit_ms: int = 15 * 60_000,
     on_progress: ProgressListener | None = None,
+    progress: bool = False,
 ) -> tuple[JobResult, Emulator]:
     """One job on the emulator; returns the result and the emulator (its world, for pictures).
 
@@ -146,6 +147,8 @@ async def run_on_emulator(
     else:
         letter_fixed = None  # the scenario sets DIP 0 from the start; the pilot reads it
     pilot = _pilot(course, plans, config, profile, letter_fixed)
+    if progress and on_progress is None:
+        on_progress = ProgressPrinter(plans)
     started = time.monotonic()
     limit = time_limit_ms + 120_000
     if lockstep:
@@ -206,25 +209,24 @@ async def run_on_board(
     start: str | None = None,
     time_limit_ms: int = 15 * 60_000,
     on_progress: ProgressListener | None = None,
+    progress: bool = True,
 ) -> JobResult:
     """One job on a real robot at ``port``. ``start`` fixes A or B; None lets DIP 0 decide."""
     config = config or RobotConfig()
     plans = plans_for(course, strategy, config)
     pilot = _pilot(course, plans, config, profile, start)
+    if progress and on_progress is None:
+        on_progress = ProgressPrinter(plans)
     started = time.monotonic()
     async with Board.open(port, settings=config.link) as board:
         drive = await drive_plan(
             board, pilot, config.wiring, period_ms=config.report_period_ms,
-            time_limit_ms=time_limit_ms, on_progress=on_progress or ProgressPrinter(),
+            time_limit_ms=time_limit_ms, on_progress=on_progress,
         )  # fmt: skip
         link = board.stats.snapshot()
     chosen = plans.get(drive.start or "")
     # No world to ask: a station counts as delivered once its drop G has run.
-    delivered: list[int] = []
-    if chosen is not None:
-        for step in chosen.steps[: drive.commands_done]:
-            if step.command == "G" and step.cell in chosen.stations and step.cell not in delivered:
-                delivered.append(step.cell)
+    delivered = deliveries_done(chosen, drive.commands_done) if chosen is not None else []
     return _result(
         drive=drive, chosen=chosen, plans=plans, delivered=delivered, collisions=[], events=[],
         sim_time_s=drive.board_time_ms / 1000, wall_time_s=time.monotonic() - started,
