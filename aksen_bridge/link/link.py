@@ -123,13 +123,15 @@ class Link:
     async def close(self) -> None:
         self._closing = True
         self._ready.clear()
-        for task in [*self._tasks, self._resync_task]:
-            if task is not None:
-                task.cancel()
-        for task in self._tasks:
+        tasks = [t for t in (*self._tasks, self._resync_task) if t is not None]
+        for task in tasks:
+            task.cancel()
+        for task in tasks:
             with contextlib.suppress(asyncio.CancelledError, Exception):
                 await task
         self._tasks.clear()
+        if self._pump_later is not None:
+            self._pump_later.cancel()
         if self._transport is not None:
             self._transport.close()
         self._fail_all(LinkClosed("the link was closed"))
