@@ -140,8 +140,6 @@ def c_steps(board: HostBoard, steps: list[dict[str, Any]]) -> list[dict[str, Any
     return results
 
 
-
-
 # --- a host talking to a board over a byte stream (pty) ------------------------------------
 
 

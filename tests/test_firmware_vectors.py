@@ -184,11 +184,15 @@ def test_random_conversation(lockstep_board: HostBoard, seed: int) -> None:
     t = 0
     for _ in range(60):
         t += rng.choice((0, 1, 3, 7, 10, 20, 50, 120))
-        sensors = SENSORS if rng.random() < 0.8 else {
-            "analog": [rng.randrange(256) for _ in range(16)],
-            "digital": rng.randrange(256),
-            "dips": rng.randrange(16),
-        }
+        sensors = (
+            SENSORS
+            if rng.random() < 0.8
+            else {
+                "analog": [rng.randrange(256) for _ in range(16)],
+                "digital": rng.randrange(256),
+                "dips": rng.randrange(16),
+            }
+        )
         steps.append({"t": t, "rx": _random_rx(rng, next_seq), "sensors": sensors})
     c = c_steps(lockstep_board, steps)
     py = python_steps(steps)

@@ -229,8 +229,10 @@ class Emulator:
             if end < 0:
                 self._scanned = start
                 return None
-            if end - start >= 2 and buf[start + 1] in _ANSWER_TYPES and self._is_new(
-                bytes(buf[start:end])
+            if (
+                end - start >= 2
+                and buf[start + 1] in _ANSWER_TYPES
+                and self._is_new(bytes(buf[start:end]))
             ):
                 out = bytes(buf[: end + 1])
                 del buf[: end + 1]

@@ -98,7 +98,6 @@ class HostBoard(ChildProcess):
                 os.close(fd)
             self._pty_fds = None
 
-
     # --- sensors -------------------------------------------------------------------------
 
     def set_analog(self, values: Sequence[int]) -> None:

@@ -88,7 +88,6 @@ class UcsimBoard(ChildProcess):
             self._dir.cleanup()
             self._dir = None
 
-
     # --- UART ----------------------------------------------------------------------------
 
     def write(self, data: bytes) -> None:
