@@ -31,6 +31,7 @@ run: venv
 
 check: venv
 	$(BIN)/ruff check aksen_bridge tests bench
+	$(BIN)/ruff format --check aksen_bridge tests bench
 	$(BIN)/mypy
 
 test: deb-deps venv
