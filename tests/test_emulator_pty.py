@@ -99,13 +99,17 @@ def test_pulled_cable_closes_the_pty_and_it_comes_back_at_the_link(tmp_path: Pat
             while time.monotonic() < deadline:
                 ser.read(64)
         ser.close()
+        # The link points at a new pty once the cable is back; until then opening fails, and a
+        # host retries, as the Link's reconnect does.
         deadline = time.monotonic() + 5.0
-        while time.monotonic() < deadline:  # the link points at a new pty once it is back
-            if bg.port.is_open and link.resolve().exists():
+        while True:
+            try:
+                ser = serial.Serial(str(link), 9600, timeout=0.02)
                 break
-            time.sleep(0.01)
-        time.sleep(0.05)
-        ser = serial.Serial(str(link), 9600, timeout=0.02)
+            except serial.SerialException:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.02)
         again = handshake(ser, HostEnd())
         ser.close()
     assert again.boot_id == first.boot_id  # the board kept running: no reset

@@ -244,3 +244,27 @@ def test_progress_lines_name_commands_and_deliveries() -> None:
     text = out.getvalue()
     assert "waiting, start A" in text and "driving" in text and "done" in text
     assert f"commands {result.commands_total - 1}/{result.commands_total}" in text
+
+
+async def test_the_real_robot_path_over_a_pty_against_the_emulator_in_lockstep() -> None:
+    # run_on_board is what `run --port` does with a robot; the emulator, in lockstep behind a
+    # pty, stands in for it so the whole job takes a second instead of the robot's 41.
+    from aksen_bridge.emulator import Emulator, PtyPort, Scenario
+    from aksen_bridge.job import run_on_board
+
+    course = catalogue.course("single", "A")
+    port = PtyPort()
+    emulator = Emulator(Scenario(course=course, clock="lockstep"), port=port)
+    run = asyncio.create_task(emulator.run(max_ms=120_000))
+    while not port.is_open:
+        await asyncio.sleep(0.005)
+    try:
+        result = await run_on_board(port.path, course, start="A", progress=False)
+    finally:
+        emulator.stop()
+        world = await run
+        port.close()
+    assert result.success, result.failure
+    assert result.board == port.path
+    assert result.delivered == [3] == [e.cell for e in world.deliveries]
+    assert result.link["reports"] > 1000

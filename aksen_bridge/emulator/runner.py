@@ -79,6 +79,9 @@ class Emulator:
         self._pending = bytearray()  # host bytes read but not yet applied (lockstep)
         self._scanned = 0
         self._answer_seq: int | None = None  # sequence number of the host's last answer
+        self._main_task: asyncio.Task[Any] | None = None
+        self._reading = False  # a lockstep read is pending (stop() may wake it)
+        self._stop_cancel = False
         self._reader: asyncio.Task[None] | None = None
         self._waiting_since: float | None = None  # lockstep: when the answer wait began
         self._stall_fired = False
@@ -93,9 +96,16 @@ class Emulator:
         return self.machine.world.events
 
     def stop(self) -> None:
+        """End the run. A lockstep run blocked on a read of a pty (whose host may never
+        close its end) is woken: its read is cancelled and ends the run."""
         self._stopped = True
+        task = self._main_task
+        if self._reading and task is not None and not task.done():
+            self._stop_cancel = True
+            task.cancel()
 
     async def run(self, max_ms: int | None = None) -> RunResult:
+        self._main_task = asyncio.current_task()
         opened = self.transport is None and self.port is not None
         if self.port is not None and opened:
             self.transport = self.port.open()
@@ -195,10 +205,19 @@ class Emulator:
         transport = self.transport
         if transport is None:
             return None
+        self._reading = True
         try:
             return await transport.read()
         except TransportClosed:
             return None
+        except asyncio.CancelledError:
+            task = asyncio.current_task()
+            if self._stop_cancel and task is not None and task.uncancel() == 0:
+                self._stop_cancel = False
+                return None  # stop() woke us: the run ends
+            raise
+        finally:
+            self._reading = False
 
     async def _wait_answer_bytes(self) -> bytes | None:
         """A read that the stall monitor may end with TimeoutError."""
