@@ -189,35 +189,28 @@ async def test_the_link_reconnects_when_the_cable_is_pulled_and_plugged_back(tmp
     # The emulator closes the pty (reads fail as when a USB adapter is unplugged) and makes a
     # new one at the same symlink 400 ms later; the link must find it again by itself.
     from aksen_bridge.board import Board
-    from aksen_bridge.emulator import CablePull, Emulator, PtyPort, Scenario
+    from aksen_bridge.emulator import CablePull, Scenario, emulate_on_pty
     from aksen_bridge.link import LinkSettings
 
     plan = FaultPlan(cable_pulls=(CablePull(at_ms=600, duration_ms=400),))
     scenario = Scenario(course=catalogue.course("seed", "A"), clock="realtime", faults=plan)
-    port = PtyPort(tmp_path / "aksen_tty")
-    emulator = Emulator(scenario, port=port)
-    run = asyncio.create_task(emulator.run(max_ms=20_000))
-    while not port.is_open:
-        await asyncio.sleep(0.005)
     settings = LinkSettings(reconnect_initial_s=0.05, reconnect_max_s=0.4)
-    try:
-        async with Board.open(port.path, settings=settings) as board:
-            await board.configure_reports(20, (0, 2, 4))
-            seen_gap = False
-            async for report in board.reports():
-                board.drive(0, 0)
-                if board.stats.reconnects >= 1:
-                    seen_gap = True
-                if seen_gap and report.analog:
-                    break
-            await board.set_motors(2, 2)
-            assert board.stats.reconnects >= 1
-            assert board.stats.handshakes >= 2
-    finally:
-        emulator.stop()
-        await run
-        port.close()
-        port.remove_link()
+    link = tmp_path / "aksen_tty"
+    async with (
+        emulate_on_pty(scenario, link=link, max_ms=20_000),
+        Board.open(str(link), settings=settings) as board,
+    ):
+        await board.configure_reports(20, (0, 2, 4))
+        seen_gap = False
+        async for report in board.reports():
+            board.drive(0, 0)
+            if board.stats.reconnects >= 1:
+                seen_gap = True
+            if seen_gap and report.analog:
+                break
+        await board.set_motors(2, 2)
+        assert board.stats.reconnects >= 1
+        assert board.stats.handshakes >= 2
 
 
 def test_deliveries_done_counts_the_drop_gs_behind_the_robot() -> None:
@@ -249,22 +242,16 @@ def test_progress_lines_name_commands_and_deliveries() -> None:
 async def test_the_real_robot_path_over_a_pty_against_the_emulator_in_lockstep() -> None:
     # run_on_board is what `run --port` does with a robot; the emulator, in lockstep behind a
     # pty, stands in for it so the whole job takes a second instead of the robot's 41.
-    from aksen_bridge.emulator import Emulator, PtyPort, Scenario
+    from aksen_bridge.emulator import Scenario, emulate_on_pty
     from aksen_bridge.job import run_on_board
 
     course = catalogue.course("single", "A")
-    port = PtyPort()
-    emulator = Emulator(Scenario(course=course, clock="lockstep"), port=port)
-    run = asyncio.create_task(emulator.run(max_ms=120_000))
-    while not port.is_open:
-        await asyncio.sleep(0.005)
-    try:
-        result = await run_on_board(port.path, course, start="A", progress=False)
-    finally:
-        emulator.stop()
-        world = await run
-        port.close()
+    async with emulate_on_pty(Scenario(course=course, clock="lockstep"), max_ms=120_000) as emu:
+        assert emu.port is not None
+        path = emu.port.path
+        result = await run_on_board(path, course, start="A", progress=False)
+    assert emu.result is not None
     assert result.success, result.failure
-    assert result.board == port.path
-    assert result.delivered == [3] == [e.cell for e in world.deliveries]
+    assert result.board == path
+    assert result.delivered == [3] == [e.cell for e in emu.result.deliveries]
     assert result.link["reports"] > 1000

@@ -17,7 +17,7 @@ from typing import Any
 
 from ..board import Board
 from ..courses import catalogue
-from ..emulator import Emulator, PtyPort, Replay, Scenario
+from ..emulator import Replay, Scenario, emulate_on_pty
 from ..job import run_on_emulator
 from ..link import LinkSettings
 from ..protocol import (
@@ -40,19 +40,12 @@ async def _emulated_board(
 ) -> AsyncIterator[Board]:
     """The seed course's emulated robot in real time behind a pty, opened by the link."""
     scenario = Scenario(course=catalogue.course("seed", "A"), clock="realtime", baud=baud)
-    port = PtyPort()
-    emulator = Emulator(scenario, port=port, record=record)
-    task = asyncio.create_task(emulator.run(max_ms=int((seconds + 10) * 1000)))
-    while not port.is_open:
-        await asyncio.sleep(0.005)
-    try:
-        async with Board.open(port.path, settings=LinkSettings(baudrate=baud)) as board:
+    max_ms = int((seconds + 10) * 1000)
+    async with emulate_on_pty(scenario, record=record, max_ms=max_ms) as emulator:
+        assert emulator.port is not None
+        async with Board.open(emulator.port.path, settings=LinkSettings(baudrate=baud)) as board:
             yield board
             await board.configure_reports(0, ())
-    finally:
-        emulator.stop()
-        await task
-        port.close()
 
 
 async def _stream_rate(baud: int, seconds: float) -> dict[str, Any]:

@@ -16,7 +16,7 @@ from .machine import Machine, make_board
 from .pictures import render_png, render_svg
 from .pty import PtyPort, PtyTransport
 from .record import Replay, RunRecorder
-from .runner import Emulator, RunResult, emulate_in_memory
+from .runner import Emulator, RunResult, emulate_in_memory, emulate_on_pty
 from .scenario import (
     SEED_CELLS,
     BoardReset,
@@ -63,6 +63,7 @@ __all__ = [
     "UcsimCBoard",
     "World",
     "emulate_in_memory",
+    "emulate_on_pty",
     "make_board",
     "render_png",
     "render_svg",

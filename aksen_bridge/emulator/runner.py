@@ -21,6 +21,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import time
+from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,7 +36,7 @@ from .record import RunRecorder
 from .scenario import Scenario
 from .world import World
 
-__all__ = ["Emulator", "RunResult", "emulate_in_memory"]
+__all__ = ["Emulator", "RunResult", "emulate_in_memory", "emulate_on_pty"]
 
 _ANSWER_TYPES = frozenset((HostType.SET_MOTORS.value, HostType.PING.value))
 _REALTIME_TICK_S = 0.001
@@ -323,3 +324,30 @@ def emulate_in_memory(
     """An emulator on an in-process pipe: returns (the host's end, the emulator)."""
     host, board_end = memory_pipe()
     return host, Emulator(scenario, board_end, board=board, record=record)
+
+
+@contextlib.asynccontextmanager
+async def emulate_on_pty(
+    scenario: Scenario,
+    *,
+    link: str | Path | None = None,
+    record: str | Path | None = None,
+    max_ms: int | None = None,
+) -> AsyncIterator[Emulator]:
+    """An emulator running behind a pty for the block: open ``emulator.port.path`` with
+    pyserial as a real port. On exit it is stopped, the pty closed and the link removed;
+    ``emulator.result`` then holds the run."""
+    port = PtyPort(link)
+    emulator = Emulator(scenario, port=port, record=record)
+    run = asyncio.create_task(emulator.run(max_ms=max_ms))
+    while not port.is_open:
+        if run.done():
+            await run  # raises what stopped it before the pty opened
+        await asyncio.sleep(0.005)
+    try:
+        yield emulator
+    finally:
+        emulator.stop()
+        await run
+        port.close()
+        port.remove_link()

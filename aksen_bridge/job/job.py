@@ -9,6 +9,7 @@ from __future__ import annotations
 import asyncio
 import statistics
 import time
+from contextlib import AbstractAsyncContextManager
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,14 @@ from ..board import Board
 from ..config import RobotConfig
 from ..courses import Course, CourseError
 from ..courses.model import start_cell
-from ..emulator import Emulator, FaultPlan, NoiseLevels, PtyPort, Scenario, emulate_in_memory
+from ..emulator import (
+    Emulator,
+    FaultPlan,
+    NoiseLevels,
+    Scenario,
+    emulate_in_memory,
+    emulate_on_pty,
+)
 from ..pilot import Pilot, PilotConfig, Profile
 from ..planner import Plan, plan
 from .progress import ProgressPrinter, deliveries_done
@@ -59,6 +67,22 @@ def _pilot(
         return plans[letter].commands
 
     return Pilot(commands, pilot_config, wiring=config.wiring, track=course.name, start=start)
+
+
+async def _drive(
+    opening: AbstractAsyncContextManager[Board],
+    pilot: Pilot,
+    config: RobotConfig,
+    time_limit_ms: int,
+    on_progress: ProgressListener | None,
+) -> tuple[DriveResult, dict[str, Any]]:
+    """Open the board, drive the plan, and keep the link's statistics of the drive."""
+    async with opening as board:
+        drive = await drive_plan(
+            board, pilot, config.wiring, period_ms=config.report_period_ms,
+            time_limit_ms=time_limit_ms, on_progress=on_progress,
+        )  # fmt: skip
+        return drive, board.stats.snapshot()
 
 
 def _cycle_figures(drive: DriveResult) -> dict[str, float]:
@@ -158,35 +182,24 @@ async def run_on_emulator(
             return host_end
 
         run = asyncio.create_task(emulator.run(max_ms=limit))
-        async with Board.open(opener=opener, settings=config.link) as board:
-            drive = await drive_plan(
-                board, pilot, config.wiring, period_ms=config.report_period_ms,
-                time_limit_ms=time_limit_ms, on_progress=on_progress,
-            )  # fmt: skip
-            link = board.stats.snapshot()
+        drive, link = await _drive(
+            Board.open(opener=opener, settings=config.link), pilot, config, time_limit_ms,
+            on_progress,
+        )  # fmt: skip
         world = await run
         name = "emulator (lockstep)"
     else:
-        port = PtyPort(pty_link)
-        emulator = Emulator(scenario, port=port, record=record)
-        run = asyncio.create_task(emulator.run(max_ms=limit))
-        while not port.is_open:
-            if run.done():
-                await run  # raises what stopped it
-            await asyncio.sleep(0.005)
-        try:
-            async with Board.open(port.path, settings=config.link) as board:
-                drive = await drive_plan(
-                    board, pilot, config.wiring, period_ms=config.report_period_ms,
-                    time_limit_ms=time_limit_ms, on_progress=on_progress,
-                )  # fmt: skip
-                link = board.stats.snapshot()
-        finally:
-            emulator.stop()
-        world = await run
-        port.close()
-        port.remove_link()
-        name = f"emulator (real time, pty {port.path})"
+        async with emulate_on_pty(scenario, link=pty_link, record=record, max_ms=limit) as emu:
+            assert emu.port is not None
+            path = emu.port.path
+            drive, link = await _drive(
+                Board.open(path, settings=config.link), pilot, config, time_limit_ms,
+                on_progress,
+            )  # fmt: skip
+        emulator = emu
+        assert emulator.result is not None
+        world = emulator.result
+        name = f"emulator (real time, pty {path})"
     chosen = plans.get(drive.start or letter_fixed or "")
     result = _result(
         drive=drive, chosen=chosen, plans=plans,
@@ -218,12 +231,9 @@ async def run_on_board(
     if progress and on_progress is None:
         on_progress = ProgressPrinter(plans)
     started = time.monotonic()
-    async with Board.open(port, settings=config.link) as board:
-        drive = await drive_plan(
-            board, pilot, config.wiring, period_ms=config.report_period_ms,
-            time_limit_ms=time_limit_ms, on_progress=on_progress,
-        )  # fmt: skip
-        link = board.stats.snapshot()
+    drive, link = await _drive(
+        Board.open(port, settings=config.link), pilot, config, time_limit_ms, on_progress
+    )
     chosen = plans.get(drive.start or "")
     # No world to ask: a station counts as delivered once its drop G has run.
     delivered = deliveries_done(chosen, drive.commands_done) if chosen is not None else []
