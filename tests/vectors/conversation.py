@@ -12,16 +12,17 @@ from typing import Any
 
 from aksen_bridge.protocol import BoardEnd, BoardInfo, Command
 
-__all__ = ["command_json", "run_steps"]
+__all__ = ["command_json", "message_fields", "run_steps"]
+
+
+def message_fields(message: Any) -> dict[str, Any]:
+    """A message's fields as JSON values (tuples become lists)."""
+    fields = dataclasses.asdict(message)
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in fields.items()}
 
 
 def command_json(command: Command) -> dict[str, Any]:
-    fields = dataclasses.asdict(command)  # type: ignore[call-overload]
-    return {"type": type(command).__name__, **{k: _plain(v) for k, v in fields.items()}}
-
-
-def _plain(value: Any) -> Any:
-    return list(value) if isinstance(value, tuple) else value
+    return {"type": type(command).__name__, **message_fields(command)}
 
 
 def run_steps(board: dict[str, Any], steps: list[dict[str, Any]]) -> list[dict[str, Any]]:

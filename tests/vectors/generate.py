@@ -17,7 +17,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent.parent))
 sys.path.insert(0, str(HERE))
 
-from conversation import run_steps  # noqa: E402
+from conversation import message_fields, run_steps  # noqa: E402
 
 from aksen_bridge.protocol import (  # noqa: E402
     Ack,
@@ -79,12 +79,6 @@ BOARD_CASES: list[tuple[str, BoardMessage]] = [
 ]
 
 
-def _fields(message: Any) -> dict[str, Any]:
-    return {
-        k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(message).items()
-    }
-
-
 def _seal(body: bytes) -> str:
     crc = crc16_ccitt(body)
     return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
@@ -95,12 +89,12 @@ def frames() -> dict[str, Any]:
     for name, command, seq in HOST_CASES:
         out.append({
             "name": name, "direction": "host_to_board", "type": type(command).__name__,
-            "seq": seq, "fields": _fields(command), "wire": encode_host_frame(command, seq).hex(),
+            "seq": seq, "fields": message_fields(command), "wire": encode_host_frame(command, seq).hex(),
         })  # fmt: skip
     for name, message in BOARD_CASES:
         out.append({
             "name": name, "direction": "board_to_host", "type": type(message).__name__,
-            "fields": _fields(message), "wire": encode_board_frame(message).hex(),
+            "fields": message_fields(message), "wire": encode_board_frame(message).hex(),
         })  # fmt: skip
     return {"protocol_version": 1, "frames": out}
 
