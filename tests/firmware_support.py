@@ -248,10 +248,14 @@ def conversation(
     assert len(reports) >= 10
     # Board time: a pass that runs late sends late, and the next keeps the 20 ms cadence.
     gaps = [(b.time_ms - a.time_ms) % 65536 for a, b in itertools.pairwise(reports)]
-    # A busy machine delays a pass of the host build's loop now and then; the schedule catches
-    # up (a late report does not shift the ones after it), so single gaps vary, the mean not.
-    assert all(5 <= g <= 60 for g in gaps), f"report spacing in board time: {gaps}"
+    # A busy machine delays a pass of the host build's loop now and then. The schedule keeps
+    # its cadence (a late report does not shift the ones after it), so the report after a late
+    # one may follow it closely (36 ms, then 4): single gaps vary, the grid and the mean not.
+    assert all(1 <= g <= 60 for g in gaps), f"report spacing in board time: {gaps}"
     assert abs(sum(gaps) / len(gaps) - 20) <= 1.0, f"report spacing in board time: {gaps}"
+    t0 = reports[0].time_ms
+    on_grid = [((r.time_ms - t0) % 65536 + 1) % 20 <= 2 for r in reports]
+    assert sum(on_grid) >= 0.8 * len(on_grid), f"reports off the 20 ms grid: {gaps}"
     last = reports[-1]
     assert last.analog == tuple(analog[c] for c in (0, 2, 4, 6, 8, 10))
     assert (last.digital, last.dips, last.estop_hold) == (0b101, 0b0110, False)
