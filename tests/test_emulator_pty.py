@@ -90,12 +90,13 @@ def test_host_to_board_pacing_is_the_baud_rate(tmp_path: Path) -> None:
 
 def test_pulled_cable_closes_the_pty_and_it_comes_back_at_the_link(tmp_path: Path) -> None:
     link = tmp_path / "aksen_tty"
-    plan = FaultPlan(cable_pulls=(CablePull(at_ms=400, duration_ms=400),))
+    # The pull comes a second in: a loaded machine must not reach it before the first handshake.
+    plan = FaultPlan(cable_pulls=(CablePull(at_ms=1000, duration_ms=400),))
     with Background(quiet(clock="realtime", faults=plan), link=link) as bg:
         ser = serial.Serial(str(link), 9600, timeout=0.02)
         first = handshake(ser, HostEnd())
         with pytest.raises(serial.SerialException):
-            deadline = time.monotonic() + 5.0  # the pull comes at 0.4 s; a loaded machine lags
+            deadline = time.monotonic() + 5.0  # the pull comes at 1 s; a loaded machine lags
             while time.monotonic() < deadline:
                 ser.read(64)
         ser.close()

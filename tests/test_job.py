@@ -192,7 +192,7 @@ async def test_the_link_reconnects_when_the_cable_is_pulled_and_plugged_back(tmp
     from aksen_bridge.emulator import CablePull, Scenario, emulate_on_pty
     from aksen_bridge.link import LinkSettings
 
-    plan = FaultPlan(cable_pulls=(CablePull(at_ms=600, duration_ms=400),))
+    plan = FaultPlan(cable_pulls=(CablePull(at_ms=1000, duration_ms=400),))
     scenario = Scenario(course=catalogue.course("seed", "A"), clock="realtime", faults=plan)
     settings = LinkSettings(reconnect_initial_s=0.05, reconnect_max_s=0.4)
     link = tmp_path / "aksen_tty"

@@ -114,7 +114,6 @@ class PtyPort:
         tty.setraw(master)
         tty.setraw(slave)
         os.set_blocking(master, False)
-        self._master, self._slave = master, slave
         self.slave_path = os.ttyname(slave)
         if self.link is not None:
             tmp = self.link.with_name(self.link.name + ".new")
@@ -122,6 +121,8 @@ class PtyPort:
                 tmp.unlink()
             os.symlink(self.slave_path, tmp)
             os.replace(tmp, self.link)  # atomic: the host never sees a missing link mid-swap
+        # Only now is the port open: whoever waits on is_open must find the link in place.
+        self._master, self._slave = master, slave
         self._transport = PtyTransport(master)
         return self._transport
 
