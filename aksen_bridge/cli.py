@@ -76,7 +76,7 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
     from .courses import CourseError
-    from .emulator import Emulator, PtyPort, Scenario, render_png, render_svg
+    from .emulator import Emulator, PtyPort, Scenario, render_png, render_svg, wait_until_open
 
     try:
         course = _load_course(args)
@@ -94,8 +94,7 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
         for sig in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(sig, emulator.stop)  # end cleanly: summary, link removed
         task = loop.create_task(emulator.run())
-        while not port.is_open:
-            await asyncio.sleep(0.01)
+        await wait_until_open(port, task)
         print(f"emulated AkSen board on {port.path} ({port.slave_path}), {args.baud} baud",
               flush=True)  # fmt: skip
         print(f"point `aksen-bridge run --port {port.path}` at it; Ctrl-C ends", flush=True)

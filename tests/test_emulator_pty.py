@@ -136,3 +136,18 @@ def test_real_time_on_a_memory_pipe_keeps_wall_time() -> None:
     assert 0.35 < wall < 1.0
     assert 18 <= len(host.reports) <= 23  # every 20 ms of board time
     assert emulator.world.robot.y > 0.01  # it moved
+
+
+def test_waiting_for_the_pty_raises_what_stopped_the_emulator_before_it_opened() -> None:
+    import asyncio
+
+    from aksen_bridge.emulator import PtyPort, wait_until_open
+
+    async def fails_at_start() -> None:
+        raise FileNotFoundError("firmware_stub/build/host/aksen-host")
+
+    async def wait() -> None:
+        await wait_until_open(PtyPort(), asyncio.create_task(fails_at_start()))  # type: ignore[arg-type]
+
+    with pytest.raises(FileNotFoundError, match="aksen-host"):
+        asyncio.run(asyncio.wait_for(wait(), 5))

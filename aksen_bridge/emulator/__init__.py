@@ -16,7 +16,7 @@ from .machine import Machine, make_board
 from .pictures import render_png, render_svg
 from .pty import PtyPort, PtyTransport
 from .record import Replay, RunRecorder
-from .runner import Emulator, RunResult, emulate_in_memory, emulate_on_pty
+from .runner import Emulator, RunResult, emulate_in_memory, emulate_on_pty, wait_until_open
 from .scenario import (
     SEED_CELLS,
     BoardReset,
@@ -69,4 +69,5 @@ __all__ = [
     "render_svg",
     "seed_course",
     "start_cell",
+    "wait_until_open",
 ]

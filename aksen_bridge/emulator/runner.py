@@ -326,6 +326,15 @@ def emulate_in_memory(
     return host, Emulator(scenario, board_end, board=board, record=record)
 
 
+async def wait_until_open(port: PtyPort, run: asyncio.Task[RunResult]) -> None:
+    """Return once ``run`` has opened ``port``; raise what stopped the run if it ended first."""
+    while not port.is_open:
+        if run.done():
+            await run
+            raise RuntimeError("the emulator ended before it opened its pty")
+        await asyncio.sleep(0.005)
+
+
 @contextlib.asynccontextmanager
 async def emulate_on_pty(
     scenario: Scenario,
@@ -340,10 +349,7 @@ async def emulate_on_pty(
     port = PtyPort(link)
     emulator = Emulator(scenario, port=port, record=record)
     run = asyncio.create_task(emulator.run(max_ms=max_ms))
-    while not port.is_open:
-        if run.done():
-            await run  # raises what stopped it before the pty opened
-        await asyncio.sleep(0.005)
+    await wait_until_open(port, run)
     try:
         yield emulator
     finally:
