@@ -1,87 +1,779 @@
-"""The host's side of the conversation as a pure state machine: sequence numbers, the frames
-still awaiting their ack, and decoding of what the board sends. Timers live in the link."""
+"""The host's side of protocol v2 as a pure state machine that owns its timing, like BoardEnd.
+
+The driver (link/) feeds received bytes with ``receive(data, now)``, writes what
+``poll(now)`` returns, calls ``poll`` again at ``next_deadline()``, and acts on the events.
+Everything the protocol decides lives here: the handshake and its retries, sequence numbers,
+the in-flight window, pacing to the board's receive ring, retransmits (RFC 6298 with Karn's
+rule), priorities and supersession of motor commands, their deadlines, the latched e-stop,
+reset detection with the settings put back, silence, keepalive and giving up. ``now`` is the
+caller's clock in seconds (the asyncio loop's, or a test's fake one); nothing here reads a clock.
+"""
 
 from __future__ import annotations
 
+import re
+from collections import deque
 from dataclasses import dataclass, field
+from enum import StrEnum
 
-from ._constants import PROTOCOL_VERSION, SEQ_MODULO, NakCode
-from ._errors import FrameError
-from ._framing import DELIMITER, Direction, FrameDecoder, encode_host_frame
-from ._messages import BoardMessage, Command, IdentifyRequest
+from ._clock import BoardClock
+from ._constants import (
+    MAX_REPORT_PERIOD_MS,
+    MAX_WIRE_FRAME,
+    PROTOCOL_VERSION,
+    SEQ_MODULO,
+    NakCode,
+)
+from ._errors import FrameError, FrameErrorKind
+from ._framing import DELIMITER, Direction, FrameDecoder, encode_host_frame, host_frame_crc
+from ._host_types import (
+    BoardReset,
+    CommandAcked,
+    CommandExpired,
+    CommandFailed,
+    CommandRefused,
+    CommandSuperseded,
+    Connected,
+    EstopConfirmed,
+    FailReason,
+    FrameDropped,
+    GaveUp,
+    Handle,
+    HostEvent,
+    HostSettings,
+    LinkDown,
+    NoAnswer,
+    ReportArrived,
+    VersionRefused,
+)
+from ._legacy import v1_identify_request
+from ._messages import (
+    Ack,
+    BoardMessage,
+    Command,
+    ConfigureReports,
+    EmergencyStop,
+    Identify,
+    IdentifyRequest,
+    Nak,
+    Ping,
+    Release,
+    SensorReport,
+    SetMotors,
+)
+from ._pacing import WirePacer
+from ._replay import BoardState
+from ._rtt import RttEstimator
 
-__all__ = ["HostEnd", "Outstanding", "nak_consumes"]
+__all__ = ["HostEnd", "HostPhase", "Outstanding", "nak_consumes"]
+
+_ESTOP_FRAME = DELIMITER + encode_host_frame(EmergencyStop(), 0)
+# With reports off the board's clock is unknown; one report at once (a period the board will
+# not reach again before the stream is switched off) gives the host a reading of it.
+_CLOCK_PROBE = ConfigureReports(MAX_REPORT_PERIOD_MS, ())
+_BACKWARDS_MS = 5  # board time stepping back further than this is a restarted clock
+_HALF = SEQ_MODULO // 2
 
 
 def nak_consumes(code: int) -> bool:
-    """True when a NAK with ``code`` means the board consumed the sequence number (the command
-    was refused for good); False when the host must resend (gap) or handshake again."""
-    return code not in (NakCode.SEQ_GAP, NakCode.NOT_SYNCED)
+    """Protocol v2: no NAK consumes its sequence number (kept for v1-era callers)."""
+    return False
+
+
+class HostPhase(StrEnum):
+    IDLE = "idle"  # no transport yet
+    HANDSHAKING = "handshaking"
+    CONNECTED = "connected"
+    DOWN = "down"  # the transport is to be reopened; then connect() again
+    ENDED = "ended"  # gave up, wrong version or closed: for good
 
 
 @dataclass(slots=True)
 class Outstanding:
-    """A sent command whose ack has not arrived: what to resend, and how often it was sent."""
+    """A sequenced frame on the wire whose ack has not arrived."""
 
     seq: int
     command: Command
     frame: bytes
     sends: int = 1
+    handle: Handle | None = None
+    crc: int = 0
+    sent_at: float = 0.0  # of the first send, for the round-trip sample
+    resend: bool = False  # due to go (again) as soon as pacing allows
+    renumbered: bool = False
 
 
-@dataclass
+@dataclass(slots=True)
+class _Handshake:
+    next_seq: int
+    started: float
+    next_at: float
+    retry_s: float
+    tries: int = 0
+
+
+@dataclass(slots=True)
+class _Estop:
+    latched: bool = False
+    confirmed: bool = False
+    due_at: float | None = None
+    releasing: Handle | None = None
+    waiters: list[Handle] = field(default_factory=list)
+
+
 class HostEnd:
-    """Host-side protocol state. ``send`` numbers and encodes a command; ``receive_data`` decodes
-    board frames; ``acknowledge`` retires everything a cumulative ack covers."""
+    """Host-side protocol state with its own timers (see the module doc for the driving loop).
 
-    next_seq: int = 2
-    _unacked: dict[int, Outstanding] = field(default_factory=dict)
-    _decoder: FrameDecoder = field(default_factory=lambda: FrameDecoder(Direction.BOARD_TO_HOST))
+    The lower half (``handshake``, ``send``, ``receive_data``, ``acknowledge``) is a manual mode
+    for scripted tools that run the conversation themselves; do not mix it with ``submit``.
+    """
+
+    def __init__(self, settings: HostSettings | None = None) -> None:
+        self.settings = settings or HostSettings()
+        self.phase = HostPhase.IDLE
+        self.identify: Identify | None = None
+        self.next_seq = 2
+        self.rtt = RttEstimator(self.settings.rto_floor_s, self.settings.rto_ceiling_s)
+        self.state = BoardState()
+        self.counters: dict[str, int] = dict.fromkeys(
+            ("frames_rx", "frames_tx", "bytes_tx", "reports", "retransmits", "naks",
+             "handshakes", "resets", "board_rx_errors", "stale_reports", "expired",
+             "superseded", "estops_sent", "keepalives"), 0,
+        )  # fmt: skip
+        self._decoder = FrameDecoder(Direction.BOARD_TO_HOST)
+        self._events: list[HostEvent] = []
+        self._pacer = WirePacer(None, self._pacing_limit(MAX_WIRE_FRAME))
+        self._inflight: list[Outstanding] = []
+        self._motors: Handle | None = None
+        self._front: deque[Handle] = deque()  # the host end's own: replays and the clock probe
+        self._queue: deque[Handle] = deque()
+        self._stream: ConfigureReports | None = None  # what the board acked last
+        self._clock = BoardClock()
+        self._ref: tuple[int, float] | None = None  # (raw board ms, host time) of a report
+        self._last_raw: int | None = None
+        self._estop = _Estop()
+        self._hs: _Handshake | None = None
+        self._reset_seen = False
+        self._connected_once = False
+        self._last_rx: float | None = None
+        self._last_tx = 0.0
+        self._timer_at: float | None = None  # the retransmit timer's start
+        self._gap_at = float("-inf")
+        self._blocked: int | None = None  # size of the frame pacing holds back
+        self._end_reason = FailReason.CLOSED
+        self._end_why = "the link is closed"
+        self._manual: dict[int, Outstanding] = {}
+
+    # --- driving ---------------------------------------------------------------------------
+
+    def connect(self, now: float, baudrate: int | None = None) -> None:
+        """A (re)opened transport: handshake on it. ``baudrate`` None means no pacing."""
+        if self.phase is HostPhase.ENDED:
+            return
+        self._decoder = FrameDecoder(Direction.BOARD_TO_HOST)
+        window = self.identify.rx_window if self.identify else MAX_WIRE_FRAME
+        self._pacer = WirePacer(baudrate, self._pacing_limit(window), at=now)
+        self._last_tx = now
+        if self._last_rx is None:
+            self._last_rx = now  # giving up counts from the first try
+        self._start_handshake(now)
+
+    def transport_lost(self, now: float, why: str) -> None:
+        if self.phase in (HostPhase.HANDSHAKING, HostPhase.CONNECTED):
+            self._down(now, why)
+
+    def close(self, now: float) -> None:
+        self._end(None, FailReason.CLOSED, "the link is closed")
+
+    def events(self) -> list[HostEvent]:
+        out, self._events = self._events, []
+        return out
+
+    def receive(self, data: bytes, now: float) -> list[HostEvent]:
+        """Take bytes from the board; returns every event since the last call."""
+        if self.phase in (HostPhase.HANDSHAKING, HostPhase.CONNECTED):
+            for event in self._decoder.feed(data):
+                if self.phase is HostPhase.ENDED:
+                    break
+                if isinstance(event, FrameError):
+                    self._on_error(event)
+                else:
+                    assert isinstance(event, BoardMessage)
+                    self._on_message(event, now)
+        return self.events()
+
+    def poll(self, now: float) -> bytes:
+        """Run the timers; the bytes to write now (events wait in ``events()``)."""
+        out = bytearray()
+        self._blocked = None
+        if self.phase in (HostPhase.IDLE, HostPhase.ENDED):
+            return b""
+        self._expire_motors(now)
+        if self._gone(now) or self.phase is HostPhase.DOWN:
+            return b""
+        e = self._estop
+        if e.latched and e.releasing is None and e.due_at is not None and now >= e.due_at:
+            # Ahead of everything and past the pacing: it is the one frame that must not wait.
+            self._write(out, _ESTOP_FRAME, now)
+            self.counters["estops_sent"] += 1
+            e.due_at = now + self.settings.estop_resend_s
+        if self.phase is HostPhase.HANDSHAKING:
+            self._handshake_tick(now, out)
+        elif self._last_rx is not None and now - self._last_rx >= self.settings.lost_after_s:
+            self._down(now, f"no frame from the board for {self.settings.lost_after_s:g} s")
+        else:
+            self._retransmit_tick(now)
+            self._send_due(now, out)
+            self._keepalive(now, out)
+        return bytes(out)
+
+    def next_deadline(self) -> float | None:
+        """When ``poll`` must run next (None: only new input or a submit changes anything)."""
+        if self.phase in (HostPhase.IDLE, HostPhase.ENDED):
+            return None
+        s = self.settings
+        times: list[float] = []
+        if self._motors is not None and self._motors.expires_at is not None:
+            times.append(self._motors.expires_at - self._send_time(self._motors))
+        if self._connected_once and self.phase is not HostPhase.CONNECTED and self._last_rx:
+            times.append(self._last_rx + s.give_up_s)
+        if self.phase is HostPhase.DOWN:
+            return min(times, default=None)
+        e = self._estop
+        if e.latched and e.releasing is None and e.due_at is not None:
+            times.append(e.due_at)
+        if self._hs is not None and self.phase is HostPhase.HANDSHAKING:
+            times += [self._hs.next_at, self._hs.started + s.handshake_timeout_s]
+        if self.phase is HostPhase.CONNECTED:
+            if self._last_rx is not None:
+                times.append(self._last_rx + s.lost_after_s)
+            if self._inflight and self._timer_at is not None:
+                times.append(self._timer_at + self.rtt.rto_s)
+            if self._blocked is not None:
+                times.append(self._pacer.ready_at(self._blocked, self._pacer.at))
+            if not self._reports_flow():
+                times.append(self._last_tx + s.keepalive_s)
+        return min(times, default=None)
+
+    # --- commands --------------------------------------------------------------------------
+
+    def submit(self, command: Command, now: float) -> Handle:
+        """Take a command to send; its outcome comes as an event naming the returned handle."""
+        if isinstance(command, EmergencyStop):
+            return self.estop(now)
+        if isinstance(command, Release):
+            return self.release(now)
+        if isinstance(command, IdentifyRequest):
+            raise ValueError("the host end handshakes by itself; IdentifyRequest is not submitted")
+        handle = Handle(command, now)
+        if self.phase is HostPhase.ENDED:
+            self._fail(handle, self._end_reason, self._end_why)
+        elif isinstance(command, SetMotors):
+            if self._estop.latched and not command.stops:
+                self._fail(handle, FailReason.ESTOP, "the e-stop is latched: release it first")
+                return handle
+            handle.expires_at = now + self.settings.max_command_age_ms / 1000
+            if self._motors is not None:
+                self._supersede(self._motors)
+            self._motors = handle
+        else:
+            self.state.note(command)
+            self._queue.append(handle)
+        return handle
+
+    def estop(self, now: float) -> Handle:
+        """Latch the e-stop: flush what waits, send EmergencyStop ahead of everything and again
+        until a report shows it held, and re-apply it after every reset. The handle resolves
+        (CommandAcked) once a report confirms it."""
+        handle = Handle(EmergencyStop(), now)
+        if self.phase is HostPhase.ENDED:
+            self._fail(handle, self._end_reason, self._end_why)
+            return handle
+        e = self._estop
+        if not e.latched or e.releasing is not None:
+            e.latched, e.confirmed, e.releasing = True, False, None
+        if self._motors is not None:
+            self._supersede(self._motors)
+            self._motors = None
+        waiting, self._queue = self._queue, deque()
+        for queued in waiting:
+            self._fail(queued, FailReason.ESTOP, "flushed by the e-stop")
+        if e.confirmed:
+            self._resolve(handle, CommandAcked(handle))
+        else:
+            e.waiters.append(handle)
+            e.due_at = now
+        return handle
+
+    def release(self, now: float) -> Handle:
+        """Send Release (sequenced); the e-stop unlatches when it is acked."""
+        handle = Handle(Release(), now)
+        if self.phase is HostPhase.ENDED:
+            self._fail(handle, self._end_reason, self._end_why)
+            return handle
+        if self._estop.latched:
+            # Resending EmergencyStop now could land after the Release and hold the board again.
+            self._estop.releasing = handle
+        self._queue.appendleft(handle)
+        return handle
+
+    @property
+    def latched(self) -> bool:
+        return self._estop.latched
+
+    @property
+    def connected(self) -> bool:
+        return self.phase is HostPhase.CONNECTED
+
+    @property
+    def in_flight(self) -> int:
+        return len(self._inflight)
+
+    @property
+    def waiting(self) -> int:
+        return len(self._queue) + len(self._front) + (self._motors is not None)
 
     @property
     def decoder(self) -> FrameDecoder:
         return self._decoder
 
-    def is_handshake_answer(self, last_seq: int) -> bool:
-        """True when an Identify with ``last_seq`` answers our latest handshake."""
-        return last_seq == (self.next_seq - 1) % SEQ_MODULO and not self._unacked
+    def board_time_ms(self, now: float) -> int | None:
+        """The board's clock now (mod 65536), from the latest report; None before one."""
+        if self._ref is None:
+            return None
+        raw, at = self._ref
+        return (raw + int((now - at) * 1000)) % 65536
 
-    def handshake(self) -> bytes:
-        """IdentifyRequest that makes the board expect ``next_seq``; led by a delimiter so a
-        board parser left mid-frame by earlier noise is back in step. Forgets unacked frames:
-        after a handshake their sequence numbers mean nothing to the board."""
-        self._unacked.clear()
+    # --- receiving -------------------------------------------------------------------------
+
+    def _on_error(self, error: FrameError) -> None:
+        self._emit(FrameDropped(error.kind.value, error.detail))
+        if error.kind is FrameErrorKind.LEGACY and self.phase is HostPhase.HANDSHAKING:
+            found = re.search(r"protocol (\d+)", error.detail)
+            self._refuse_version(int(found.group(1)) if found else 1)
+
+    def _on_message(self, message: BoardMessage, now: float) -> None:
+        self.counters["frames_rx"] += 1
+        self._last_rx = now
+        if isinstance(message, SensorReport):
+            self._on_report(message, now)
+        elif isinstance(message, Ack):
+            if self.phase is HostPhase.CONNECTED:
+                self._acknowledge(message.seq, now)
+        elif isinstance(message, Nak):
+            if self.phase is HostPhase.CONNECTED:
+                self._on_nak(message, now)
+        elif isinstance(message, Identify):
+            self._on_identify(message, now)
+
+    def _on_identify(self, identify: Identify, now: float) -> None:
+        if identify.protocol_version != PROTOCOL_VERSION:
+            self._refuse_version(identify.protocol_version)
+            return
+        hs = self._hs
+        answer = hs is not None and identify.last_seq == (hs.next_seq - 1) % SEQ_MODULO
+        same_boot = self.identify is not None and self.identify.boot_id == identify.boot_id
+        if self.phase is HostPhase.CONNECTED:
+            if answer and same_boot:
+                return  # a second answer to a repeated request
+            self._reset(now, identify, "new boot id" if not same_boot else "unasked Identify")
+            return
+        if not answer:
+            return  # the boot Identify of a board we are handshaking anyway
+        if self.identify is not None and not same_boot and not self._reset_seen:
+            self.counters["resets"] += 1
+            self._forget_board_clock()
+            self._emit(BoardReset(identify, "new boot id"))
+        self._connected(identify, now)
+
+    def _connected(self, identify: Identify, now: float) -> None:
+        self.identify = identify
+        self.phase = HostPhase.CONNECTED
+        self._connected_once = True
+        self._reset_seen = False
+        self._hs = None
+        self._pacer.limit = self._pacing_limit(identify.rx_window)
+        self._timer_at = None
+        self._emit(Connected(identify))
+        replay = self.state.replay()
+        wanted = self.state.reports
+        if wanted is None or wanted.period_ms == 0:
+            # Reports off: read the board's clock once, so SetMotors deadlines can be set.
+            replay = [_CLOCK_PROBE, wanted or ConfigureReports(0, ()), *replay[bool(wanted) :]]
+        self._front.extendleft(Handle(c, now, internal=True) for c in reversed(replay))
+
+    def _on_report(self, report: SensorReport, now: float) -> None:
+        c = self.counters
+        c["reports"] += 1
+        c["board_rx_errors"] += report.rx_error
+        c["stale_reports"] += report.stale
+        if self._last_raw is not None:
+            step = (report.time_ms - self._last_raw + 32768) % 65536 - 32768
+            if step < -_BACKWARDS_MS:
+                self._reset(now, None, "board time went backwards")
+        self._last_raw = report.time_ms
+        self._ref = (report.time_ms, now)
+        if self.phase is HostPhase.CONNECTED:
+            self._acknowledge(report.ack, now)
+        e = self._estop
+        if e.latched and e.releasing is None:
+            if report.estop_hold and not e.confirmed:
+                e.confirmed, e.due_at = True, None
+                self._emit(EstopConfirmed())
+                waiters, e.waiters = e.waiters, []
+                for handle in waiters:
+                    self._resolve(handle, CommandAcked(handle))
+            elif not report.estop_hold and e.confirmed:
+                e.confirmed, e.due_at = False, now  # the board dropped it (a reset): again
+        stream = self._stream
+        wanted = self.state.reports
+        configured = wanted is not None and wanted.period_ms > 0 and stream == wanted
+        channels = stream.channels if stream is not None else ()
+        self._emit(ReportArrived(report, self._clock.unwrap(report.time_ms), channels, configured))
+
+    def _acknowledge(self, ack: int, now: float) -> None:
+        if not self._inflight:
+            return
+        covered = (ack - self._inflight[0].seq) % SEQ_MODULO + 1
+        if covered > len(self._inflight):
+            return  # an ack older than everything in flight
+        done = self._inflight[:covered]
+        del self._inflight[:covered]
+        if done[-1].sends == 1:
+            self.rtt.sample(now - done[-1].sent_at)
+        for frame in done:
+            self._acked(frame, now)
+        self._timer_at = now if self._inflight else None
+
+    def _acked(self, frame: Outstanding, now: float) -> None:
+        command = frame.command
+        if isinstance(command, ConfigureReports):
+            self._stream = command
+            self._set_rto_floor()
+        handle = frame.handle
+        if handle is None:
+            return
+        if handle is self._estop.releasing:
+            self._estop = _Estop()
+        self._resolve(handle, CommandAcked(handle))
+
+    def _on_nak(self, nak: Nak, now: float) -> None:
+        self.counters["naks"] += 1
+        index = next(
+            (i for i, f in enumerate(self._inflight) if f.seq == nak.seq and f.crc == nak.crc),
+            None,
+        )
+        if index is None:
+            return  # stale: about a frame since renumbered or already settled
+        if nak.code == NakCode.SEQ_GAP:
+            # Every frame behind a lost one earns a SEQ_GAP; one resend answers them all.
+            if now - self._gap_at >= (self.rtt.srtt_s or self.rtt.floor_s):
+                self._gap_at = now
+                for frame in self._inflight:
+                    frame.resend = True
+            return
+        if nak.code == NakCode.NOT_SYNCED:
+            self._reset(now, None, "the board is not synced: it reset unseen")
+            return
+        # A refusal consumes nothing: the board's last_seq is nak.seq - 1.
+        before, refused, later = (
+            self._inflight[:index], self._inflight[index], self._inflight[index + 1 :],
+        )  # fmt: skip
+        self._inflight = []
+        for frame in before:
+            self._acked(frame, now)
+        if refused.handle is not None:
+            self._resolve(refused.handle, CommandRefused(refused.handle, nak.code))
+        self._release_failed(refused.handle, now)
+        seq = refused.seq
+        for frame in later:
+            fresh = self._outstanding(frame.command, frame.handle, seq)
+            fresh.resend = fresh.renumbered = True
+            self._inflight.append(fresh)
+            seq = (seq + 1) % SEQ_MODULO
+        self.next_seq = seq
+        self._timer_at = now if self._inflight else None
+
+    # --- sending ---------------------------------------------------------------------------
+
+    def _handshake_tick(self, now: float, out: bytearray) -> None:
+        hs = self._hs
+        assert hs is not None
+        if now >= hs.started + self.settings.handshake_timeout_s:
+            self.phase = HostPhase.DOWN
+            self._hs = None
+            baud = f"{self.settings.baudrate} baud" if self.settings.baudrate else "its baud rate"
+            self._emit(NoAnswer(
+                f"no answer from the board within {self.settings.handshake_timeout_s:g} s: is it "
+                f"powered, flashed with the stub, and at {baud}?"
+            ))  # fmt: skip
+            return
+        if now < hs.next_at:
+            return
+        self._write(out, DELIMITER + encode_host_frame(IdentifyRequest(2, hs.next_seq), 0), now)
+        if hs.tries >= 1:
+            self._write(out, v1_identify_request(hs.next_seq), now)  # a v1 board answers this
+        hs.tries += 1
+        self.counters["handshakes"] += 1
+        hs.next_at = now + hs.retry_s
+        hs.retry_s *= 2
+
+    def _retransmit_tick(self, now: float) -> None:
+        if self._inflight and self._timer_at is not None:
+            if now >= self._timer_at + self.rtt.rto_s:
+                # The oldest alone: if it was lost the board NAKs the rest with SEQ_GAP (and that
+                # resends them all); if its ack was lost the repeat earns a cumulative one.
+                self.rtt.timed_out()
+                self._inflight[0].resend = True
+                self._timer_at = now
+
+    def _send_due(self, now: float, out: bytearray) -> None:
+        led = False
+        for frame in self._inflight:
+            if not frame.resend:
+                continue
+            data = frame.frame if led else DELIMITER + frame.frame
+            if not self._pacer.fits(len(data), now):
+                self._blocked = len(data)
+                return
+            led = True
+            self._write(out, data, now)
+            frame.resend = False
+            if frame.sends or frame.renumbered:
+                self.counters["retransmits"] += 1
+            frame.sends += 1
+            if frame.sends == 1:
+                frame.sent_at = now
+        while len(self._inflight) < self.settings.window:
+            handle = self._next_to_send()
+            if handle is None:
+                return
+            command = handle.command
+            if isinstance(command, SetMotors):
+                command = self._stamp(command, handle)
+            frame = encode_host_frame(command, self.next_seq)
+            if not self._pacer.fits(len(frame), now):
+                self._blocked = len(frame)
+                return
+            self._take(handle)
+            outstanding = self._outstanding(command, handle, self.next_seq)
+            outstanding.sent_at, outstanding.sends = now, 1
+            self._inflight.append(outstanding)
+            self.next_seq = (self.next_seq + 1) % SEQ_MODULO
+            if self._timer_at is None:
+                self._timer_at = now
+            self._write(out, frame, now)
+
+    def _next_to_send(self) -> Handle | None:
+        if self._motors is not None and self._ref is not None:
+            return self._motors
+        if self._front:
+            return self._front[0]
+        if self._queue:
+            return self._queue[0]
+        return None
+
+    def _take(self, handle: Handle) -> None:
+        if handle is self._motors:
+            self._motors = None
+        elif self._front and handle is self._front[0]:
+            self._front.popleft()
+        else:
+            self._queue.popleft()
+
+    def _stamp(self, command: SetMotors, handle: Handle) -> SetMotors:
+        """The deadline in board time: the board's clock at the decision plus the max age."""
+        assert self._ref is not None and handle.expires_at is not None
+        raw, at = self._ref
+        deadline = (raw + int((handle.expires_at - at) * 1000)) % 65536
+        return SetMotors(command.left, command.right, deadline)
+
+    def _keepalive(self, now: float, out: bytearray) -> None:
+        # With reports off nothing else proves the board alive, and the watchdog wants feeding.
+        quiet = now - self._last_tx >= self.settings.keepalive_s
+        if quiet and not self._reports_flow() and self.waiting == 0:
+            if len(self._inflight) < self.settings.window:
+                self.counters["keepalives"] += 1
+                self._front.append(Handle(Ping(), now, internal=True))
+                self._send_due(now, out)
+
+    def _write(self, out: bytearray, data: bytes, now: float) -> None:
+        out += data
+        self._pacer.put(len(data), now)
+        self._last_tx = now
+        self.counters["frames_tx"] += data.count(0) - data.startswith(DELIMITER)
+        self.counters["bytes_tx"] += len(data)
+
+    # --- state changes ---------------------------------------------------------------------
+
+    def _start_handshake(self, now: float) -> None:
         if self.next_seq == 1:
             # A board fresh from reset announces last_seq 0; asking for 1 would make its
             # unasked boot Identify look like the answer to this request.
             self.next_seq = 2
-        request = IdentifyRequest(PROTOCOL_VERSION, self.next_seq)
-        return DELIMITER + encode_host_frame(request, 0)
+        self.phase = HostPhase.HANDSHAKING
+        self._hs = _Handshake(self.next_seq, now, now, self.settings.handshake_retry_s)
+        self._stream = None if self._reset_seen else self._stream
+        e = self._estop
+        if e.latched and e.releasing is None:
+            e.confirmed, e.due_at = False, now  # first thing on the wire, before the handshake
+
+    def _reset(self, now: float, identify: Identify | None, why: str) -> None:
+        self.counters["resets"] += 1
+        if identify is not None:
+            self.identify = identify
+        self._forget_board_clock()
+        self._reset_seen = True
+        self._emit(BoardReset(identify, why))
+        self._fail_inflight(f"board reset ({why})", now)
+        self._start_handshake(now)
+
+    def _forget_board_clock(self) -> None:
+        self._clock.rebase()
+        self._ref = None
+        self._last_raw = None
+        self._stream = None
+        self._set_rto_floor()
+
+    def _down(self, now: float, why: str) -> None:
+        self.phase = HostPhase.DOWN
+        self._hs = None
+        self._emit(LinkDown(why))
+        self._fail_inflight(f"link lost: {why}", now)
+
+    def _gone(self, now: float) -> bool:
+        s = self.settings
+        if not self._connected_once or self.phase is HostPhase.CONNECTED or self._last_rx is None:
+            return False
+        if now - self._last_rx < s.give_up_s:
+            return False
+        self._end(GaveUp(f"no frame from the board for {s.give_up_s:g} s: giving up"),
+                  FailReason.GAVE_UP, f"gave up: no frame from the board for {s.give_up_s:g} s")  # fmt: skip
+        return True
+
+    def _refuse_version(self, version: int) -> None:
+        why = (
+            f"board speaks protocol {version}, this host speaks {PROTOCOL_VERSION}; "
+            "flash the matching firmware_stub"
+        )
+        self._end(VersionRefused(version, why), FailReason.VERSION, why)
+
+    def _end(self, event: HostEvent | None, reason: FailReason, why: str) -> None:
+        if self.phase is HostPhase.ENDED:
+            return
+        self.phase = HostPhase.ENDED
+        self._end_reason, self._end_why = reason, why
+        if event is not None:
+            self._emit(event)
+        pending = [f.handle for f in self._inflight if f.handle is not None]
+        pending += [*self._front, *self._queue, *self._estop.waiters]
+        if self._motors is not None:
+            pending.append(self._motors)
+        self._inflight, self._front, self._queue, self._motors = [], deque(), deque(), None
+        self._estop.waiters = []
+        for handle in pending:
+            self._fail(handle, reason, why)
+
+    def _fail_inflight(self, why: str, now: float) -> None:
+        inflight, self._inflight = self._inflight, []
+        self._timer_at = None
+        for frame in inflight:
+            if frame.handle is not None:
+                self._fail(frame.handle, FailReason.LOST, why)
+                self._release_failed(frame.handle, now)
+
+    def _release_failed(self, handle: Handle | None, now: float) -> None:
+        e = self._estop
+        if handle is not None and handle is e.releasing:
+            e.releasing, e.confirmed, e.due_at = None, False, now  # still latched: hold it
+
+    def _expire_motors(self, now: float) -> None:
+        handle = self._motors
+        if handle is not None and handle.expires_at is not None:
+            if now + self._send_time(handle) >= handle.expires_at:
+                self._motors = None
+                self.counters["expired"] += 1
+                self._resolve(handle, CommandExpired(handle))
+
+    def _send_time(self, handle: Handle) -> float:
+        # A frame that cannot reach the board before its deadline is not worth the line.
+        return self._pacer.byte_time_s(len(handle.command.pack()) + 7)
+
+    def _supersede(self, handle: Handle) -> None:
+        self.counters["superseded"] += 1
+        self._resolve(handle, CommandSuperseded(handle))
+
+    def _fail(self, handle: Handle, reason: FailReason, why: str) -> None:
+        self._resolve(handle, CommandFailed(handle, reason, why))
+
+    def _resolve(self, handle: Handle, event: HostEvent) -> None:
+        if not handle.done:
+            handle.done = True
+            self._emit(event)
+
+    def _emit(self, event: HostEvent) -> None:
+        self._events.append(event)
+
+    @staticmethod
+    def _outstanding(command: Command, handle: Handle | None, seq: int) -> Outstanding:
+        frame = encode_host_frame(command, seq)
+        return Outstanding(seq, command, frame, 0, handle, host_frame_crc(command, seq))
+
+    def _reports_flow(self) -> bool:
+        return self._stream is not None and self._stream.period_ms > 0
+
+    def _set_rto_floor(self) -> None:
+        """With the stream running an ack waits for the next report: the timeout must cover a
+        report period and two whole frames on the wire, or steady traffic looks lost."""
+        floor = self.settings.rto_floor_s
+        if self._reports_flow():
+            assert self._stream is not None
+            frames = 2 * self._pacer.byte_time_s(MAX_WIRE_FRAME)
+            floor = max(floor, self._stream.period_ms / 1000 + frames)
+        self.rtt.floor_s = floor
+
+    @staticmethod
+    def _pacing_limit(rx_window: int) -> int:
+        # Room for the e-stop (led by a delimiter) behind whatever is on the wire, within one
+        # maximal frame and within the board's receive ring.
+        return max(1, min(rx_window, MAX_WIRE_FRAME) - len(_ESTOP_FRAME))
+
+    # --- manual mode (scripted tools) ------------------------------------------------------
+
+    def is_handshake_answer(self, last_seq: int) -> bool:
+        """True when an Identify with ``last_seq`` answers our latest ``handshake()``."""
+        return last_seq == (self.next_seq - 1) % SEQ_MODULO and not self._manual
+
+    def handshake(self) -> bytes:
+        """IdentifyRequest that makes the board expect ``next_seq``, led by a delimiter."""
+        self._manual.clear()
+        if self.next_seq == 1:
+            self.next_seq = 2
+        return DELIMITER + encode_host_frame(IdentifyRequest(PROTOCOL_VERSION, self.next_seq), 0)
 
     def send(self, command: Command) -> Outstanding:
+        """Number and encode ``command`` (unsequenced ones go with seq 0 and are not kept)."""
         if not command.SEQUENCED:
-            raise ValueError(f"{type(command).__name__} is not sequenced; use handshake()")
+            return Outstanding(0, command, encode_host_frame(command, 0))
         seq = self.next_seq
         self.next_seq = (seq + 1) % SEQ_MODULO
         pending = Outstanding(seq, command, encode_host_frame(command, seq))
-        self._unacked[seq] = pending
+        pending.crc = host_frame_crc(command, seq)
+        self._manual[seq] = pending
         return pending
 
     def receive_data(self, data: bytes) -> list[BoardMessage | FrameError]:
-        events = self._decoder.feed(data)
-        return events  # type: ignore[return-value]  # a BOARD_TO_HOST decoder yields no Received
+        return self._decoder.feed(data)  # type: ignore[return-value]  # board frames only
 
     def acknowledge(self, ack: int) -> list[Outstanding]:
-        """Retire every outstanding command up to and including ``ack`` (modulo 256)."""
-        done = [p for seq, p in self._unacked.items() if (ack - seq) % SEQ_MODULO < SEQ_MODULO // 2]
+        """Retire every manual-mode command up to and including ``ack`` (modulo 256)."""
+        done = [p for seq, p in self._manual.items() if (ack - seq) % SEQ_MODULO < _HALF]
         for p in done:
-            del self._unacked[p.seq]
+            del self._manual[p.seq]
         return done
 
     def retire(self, seq: int) -> Outstanding | None:
-        """Retire one command (after a NAK that consumed it)."""
-        return self._unacked.pop(seq, None)
+        return self._manual.pop(seq, None)
 
     def outstanding(self) -> list[Outstanding]:
-        """Unacked commands, oldest first: the order in which to resend them."""
-        return list(self._unacked.values())
+        return list(self._manual.values())

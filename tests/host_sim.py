@@ -1,0 +1,193 @@
+"""HostEnd against BoardEnd over a simulated serial line, on a fake clock: no sleeps, no I/O.
+
+Each direction carries bytes one after another at 10 bits a byte (or instantly without a baud
+rate), with optional random byte damage (dropped or overwritten bytes). The board runs its main
+loop every millisecond; the host is polled only when bytes arrive, when the test acts, or at
+its own ``next_deadline()``, as the asyncio driver does, so a wrong deadline shows as a stall.
+"""
+
+from __future__ import annotations
+
+import random
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from aksen_bridge.protocol import BoardEnd, BoardInfo, Command, EmergencyStop, SetMotors
+from aksen_bridge.protocol.host import HostEnd, HostEvent, HostSettings
+
+
+@dataclass
+class Line:
+    baudrate: int | None = 9600
+    damage: float = 0.0  # probability per byte of being dropped or overwritten
+    rng: random.Random = field(default_factory=lambda: random.Random(1))
+    cut: bool = False  # nothing gets through (the cable is out)
+    _busy_until: float = 0.0
+    _bytes: deque[tuple[float, int]] = field(default_factory=deque)
+
+    def send(self, data: bytes, now: float) -> None:
+        if self.cut:
+            return
+        byte_s = 10 / self.baudrate if self.baudrate else 0.0
+        t = max(now, self._busy_until)
+        for byte in data:
+            t += byte_s
+            if self.damage and self.rng.random() < self.damage:
+                if self.rng.random() < 0.5:
+                    continue
+                byte = self.rng.randrange(256)
+            self._bytes.append((t, byte))
+        self._busy_until = t
+
+    def arrived(self, now: float) -> bytes:
+        out = bytearray()
+        while self._bytes and self._bytes[0][0] <= now + 1e-12:
+            out.append(self._bytes.popleft()[1])
+        return bytes(out)
+
+    @property
+    def backlog_s(self) -> float:
+        return self._bytes[-1][0] if self._bytes else 0.0
+
+
+@dataclass
+class SimBoard:
+    """BoardEnd with motors, a clock that may restart (reset) and a record of what it applied."""
+
+    end: BoardEnd
+    t0: float = 0.0  # host time of the board's boot: board ms = (now - t0) * 1000
+    motors: tuple[int, int] = (0, 0)
+    applied: list[tuple[float, Command]] = field(default_factory=list)
+    mute: bool = False
+    version_patch: int | None = None
+
+    def ms(self, now: float) -> int:
+        return int(round((now - self.t0) * 1000))
+
+
+class Sim:
+    def __init__(
+        self,
+        settings: HostSettings | None = None,
+        *,
+        baudrate: int | None = 9600,
+        damage: float = 0.0,
+        seed: int = 1,
+        info: BoardInfo | None = None,
+        boot_id: int = 0x1234,
+        board_period_ms: float = 0.001,
+    ) -> None:
+        rng = random.Random(seed)
+        self.settings = settings or HostSettings(baudrate=baudrate)
+        self.host = HostEnd(self.settings)
+        self.up = Line(baudrate, damage, random.Random(rng.random()))  # host -> board
+        self.down = Line(baudrate, damage, random.Random(rng.random()))  # board -> host
+        self.info = info or BoardInfo()
+        self.board = SimBoard(BoardEnd(self.info, boot_id))
+        self.now = 0.0
+        self.events: list[tuple[float, HostEvent]] = []
+        self.step_s = board_period_ms
+        self.on_event: Callable[[Sim, HostEvent], None] | None = None
+        self.polls = 0
+        self.board.end.boot()
+
+    # --- actions -------------------------------------------------------------------------
+
+    def connect(self) -> None:
+        self.host.connect(self.now, self.settings.baudrate)
+        self._host_turn()
+
+    def submit(self, command: Command) -> object:
+        handle = self.host.submit(command, self.now)
+        self._host_turn()
+        return handle
+
+    def estop(self) -> object:
+        handle = self.host.estop(self.now)
+        self._host_turn()
+        return handle
+
+    def release(self) -> object:
+        handle = self.host.release(self.now)
+        self._host_turn()
+        return handle
+
+    def reset_board(self, boot_id: int) -> None:
+        self.board.end = BoardEnd(self.info, boot_id)
+        self.board.t0 = self.now
+        self.board.motors = (0, 0)
+        self.board.end.boot()
+
+    # --- time ----------------------------------------------------------------------------
+
+    def run(self, seconds: float, until: Callable[[], bool] | None = None) -> None:
+        end = self.now + seconds
+        while self.now < end - 1e-12:
+            self.now = round(self.now + self.step_s, 9)
+            self._board_turn()
+            data = self.down.arrived(self.now)
+            deadline = self.host.next_deadline()
+            if data:
+                self._record(self.host.receive(data, self.now))
+                self._host_turn()
+            elif deadline is not None and deadline <= self.now + 1e-9:
+                self._host_turn()
+            if until is not None and until():
+                return
+
+    def _host_turn(self) -> None:
+        self.polls += 1
+        out = self.host.poll(self.now)
+        if out:
+            self.up.send(out, self.now)
+        self._record(self.host.events())
+
+    def _record(self, events: list[HostEvent]) -> None:
+        for event in events:
+            self.events.append((self.now, event))
+            if self.on_event is not None:
+                self.on_event(self, event)
+
+    def _board_turn(self) -> None:
+        b = self.board
+        ms = b.ms(self.now)
+        data = self.up.arrived(self.now)
+        if data:
+            for command in b.end.receive_data(data, ms):
+                b.applied.append((self.now, command))
+                if isinstance(command, SetMotors):
+                    b.motors = (command.left, command.right)
+                elif isinstance(command, EmergencyStop):
+                    b.motors = (0, 0)
+        if b.end.poll(ms) is not None:
+            b.motors = (0, 0)
+        if b.end.report_due(ms):
+            b.end.send_report(ms, 0, 0, [i * 10 for i in range(16)])
+        out = b.end.data_to_send()
+        if out and not b.mute:
+            if b.version_patch is not None:
+                out = patch_version(out, b.version_patch)
+            self.down.send(out, self.now)
+
+    # --- looking -------------------------------------------------------------------------
+
+    def of(self, kind: type) -> list[tuple[float, object]]:
+        return [(t, e) for t, e in self.events if isinstance(e, kind)]
+
+    def applied(self, kind: type) -> list[tuple[float, Command]]:
+        return [(t, c) for t, c in self.board.applied if isinstance(c, kind)]
+
+
+def patch_version(data: bytes, version: int) -> bytes:
+    import dataclasses
+
+    from aksen_bridge.protocol import Direction, FrameDecoder, Identify, encode_board_frame
+
+    out = bytearray()
+    for event in FrameDecoder(Direction.BOARD_TO_HOST).feed(data):
+        if isinstance(event, Identify):
+            out += encode_board_frame(dataclasses.replace(event, protocol_version=version))
+        elif hasattr(event, "TYPE"):
+            out += encode_board_frame(event)  # type: ignore[arg-type]
+    return bytes(out)

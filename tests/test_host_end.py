@@ -1,0 +1,294 @@
+"""The host end against the board end on a fake clock: handshake, retransmits, window, pacing,
+deadlines, refusals, resets, keepalive, versions. No sleeps, no I/O (tests/host_sim.py)."""
+
+from __future__ import annotations
+
+import pytest
+from host_sim import Sim
+
+from aksen_bridge.protocol import (
+    BoardInfo,
+    ConfigureReports,
+    LcdText,
+    NakCode,
+    Ping,
+    SetLeds,
+    SetMotors,
+    SetServo,
+)
+from aksen_bridge.protocol.host import (
+    BoardReset,
+    CommandAcked,
+    CommandExpired,
+    CommandRefused,
+    CommandSuperseded,
+    Connected,
+    GaveUp,
+    HostPhase,
+    HostSettings,
+    LinkDown,
+    NoAnswer,
+    RttEstimator,
+    VersionRefused,
+    WirePacer,
+)
+
+
+def connected(sim: Sim, period_ms: int = 0) -> Sim:
+    sim.connect()
+    sim.run(1.0, until=lambda: sim.host.connected and sim.host.waiting + sim.host.in_flight == 0)
+    assert sim.host.connected
+    if period_ms:
+        sim.submit(ConfigureReports(period_ms, (0, 2, 4, 6, 8, 10)))
+        sim.run(0.2)
+    return sim
+
+
+def acked(sim: Sim, handle: object) -> bool:
+    return any(isinstance(e, CommandAcked) and e.handle is handle for _, e in sim.events)
+
+
+def test_handshake_retries_at_250_ms_doubling_and_gives_up_after_5_s() -> None:
+    sim = Sim()
+    sim.board.mute = True
+    sim.connect()
+    sim.run(6.0)
+    assert sim.host.counters["handshakes"] == 5  # at 0, 0.25, 0.75, 1.75, 3.75
+    ((t, event),) = sim.of(NoAnswer)
+    assert t == pytest.approx(5.0, abs=0.002)
+    assert "no answer from the board within 5 s" in event.why  # type: ignore[attr-defined]
+    assert "9600 baud" in event.why  # type: ignore[attr-defined]
+    assert sim.host.phase is HostPhase.DOWN
+
+
+def test_handshake_reads_identify_and_applies_commands_once() -> None:
+    sim = connected(Sim())
+    ((_, event),) = sim.of(Connected)
+    assert event.identify.boot_id == 0x1234  # type: ignore[attr-defined]
+    handle = sim.submit(SetMotors(4, -4, 0))
+    sim.run(0.2)
+    assert acked(sim, handle)
+    assert sim.board.motors == (4, -4)
+    assert len(sim.applied(SetMotors)) == 1
+
+
+def test_rto_follows_the_round_trip_and_karn_skips_resent_frames() -> None:
+    rtt = RttEstimator(0.025, 1.0)
+    assert rtt.rto_s == 0.25  # no sample yet: a quarter of the ceiling
+    rtt.sample(0.010)
+    assert rtt.rto_s == pytest.approx(0.030)  # 10 ms + 4 x 5 ms
+    rtt.timed_out()
+    assert rtt.rto_s == pytest.approx(0.060)
+    for _ in range(10):
+        rtt.timed_out()
+    assert rtt.rto_s == 1.0
+    sim = connected(Sim())
+    samples = sim.host.rtt.samples
+    sim.up.cut = True
+    handle = sim.submit(SetServo(0, 10))
+    sim.run(0.1)
+    sim.up.cut = False
+    sim.run(0.5, until=lambda: acked(sim, handle))
+    assert acked(sim, handle) and sim.host.counters["retransmits"] >= 1
+    assert sim.host.rtt.samples == samples  # the retransmitted frame gave no sample
+
+
+def test_rto_floor_covers_a_report_period_while_the_stream_runs() -> None:
+    sim = connected(Sim(), period_ms=50)
+    frame_s = 32 * 10 / 9600
+    assert sim.host.rtt.floor_s == pytest.approx(0.050 + 2 * frame_s)
+    sim.run(2.0)
+    assert sim.host.counters["retransmits"] == 0
+
+
+def test_window_caps_unacknowledged_frames() -> None:
+    sim = connected(Sim(HostSettings(baudrate=None, window=4), baudrate=None))
+    sim.board.mute = True  # no acks come back
+    for i in range(10):
+        sim.submit(SetServo(0, i))
+    sim.run(0.005)
+    assert sim.host.in_flight == 4
+    assert sim.host.waiting == 6
+    with pytest.raises(ValueError, match="window"):
+        HostSettings(window=128)
+
+
+def test_pacing_keeps_the_wire_backlog_within_one_frame() -> None:
+    sim = connected(Sim())
+    worst = 0.0
+    for row in range(20):
+        sim.host.submit(LcdText(row % 2, 0, f"row {row:<12}"), sim.now)
+    for _ in range(800):
+        sim._host_turn()
+        worst = max(worst, sim.up.backlog_s - sim.now)
+        sim.run(0.001)
+    assert sim.host.waiting == 0
+    assert worst <= 33 * 10 / 9600  # never more than about one maximal frame queued
+    pacer = WirePacer(9600, 24)
+    assert pacer.fits(32, 0.0)  # any one frame on an idle line
+    pacer.put(20, 0.0)
+    assert not pacer.fits(8, 0.0)
+    assert pacer.ready_at(8, 0.0) == pytest.approx(4 * 10 / 9600)
+    assert WirePacer(None).fits(10_000, 0.0)
+
+
+def test_a_newer_set_motors_supersedes_one_not_yet_sent() -> None:
+    sim = connected(Sim(), period_ms=20)
+    sim.host.submit(LcdText(0, 0, "x" * 16), sim.now)  # occupies the line
+    first = sim.host.submit(SetMotors(1, 1, 0), sim.now)
+    second = sim.host.submit(SetMotors(2, 2, 0), sim.now)
+    sim._host_turn()
+    sim.run(0.2)
+    assert any(isinstance(e, CommandSuperseded) and e.handle is first for _, e in sim.events)
+    assert acked(sim, second) and sim.board.motors == (2, 2)
+
+
+def test_set_motors_carries_its_deadline_and_a_waiting_one_expires_unsent() -> None:
+    sim = connected(Sim(), period_ms=20)
+    sim.run(0.05)
+    decided = sim.now
+    sim.submit(SetMotors(3, 3, 0))
+    sim.run(0.1)
+    ((applied_at, command),) = sim.applied(SetMotors)
+    board_decided = sim.board.ms(decided)
+    assert command.deadline_ms == pytest.approx(board_decided + 100, abs=25)  # type: ignore[attr-defined]
+    assert command.deadline_ms <= board_decided + 100  # type: ignore[attr-defined]
+    sim.board.mute = False
+    sim.up.cut = True  # the stop waits behind an unacked frame that keeps the window full
+    small = Sim(HostSettings(baudrate=9600, window=1))
+    connected(small, period_ms=20)
+    small.up.cut = True
+    small.submit(SetServo(0, 5))
+    handle = small.submit(SetMotors(5, 5, 0))
+    small.run(0.2)
+    assert any(isinstance(e, CommandExpired) and e.handle is handle for _, e in small.events)
+    small.up.cut = False
+    small.run(0.5)
+    assert not small.applied(SetMotors)
+
+
+def test_refusal_renumbers_the_later_commands_and_a_stale_nak_is_ignored() -> None:
+    sim = connected(Sim(HostSettings(baudrate=None), baudrate=None))
+    a = sim.host.submit(SetLeds(1, 1), sim.now)
+    bad = sim.host.submit(SetServo(3, 10), sim.now)  # the stub has one servo: OUT_OF_RANGE
+    c = sim.host.submit(SetServo(0, 20), sim.now)
+    d = sim.host.submit(SetLeds(2, 2), sim.now)
+    sim._host_turn()
+    sim.run(0.2)
+    refused = [e for _, e in sim.of(CommandRefused)]
+    assert [(e.handle, e.code) for e in refused] == [(bad, NakCode.OUT_OF_RANGE)]  # type: ignore[attr-defined]
+    assert all(acked(sim, h) for h in (a, c, d))
+    kinds = [type(cmd).__name__ for _, cmd in sim.board.applied]
+    assert kinds == ["SetLeds", "SetServo", "SetLeds"]
+    # A NAK naming a frame that is no longer outstanding changes nothing.
+    from aksen_bridge.protocol import Nak, encode_board_frame
+
+    before = sim.host.counters["naks"]
+    sim.host.receive(encode_board_frame(Nak(sim.host.next_seq, 3, 0xBEEF)), sim.now)
+    assert sim.host.counters["naks"] == before + 1 and sim.host.connected
+
+
+def test_reset_by_boot_id_reapplies_settings_servo_leds_and_lcd() -> None:
+    sim = connected(Sim(), period_ms=20)
+    for command in (SetServo(0, 40), SetLeds(0b11, 0b01), LcdText(1, 0, "hello")):
+        sim.submit(command)
+    sim.run(0.3)
+    sim.reset_board(0x9999)
+    sim.run(1.0)
+    resets = sim.of(BoardReset)
+    assert len(resets) == 1 and "boot id" in resets[0][1].why  # type: ignore[attr-defined]
+    end = sim.board.end
+    assert end.synced and end.period_ms == 20
+    after = [c for t, c in sim.board.applied if t > resets[0][0]]
+    assert SetServo(0, 40) in after and SetLeds(0b11, 0b01) in after
+    assert LcdText(1, 0, "hello" + " " * 11) in after
+
+
+def test_reset_seen_by_time_running_backwards_and_by_not_synced() -> None:
+    sim = connected(Sim(), period_ms=20)
+    sim.run(0.5)
+    # A board whose clock restarted but that otherwise looks the same (no Identify seen).
+    old = sim.board.end
+    sim.reset_board(old.boot_id)
+    new = sim.board.end
+    new.data_to_send()
+    new.synced, new.last_seq, new.period_ms, new.channels = True, old.last_seq, 20, old.channels
+    sim.run(0.3)
+    assert any("backwards" in e.why for _, e in sim.of(BoardReset))  # type: ignore[attr-defined]
+    sim2 = connected(Sim(), period_ms=20)
+    sim2.down.cut = True  # the boot Identify is lost
+    sim2.reset_board(0x4242)
+    sim2.run(0.05)
+    sim2.down.cut = False
+    sim2.submit(SetServo(0, 1))
+    sim2.run(1.0)
+    assert sim2.of(BoardReset) and sim2.board.end.synced and sim2.board.end.period_ms == 20
+
+
+def test_unasked_identify_is_a_reset() -> None:
+    sim = connected(Sim(), period_ms=20)
+    sim.board.end.boot()  # same boot id, but unasked (last_seq 0)
+    sim.board.end.last_seq = 0
+    sim.run(0.5)
+    assert any("unasked" in e.why for _, e in sim.of(BoardReset))  # type: ignore[attr-defined]
+
+
+def test_keepalive_with_reports_off_keeps_a_healthy_board_connected() -> None:
+    sim = connected(Sim())
+    first = sim.submit(SetMotors(2, 2, 0))
+    sim.run(2.0)
+    second = sim.submit(SetMotors(3, 3, 0))
+    sim.run(0.2)
+    assert acked(sim, first) and acked(sim, second)
+    assert not sim.of(LinkDown)
+    assert sim.host.counters["keepalives"] >= 15
+    assert sim.board.motors == (3, 3)
+
+
+def test_silence_with_reports_on_is_link_loss_and_then_giving_up() -> None:
+    sim = connected(Sim(), period_ms=20)
+    sim.board.mute = True
+    sim.run(1.2)
+    ((t, _),) = sim.of(LinkDown)
+    assert t == pytest.approx(1.0 + sim.now - 1.2, abs=0.05)
+    sim.connect()  # the driver reopened the transport; the board stays mute
+    sim.run(10.0)
+    assert sim.of(GaveUp) and sim.host.phase is HostPhase.ENDED
+
+
+def test_a_board_speaking_another_version_is_refused() -> None:
+    sim = Sim()
+    sim.board.version_patch = 9
+    sim.connect()
+    sim.run(1.0)
+    ((_, event),) = sim.of(VersionRefused)
+    assert "board speaks protocol 9, this host speaks 2" in event.why  # type: ignore[attr-defined]
+
+
+def test_a_v1_board_is_recognised_and_named() -> None:
+    from aksen_bridge.protocol import cobs_encode, crc16_ccitt
+
+    sim = connected(Sim(HostSettings(baudrate=None), baudrate=None))
+    host = type(sim.host)(HostSettings())
+    host.connect(0.0)
+    out = host.poll(0.0) + host.poll(0.3)
+    assert out.count(b"\x00\x02\x01") or len(out) > 12  # the second try adds a v1 request
+    body = bytes((0x80, 1, 1, 0)) + bytes(14)
+    crc = crc16_ccitt(body)
+    frame = cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00"
+    events = host.receive(frame, 0.31)
+    refused = [e for e in events if isinstance(e, VersionRefused)]
+    assert refused and "board speaks protocol 1, this host speaks 2" in refused[0].why
+
+
+def test_pings_measure_the_round_trip() -> None:
+    sim = connected(Sim())
+    for _ in range(5):
+        sim.submit(Ping())
+        sim.run(0.05)
+    assert sim.host.rtt.srtt_s is not None and 0.005 < sim.host.rtt.srtt_s < 0.05
+
+
+def test_a_smaller_receive_ring_narrows_the_pacing() -> None:
+    sim = connected(Sim(info=BoardInfo(rx_window=16)))
+    assert sim.host._pacer.limit == 16 - 8
