@@ -72,6 +72,10 @@ _ESTOP_FRAME = DELIMITER + encode_host_frame(EmergencyStop(), 0)
 # not reach again before the stream is switched off) gives the host a reading of it.
 _CLOCK_PROBE = ConfigureReports(MAX_REPORT_PERIOD_MS, ())
 _BACKWARDS_MS = 5  # board time stepping back further than this is a restarted clock
+_DRIFT_MS_PER_S = 0.2  # how far two crystals may part: 200 ppm
+# SetMotors frames unacknowledged at once: only the newest matters, and every extra one in
+# flight is one more frame to resend (and one more NAK back) when the line drops a byte.
+_MOTORS_IN_FLIGHT = 2
 _HALF = SEQ_MODULO // 2
 
 
@@ -412,7 +416,7 @@ class HostEnd:
             if step < -_BACKWARDS_MS:
                 self._reset(now, None, "board time went backwards")
         self._last_raw = report.time_ms
-        self._ref = (report.time_ms, now)
+        self._note_board_clock(report, now)
         if self.phase is HostPhase.CONNECTED:
             self._acknowledge(report.ack, now)
         e = self._estop
@@ -430,6 +434,24 @@ class HostEnd:
         configured = wanted is not None and wanted.period_ms > 0 and stream == wanted
         channels = stream.channels if stream is not None else ()
         self._emit(ReportArrived(report, self._clock.unwrap(report.time_ms), channels, configured))
+
+    def _note_board_clock(self, report: SensorReport, now: float) -> None:
+        """Keep the report that arrived soonest after the board stamped it as the reference.
+
+        The board stamps a report as it starts sending it, so at least the report's own wire
+        time has passed when it arrives, and more when it queued behind other frames: every
+        reading lags, none runs ahead. The least lagging one is kept (as NTP keeps the sample
+        with the least delay), so a congested line does not make deadlines fall in the past;
+        the tolerance grows slowly with the reference's age to follow the crystals' drift.
+        """
+        at = now - self._pacer.byte_time_s(len(report.analog) + 11)
+        if self._ref is not None:
+            raw, ref_at = self._ref
+            predicted = raw + (at - ref_at) * 1000
+            ahead = (report.time_ms - predicted + 32768) % 65536 - 32768
+            if ahead < -_DRIFT_MS_PER_S * (at - ref_at):
+                return
+        self._ref = (report.time_ms, at)
 
     def _acknowledge(self, ack: int, now: float) -> None:
         if not self._inflight:
@@ -566,7 +588,9 @@ class HostEnd:
 
     def _next_to_send(self) -> Handle | None:
         if self._motors is not None and self._ref is not None:
-            return self._motors
+            flying = sum(isinstance(f.command, SetMotors) for f in self._inflight)
+            if flying < _MOTORS_IN_FLIGHT:
+                return self._motors
         if self._front:
             return self._front[0]
         if self._queue:
