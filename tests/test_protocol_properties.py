@@ -32,8 +32,11 @@ from aksen_bridge.protocol import (
     SetWatchdog,
     cobs_decode,
     cobs_encode,
+    crc16,
+    crc16_ccitt,
     encode_board_frame,
     encode_host_frame,
+    host_frame_crc,
 )
 
 u8 = st.integers(0, 255)
@@ -49,7 +52,7 @@ lcd_text = st.integers(0, 15).flatmap(
 commands: st.SearchStrategy[Command] = st.one_of(
     st.builds(IdentifyRequest, u8, u8),
     st.just(Ping()),
-    st.builds(SetMotors, speed, speed),
+    st.builds(SetMotors, speed, speed, u16),
     st.builds(SetServo, st.integers(0, 7), st.integers(0, 180)),
     st.builds(SetLeds, u8, u8),
     lcd_text.map(lambda t: LcdText(*t)),
@@ -75,9 +78,10 @@ board_messages: st.SearchStrategy[BoardMessage] = st.one_of(
         st.booleans(),
         u8,
         st.lists(u8, max_size=16).map(tuple),
+        st.booleans(),
     ),
     st.builds(Ack, u8),
-    st.builds(Nak, u8, u8),
+    st.builds(Nak, u8, u8, u16),
 )
 
 
@@ -86,7 +90,8 @@ def test_every_command_round_trips(command: Command, seq: int) -> None:
     wire = encode_host_frame(command, seq)
     assert len(wire) <= MAX_WIRE_FRAME
     assert wire.count(0) == 1 and wire.endswith(b"\x00")
-    assert FrameDecoder(Direction.HOST_TO_BOARD).feed(wire) == [Received(seq, command)]
+    received = Received(seq, command, host_frame_crc(command, seq))
+    assert FrameDecoder(Direction.HOST_TO_BOARD).feed(wire) == [received]
 
 
 @given(board_messages)
@@ -197,24 +202,31 @@ def test_100k_corrupted_frames_accepted_only_as_crc_strength_allows() -> None:
     assert wrong <= 6, wrong
 
 
-def _crc_bitwise(data: bytes) -> int:
-    """CRC-16/CCITT-FALSE bit by bit, straight from its definition, to check the fast one."""
+def _crc_bitwise(data: bytes, xorout: int) -> int:
+    """CRC-16 (poly 0x1021, init 0xFFFF) bit by bit, straight from its definition."""
     crc = 0xFFFF
     for byte in data:
         crc ^= byte << 8
         for _ in range(8):
             crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
-    return crc
+    return crc ^ xorout
 
 
-def test_crc_check_value() -> None:
-    from aksen_bridge.protocol import crc16_ccitt
-
-    assert crc16_ccitt(b"123456789") == 0x29B1
+def test_crc_check_values() -> None:
+    assert crc16(b"123456789") == 0xD64E  # CRC-16/GENIBUS, the v2 frame check
+    assert crc16_ccitt(b"123456789") == 0x29B1  # CRC-16/CCITT-FALSE, v1's
 
 
 @given(st.binary(max_size=64))
 def test_crc_matches_the_bitwise_definition(data: bytes) -> None:
-    from aksen_bridge.protocol import crc16_ccitt
+    assert crc16(data) == _crc_bitwise(data, 0xFFFF)
+    assert crc16_ccitt(data) == _crc_bitwise(data, 0)
 
-    assert crc16_ccitt(data) == _crc_bitwise(data)
+
+@given(st.binary(min_size=1, max_size=28), st.integers(1, 4))
+def test_trailing_zeros_do_not_pass_the_check(data: bytes, zeros: int) -> None:
+    # v1's check had residue zero: a frame plus zero bytes still checked. v2's must not.
+    crc = crc16(data)
+    sealed = data + bytes((crc >> 8, crc & 0xFF))
+    padded = sealed + bytes(zeros)
+    assert crc16(padded[:-2]) != (padded[-2] << 8 | padded[-1])

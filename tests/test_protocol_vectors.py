@@ -47,7 +47,7 @@ def test_golden_bytes_decode_to_message(case: dict[str, Any]) -> None:
     events = decoder.feed(bytes.fromhex(case["wire"]))
     expected = _message(case)
     if case["direction"] == "host_to_board":
-        assert events == [Received(case["seq"], expected)]
+        assert events == [Received(case["seq"], expected, case["crc"])]
     else:
         assert events == [expected]
 
@@ -62,6 +62,8 @@ def test_bad_bytes_give_the_named_error(case: dict[str, Any]) -> None:
     assert event.kind.value == case["error"]
     assert event.frame_type == case["frame_type"]
     assert event.seq == case["seq"]
+    assert event.crc == case["crc"]  # a NAK names the refused frame by it
+    assert event.structural == (case["crc"] is None)
     assert event.detail  # every error says what was wrong
     assert decoder.errors[event.kind] == 1
 

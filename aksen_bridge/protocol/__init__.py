@@ -1,4 +1,4 @@
-"""Wire protocol v1, sans-I/O: frames, messages and both ends of the conversation.
+"""Wire protocol v2, sans-I/O: frames, messages and both ends of the conversation.
 
 Only the standard library is imported here: no asyncio, no serial, no clock. The emulator, the
 link and the tests share it; firmware_stub/ mirrors it in C; docs/protocol.md specifies it.
@@ -22,7 +22,7 @@ from ._constants import (
     HostType,
     NakCode,
 )
-from ._crc import crc16_ccitt
+from ._crc import crc16, crc16_ccitt
 from ._errors import FrameError, FrameErrorKind, PayloadError
 from ._framing import (
     DELIMITER,
@@ -31,8 +31,10 @@ from ._framing import (
     Received,
     encode_board_frame,
     encode_host_frame,
+    host_frame_crc,
 )
 from ._host import HostEnd, Outstanding, nak_consumes
+from ._legacy import v1_board_version, v1_identify_request
 from ._messages import (
     BOARD_MESSAGES,
     HOST_MESSAGES,
@@ -106,8 +108,12 @@ __all__ = [
     "WatchdogTrip",
     "cobs_decode",
     "cobs_encode",
+    "crc16",
     "crc16_ccitt",
     "encode_board_frame",
     "encode_host_frame",
+    "host_frame_crc",
     "nak_consumes",
+    "v1_board_version",
+    "v1_identify_request",
 ]

@@ -1,4 +1,4 @@
-"""The board's side of the conversation as a pure state machine, mirrored by firmware_stub/.
+"""The board's side of protocol v2 as a pure state machine, mirrored by firmware_stub/.
 
 It owns what the protocol decides: sequence numbers and at-most-once delivery, acks and NAKs,
 the watchdog, the e-stop hold and the report schedule. It touches no hardware: it returns the
@@ -39,6 +39,7 @@ from ._messages import (
 
 __all__ = ["BoardEnd", "BoardInfo", "WatchdogTrip"]
 
+_UNSEQUENCED = frozenset(c.TYPE for c in (IdentifyRequest, EmergencyStop))
 _NAK_FOR_ERROR = {
     FrameErrorKind.UNKNOWN_TYPE: NakCode.UNKNOWN_TYPE,
     FrameErrorKind.BAD_LENGTH: NakCode.BAD_LENGTH,
@@ -86,7 +87,8 @@ class BoardEnd:
     period_ms: int = 0
     channels: tuple[int, ...] = ()
     rx_error: bool = False
-    _last_nak: Nak | None = None
+    stale: bool = False  # a SetMotors arrived after its deadline since the last report
+    _report_asap: bool = False
     _last_rx_ms: int = 0
     _next_report_ms: int = 0
     _out: bytearray = field(default_factory=bytearray)
@@ -137,66 +139,71 @@ class BoardEnd:
 
     def _on_error(self, error: FrameError, now_ms: int) -> None:
         self.rx_error = True
-        if error.seq is None:
-            return  # the CRC failed or the frame was unreadable: nothing in it can be trusted
-        self._refresh(now_ms)
-        if self._admit(error.seq, error.frame_type == IdentifyRequest.TYPE) is not None:
-            self._nak(error.seq, _NAK_FOR_ERROR[error.kind])
+        if error.seq is None or error.crc is None:
+            return  # structural damage: nothing in it can be trusted, nothing is answered
+        unsequenced = error.frame_type in _UNSEQUENCED
+        if unsequenced or self._judge(error.seq, error.crc) == "new":
+            # Refused: the sequence number is not consumed, so the host's retransmission (or
+            # its renumbered successor) is judged afresh.
+            self._nak(error.seq, _NAK_FOR_ERROR[error.kind], error.crc)
 
-    def _nak(self, seq: int, code: NakCode) -> None:
-        nak = Nak(seq, code)
-        self._last_nak = nak
-        self._out += encode_board_frame(nak)
+    def _nak(self, seq: int, code: NakCode, crc: int) -> None:
+        self._out += encode_board_frame(Nak(seq, code, crc))
 
-    def _admit(self, seq: int, unsequenced: bool) -> str | None:
-        """Decide on a sequenced frame: 'new' consumes ``seq``; 'dup' is re-acked; None means a
-        NAK has been queued or nothing more is to be done."""
-        if unsequenced:
-            return "new"
+    def _judge(self, seq: int, crc: int) -> str | None:
+        """Decide on a sequenced frame's number: 'new' (the next one), 'dup' (already consumed),
+        or None when it was refused with a NAK (not synced, or a frame lost before it)."""
         if not self.synced:
-            self._out += encode_board_frame(Nak(seq, NakCode.NOT_SYNCED))
+            self._nak(seq, NakCode.NOT_SYNCED, crc)
             return None
         delta = (seq - self.last_seq) % SEQ_MODULO
         if delta == 1:
-            self.last_seq = seq
             return "new"
         if delta == 0 or delta >= SEQ_MODULO // 2:
             return "dup"
-        self._out += encode_board_frame(Nak(seq, NakCode.SEQ_GAP))
+        self._nak(seq, NakCode.SEQ_GAP, crc)
         return None
 
     def _on_frame(self, frame: Received, now_ms: int, apply: list[Command]) -> None:
-        self._refresh(now_ms)
         command = frame.command
-        verdict = self._admit(frame.seq, not command.SEQUENCED)
+        if isinstance(command, IdentifyRequest):
+            self._refresh(now_ms)
+            self.last_seq = (command.next_seq - 1) % SEQ_MODULO
+            self.synced = True
+            self._out += encode_board_frame(self.identify())
+            return
+        if isinstance(command, EmergencyStop):
+            self._refresh(now_ms)
+            self.estop = True
+            self._report_asap = True  # the report's e-stop bit is the host's confirmation
+            apply.append(command)
+            return
+        verdict = self._judge(frame.seq, frame.crc)
         if verdict is None:
             return
         if verdict == "dup":
-            # A retransmission of a refused command must hear the refusal again, not an ack.
-            if self._last_nak is not None and self._last_nak.seq == frame.seq:
-                self._out += encode_board_frame(self._last_nak)
-            else:
-                self._ack(frame.seq, immediate=isinstance(command, Ping))
+            # A retransmission: not applied again, and no proof that the host is still deciding,
+            # so it does not feed the watchdog (old repeats must not keep a robot moving).
+            self._ack(frame.seq, immediate=isinstance(command, Ping))
             return
         refusal = self._refusal(command)
         if refusal is not None:
-            self._nak(frame.seq, refusal)
+            self._nak(frame.seq, refusal, frame.crc)
             return
-        if isinstance(command, IdentifyRequest):
-            self.last_seq = (command.next_seq - 1) % SEQ_MODULO
-            self.synced = True
-            self._last_nak = None
-            self._out += encode_board_frame(self.identify())
+        self.last_seq = frame.seq
+        if isinstance(command, SetMotors) and self._stale(command, now_ms):
+            self.stale = True
+            if command.stops:
+                apply.append(command)  # a late stop is never harmful
+            self._ack(frame.seq, immediate=False)
             return
+        self._refresh(now_ms)
         if isinstance(command, ConfigureReports):
             self.period_ms = command.period_ms
             self.channels = command.channels
             self._next_report_ms = now_ms
         elif isinstance(command, SetWatchdog):
             self.ttl_ms = command.ttl_ms
-        elif isinstance(command, EmergencyStop):
-            self.estop = True
-            apply.append(command)
         elif isinstance(command, Release):
             self.estop = False
             apply.append(command)
@@ -204,11 +211,16 @@ class BoardEnd:
             apply.append(command)
         self._ack(frame.seq, immediate=isinstance(command, Ping))
 
+    @staticmethod
+    def _stale(command: SetMotors, now_ms: int) -> bool:
+        """Past its deadline: now is 1..32767 ms after it (mod 65536)."""
+        return 0 < (now_ms - command.deadline_ms) % 65536 < 32768
+
     def _refusal(self, command: Command) -> NakCode | None:
         """Board-specific limits that the codec alone cannot know."""
         i = self.info
         if isinstance(command, SetMotors):
-            if self.estop and (command.left or command.right):
+            if self.estop and not command.stops:
                 return NakCode.ESTOP_ACTIVE
         elif isinstance(command, SetServo):
             if command.port >= i.servos:
@@ -241,7 +253,10 @@ class BoardEnd:
 
     @property
     def next_report_ms(self) -> int | None:
-        """When the next report falls due (board ms), or None while the stream is off."""
+        """When the next report falls due (board ms), or None while the stream is off. An
+        e-stop's answer is due at once (the caller's next pass sends it)."""
+        if self._report_asap:
+            return self._last_rx_ms
         return self._next_report_ms if self.period_ms > 0 else None
 
     @property
@@ -250,14 +265,18 @@ class BoardEnd:
         return None if self.watchdog_hold else self._last_rx_ms + self.ttl_ms
 
     def report_due(self, now_ms: int) -> bool:
-        return self.period_ms > 0 and now_ms >= self._next_report_ms
+        return self._report_asap or (self.period_ms > 0 and now_ms >= self._next_report_ms)
 
     def report(self, now_ms: int, digital: int, dips: int, analog: list[int]) -> SensorReport:
         """Build the report for ``now_ms`` from all analog readings (indexed by channel), and
-        schedule the next one. A late report does not make the next ones come faster."""
-        self._next_report_ms = max(self._next_report_ms + self.period_ms, now_ms)
-        if self._next_report_ms <= now_ms:
-            self._next_report_ms = now_ms + self.period_ms
+        schedule the next one. A late report does not make the next ones come faster; an
+        e-stop's answer out of turn leaves the schedule alone."""
+        scheduled = self.period_ms > 0 and now_ms >= self._next_report_ms
+        self._report_asap = False
+        if scheduled:
+            self._next_report_ms = max(self._next_report_ms + self.period_ms, now_ms)
+            if self._next_report_ms <= now_ms:
+                self._next_report_ms = now_ms + self.period_ms
         message = SensorReport(
             now_ms & 0xFFFF,
             self.last_seq,
@@ -267,8 +286,10 @@ class BoardEnd:
             self.rx_error,
             digital & 0xFF,
             tuple(analog[ch] & 0xFF for ch in self.channels),
+            self.stale,
         )
         self.rx_error = False
+        self.stale = False
         return message
 
     def send_report(self, now_ms: int, digital: int, dips: int, analog: list[int]) -> None:

@@ -1,4 +1,4 @@
-"""Numbers of wire protocol v1 that both ends must agree on (docs/protocol.md is the spec)."""
+"""Numbers of wire protocol v2 that both ends must agree on (docs/protocol.md is the spec)."""
 
 from __future__ import annotations
 
@@ -27,15 +27,15 @@ __all__ = [
     "NakCode",
 ]
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 
 # A wire frame is COBS(body) + 0x00. A body of 30 bytes encodes to 31, so 32 bytes on the wire is
 # the largest frame; the board's receive and transmit buffers hold one such frame each (64 bytes).
 MAX_WIRE_FRAME = 32
 MAX_BODY_SIZE = 30
 CRC_SIZE = 2
-HOST_HEADER_SIZE = 2  # type, seq
-BOARD_HEADER_SIZE = 1  # type
+HOST_HEADER_SIZE = 3  # type, seq, payload length
+BOARD_HEADER_SIZE = 2  # type, payload length
 
 SEQ_MODULO = 256
 MAX_MOTOR_SPEED = 10

@@ -15,23 +15,30 @@ class FrameErrorKind(StrEnum):
     GARBAGE = "garbage"  # not a valid COBS encoding
     OVERSIZE = "oversize"  # more than MAX_WIRE_FRAME bytes before a delimiter
     BAD_CRC = "bad_crc"
-    BAD_LENGTH = "bad_length"  # too short for header and CRC, or wrong payload size for its type
+    BAD_LENGTH = "bad_length"  # too short, a length byte that disagrees, or wrong for its type
     UNKNOWN_TYPE = "unknown_type"
     OUT_OF_RANGE = "out_of_range"  # well formed, but a field is outside its documented range
+    LEGACY = "legacy"  # a valid frame of protocol v1: the peer speaks the old version
 
 
 @dataclass(frozen=True, slots=True)
 class FrameError:
     """A dropped frame: what was wrong, in words, and what could still be read of it.
 
-    ``seq`` and ``frame_type`` are set once the CRC has passed, so the board can still answer a
-    well-framed but invalid command with a NAK for that sequence number.
+    ``seq``, ``frame_type`` and ``crc`` are set once the CRC and the length byte have passed, so
+    the board can still answer a well-framed but invalid command with a NAK that names the frame.
     """
 
     kind: FrameErrorKind
     detail: str
     frame_type: int | None = None
     seq: int | None = None
+    crc: int | None = None
+
+    @property
+    def structural(self) -> bool:
+        """True when nothing in the frame can be trusted (it is dropped without an answer)."""
+        return self.crc is None
 
 
 class PayloadError(ValueError):

@@ -1,8 +1,10 @@
 """Frames on the wire: COBS(body) + 0x00, body = header + payload + CRC-16 (big-endian).
 
-A host frame's header is (type, seq); a board frame's header is (type). The streaming decoder has
-the same three answers as the board's C parser: keep collecting, a frame ended (decode it), or
-discard until the next delimiter (oversize).
+A host frame's header is (type, seq, len); a board frame's header is (type, len); ``len`` is the
+payload's size. The length byte makes every insertion, deletion and truncation a structural
+error unless the damage also rewrites the length byte consistently and passes the CRC. The
+streaming decoder has the same three answers as the board's C parser: keep collecting, a frame
+ended (decode it), or discard until the next delimiter (oversize).
 """
 
 from __future__ import annotations
@@ -18,8 +20,9 @@ from ._constants import (
     MAX_BODY_SIZE,
     MAX_WIRE_FRAME,
 )
-from ._crc import crc16_ccitt
+from ._crc import crc16
 from ._errors import FrameError, FrameErrorKind, PayloadError
+from ._legacy import v1_board_version
 from ._messages import BOARD_MESSAGES, HOST_MESSAGES, BoardMessage, Command
 
 __all__ = [
@@ -29,6 +32,7 @@ __all__ = [
     "Received",
     "encode_board_frame",
     "encode_host_frame",
+    "host_frame_crc",
 ]
 
 DELIMITER = b"\x00"
@@ -43,29 +47,43 @@ class Direction(Enum):
 
 @dataclass(frozen=True, slots=True)
 class Received:
-    """A host frame as the board sees it: the command and the sequence number it came with."""
+    """A host frame as the board sees it: the command, its sequence number and its CRC (a NAK
+    names the refused frame by it)."""
 
     seq: int
     command: Command
+    crc: int = 0
+
+
+def _host_body(command: Command, seq: int) -> bytes:
+    if not 0 <= seq <= 255:
+        raise ValueError(f"seq must be in 0..255, got {seq}")
+    payload = command.pack()
+    return bytes((command.TYPE, seq, len(payload))) + payload
 
 
 def _seal(body: bytes) -> bytes:
     if len(body) + CRC_SIZE > MAX_BODY_SIZE:
         raise ValueError(f"frame body of {len(body) + CRC_SIZE} bytes exceeds {MAX_BODY_SIZE}")
-    crc = crc16_ccitt(body)
+    crc = crc16(body)
     return cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + DELIMITER
 
 
 def encode_host_frame(command: Command, seq: int) -> bytes:
-    """The wire bytes of ``command`` with sequence number ``seq`` (host to board)."""
-    if not 0 <= seq <= 255:
-        raise ValueError(f"seq must be in 0..255, got {seq}")
-    return _seal(bytes((command.TYPE, seq)) + command.pack())
+    """The wire bytes of ``command`` with sequence number ``seq`` (host to board); unsequenced
+    commands go with seq 0."""
+    return _seal(_host_body(command, seq))
+
+
+def host_frame_crc(command: Command, seq: int) -> int:
+    """The CRC that the frame of ``command`` with ``seq`` carries (what a NAK for it names)."""
+    return crc16(_host_body(command, seq))
 
 
 def encode_board_frame(message: BoardMessage) -> bytes:
     """The wire bytes of ``message`` (board to host)."""
-    return _seal(bytes((message.TYPE,)) + message.pack())
+    payload = message.pack()
+    return _seal(bytes((message.TYPE, len(payload))) + payload)
 
 
 @dataclass
@@ -78,6 +96,7 @@ class FrameDecoder:
 
     direction: Direction
     frames: int = 0
+    checked: int = 0  # frames that reached the CRC check (the damage figures' denominator)
     errors: dict[FrameErrorKind, int] = field(
         default_factory=lambda: dict.fromkeys(FrameErrorKind, 0)
     )
@@ -143,15 +162,28 @@ class FrameDecoder:
                 FrameErrorKind.BAD_LENGTH,
                 f"frame of {len(body)} bytes is shorter than header and CRC ({header + CRC_SIZE})",
             )
-        crc = crc16_ccitt(body[:-CRC_SIZE])
+        self.checked += 1
+        crc = crc16(body[:-CRC_SIZE])
         got = body[-2] << 8 | body[-1]
         if crc != got:
+            if not host:
+                version = v1_board_version(body)
+                if version is not None:
+                    return FrameError(
+                        FrameErrorKind.LEGACY,
+                        f"a frame of protocol {version}: the board speaks protocol {version}",
+                    )
             return FrameError(
                 FrameErrorKind.BAD_CRC, f"CRC 0x{got:04x} does not match computed 0x{crc:04x}"
             )
+        payload = body[header:-CRC_SIZE]
+        if body[header - 1] != len(payload):
+            return FrameError(
+                FrameErrorKind.BAD_LENGTH,
+                f"length byte says {body[header - 1]} payload bytes, the frame has {len(payload)}",
+            )
         frame_type = body[0]
         seq = body[1] if host else None
-        payload = body[header:-CRC_SIZE]
         table: dict[int, type[Command]] | dict[int, type[BoardMessage]]
         table = HOST_MESSAGES if host else BOARD_MESSAGES
         cls = table.get(frame_type)
@@ -161,13 +193,14 @@ class FrameDecoder:
                 f"unknown frame type 0x{frame_type:02x} for {self.direction.value}",
                 frame_type,
                 seq,
+                got,
             )
         try:
             message = cls.unpack(payload)
         except PayloadError as exc:
-            return FrameError(exc.kind, exc.detail, frame_type, seq)
+            return FrameError(exc.kind, exc.detail, frame_type, seq, got)
         if seq is not None:
             assert isinstance(message, Command)
-            return Received(seq, message)
+            return Received(seq, message, got)
         assert isinstance(message, BoardMessage)
         return message

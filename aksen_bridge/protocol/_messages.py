@@ -1,4 +1,4 @@
-"""The messages of protocol v1: one frozen dataclass per frame type, with its payload layout.
+"""The messages of protocol v2: one frozen dataclass per frame type, with its payload layout.
 
 Multi-byte fields are little-endian. Each class packs only its payload; the frame header (type,
 and for host frames the sequence number) and the CRC are added by the framing layer.
@@ -145,25 +145,38 @@ _MOTOR_SPEED_MASK = 0x0F
 class SetMotors(Command):
     """Both wheels in one frame, so they change together. Speed -10..10; negative is backward.
 
-    Wire: one byte per motor, bit 7 = backward, bits 0..3 = speed 0..10, bits 4..6 zero.
+    ``deadline_ms`` is the board time (mod 65536) after which the command is stale: the board
+    does not apply a SetMotors that arrives late (a late stop still stops), so a command queued
+    behind noise never moves the robot on old sensor data.
+
+    Wire: one byte per motor, bit 7 = backward, bits 0..3 = speed 0..10, bits 4..6 zero; then
+    the deadline u16.
     """
 
     TYPE: ClassVar[int] = HostType.SET_MOTORS
-    SIZE: ClassVar[int | None] = 2
+    SIZE: ClassVar[int | None] = 4
     left: int
     right: int
+    deadline_ms: int
 
     def __post_init__(self) -> None:
         _check("left", self.left, -MAX_MOTOR_SPEED, MAX_MOTOR_SPEED)
         _check("right", self.right, -MAX_MOTOR_SPEED, MAX_MOTOR_SPEED)
+        _check("deadline_ms", self.deadline_ms, 0, 0xFFFF)
 
     def pack(self) -> bytes:
-        return bytes((_pack_motor(self.left), _pack_motor(self.right)))
+        return struct.pack(
+            "<BBH", _pack_motor(self.left), _pack_motor(self.right), self.deadline_ms
+        )
 
     @classmethod
     def _build(cls, payload: bytes) -> Self:
-        left, right = payload
-        return cls._construct(_unpack_motor("left", left), _unpack_motor("right", right))
+        left, right, deadline = struct.unpack("<BBH", payload)
+        return cls._construct(_unpack_motor("left", left), _unpack_motor("right", right), deadline)
+
+    @property
+    def stops(self) -> bool:
+        return self.left == 0 and self.right == 0
 
 
 def _pack_motor(speed: int) -> int:
@@ -320,9 +333,13 @@ class SetWatchdog(Command):
 
 @dataclass(frozen=True, slots=True)
 class EmergencyStop(Command):
-    """Motors off at once and held off (nonzero SetMotors refused) until Release."""
+    """Motors off at once and held off (nonzero SetMotors refused) until Release.
+
+    Not sequenced: it is applied whenever it arrives, synced or not, even behind a lost frame,
+    and answered at once with a SensorReport whose e-stop bit confirms it."""
 
     TYPE: ClassVar[int] = HostType.EMERGENCY_STOP
+    SEQUENCED: ClassVar[bool] = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -374,13 +391,15 @@ _STATUS_DIPS = 0x0F
 _STATUS_WATCHDOG = 0x10
 _STATUS_ESTOP = 0x20
 _STATUS_RX_ERROR = 0x40
+_STATUS_STALE = 0x80
 
 
 @dataclass(frozen=True, slots=True)
 class SensorReport(BoardMessage):
     """Streamed at the configured period. Wire: time u16 (board ms, wraps at 65536), ack u8,
     status u8 (bits 0..3 DIPs, 4 watchdog hold, 5 e-stop hold, 6 receive error since the last
-    report), digital inputs u8, then one byte per configured analog channel."""
+    report, 7 a SetMotors arrived after its deadline since the last report), digital inputs u8,
+    then one byte per configured analog channel."""
 
     TYPE: ClassVar[int] = BoardType.REPORT
     SIZE: ClassVar[int | None] = None
@@ -392,6 +411,7 @@ class SensorReport(BoardMessage):
     rx_error: bool
     digital: int
     analog: tuple[int, ...]
+    stale: bool = False
 
     def pack(self) -> bytes:
         status = (
@@ -399,6 +419,7 @@ class SensorReport(BoardMessage):
             | (_STATUS_WATCHDOG if self.watchdog_hold else 0)
             | (_STATUS_ESTOP if self.estop_hold else 0)
             | (_STATUS_RX_ERROR if self.rx_error else 0)
+            | (_STATUS_STALE if self.stale else 0)
         )
         return struct.pack("<HBBB", self.time_ms, self.ack, status, self.digital) + bytes(
             self.analog
@@ -413,10 +434,6 @@ class SensorReport(BoardMessage):
                 f"got {len(payload)}",
             )
         time_ms, ack, status, digital = struct.unpack_from("<HBBB", payload)
-        if status & 0x80:
-            raise PayloadError(
-                FrameErrorKind.OUT_OF_RANGE, f"SensorReport: status 0x{status:02x} bit 7 is set"
-            )
         return cls(
             time_ms,
             ack,
@@ -426,6 +443,7 @@ class SensorReport(BoardMessage):
             bool(status & _STATUS_RX_ERROR),
             digital,
             tuple(payload[5:]),
+            bool(status & _STATUS_STALE),
         )
 
 
@@ -447,19 +465,22 @@ class Ack(BoardMessage):
 
 @dataclass(frozen=True, slots=True)
 class Nak(BoardMessage):
-    """Command ``seq`` was refused for ``code`` (a NakCode) and not applied."""
+    """Command ``seq`` was refused for ``code`` (a NakCode): not applied, and its sequence number
+    not consumed. ``crc`` is the refused frame's own CRC, so the host can tell which of its
+    frames is meant (a late NAK for a frame it has renumbered since matches nothing)."""
 
     TYPE: ClassVar[int] = BoardType.NAK
-    SIZE: ClassVar[int | None] = 2
+    SIZE: ClassVar[int | None] = 4
     seq: int
     code: int
+    crc: int
 
     def pack(self) -> bytes:
-        return bytes((self.seq, self.code))
+        return struct.pack("<BBH", self.seq, self.code, self.crc)
 
     @classmethod
     def _build(cls, payload: bytes) -> Self:
-        return cls(payload[0], payload[1])
+        return cls(*struct.unpack("<BBH", payload))
 
 
 HOST_MESSAGES: dict[int, type[Command]] = {

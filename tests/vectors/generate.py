@@ -1,4 +1,4 @@
-"""Writes the golden vectors (frames.json, errors.json, conversations.json) from the codec.
+"""Writes the golden vectors of protocol v2 (frames.json, errors.json, conversations.json) from the codec.
 
 Run it only when the protocol changes on purpose, then review the diff against docs/protocol.md:
     .venv/bin/python tests/vectors/generate.py
@@ -38,18 +38,22 @@ from aksen_bridge.protocol import (  # noqa: E402
     SetMotors,
     SetServo,
     SetWatchdog,
+    PROTOCOL_VERSION,
+    cobs_decode,
     cobs_encode,
+    crc16,
     crc16_ccitt,
     encode_board_frame,
     encode_host_frame,
+    host_frame_crc,
 )
 
 HOST_CASES: list[tuple[str, Command, int]] = [
-    ("identify request", IdentifyRequest(1, 1), 0),
+    ("identify request", IdentifyRequest(2, 1), 0),
     ("ping", Ping(), 7),
-    ("motors forward full", SetMotors(10, 10), 1),
-    ("motors spin left", SetMotors(-5, 5), 2),
-    ("motors stop", SetMotors(0, 0), 255),
+    ("motors forward full", SetMotors(10, 10, 1234), 1),
+    ("motors spin left", SetMotors(-5, 5, 65535), 2),
+    ("motors stop", SetMotors(0, 0, 100), 255),
     ("servo claw open", SetServo(0, 40), 3),
     ("leds 0 and 2 on", SetLeds(0b0101, 0b0101), 4),
     ("lcd text", LcdText(1, 3, "Start A"), 5),
@@ -58,30 +62,47 @@ HOST_CASES: list[tuple[str, Command, int]] = [
     ("reports seed channels 20 ms", ConfigureReports(20, (0, 2, 4, 6, 8, 10)), 9),
     ("reports off", ConfigureReports(0, ()), 10),
     ("watchdog 500 ms", SetWatchdog(500), 11),
-    ("emergency stop", EmergencyStop(), 12),
+    ("emergency stop", EmergencyStop(), 0),
     ("release", Release(), 13),
-    ("seq holding zero bytes", SetMotors(0, 0), 0),
+    ("seq holding zero bytes", SetMotors(0, 0, 0), 0),
 ]
 
 BOARD_CASES: list[tuple[str, BoardMessage]] = [
     (
         "identify",
-        Identify(1, 1, 0, 0xBEEF, 0, 16, 8, 4, 2, 1, 4, 300, 10, 16, 32),
+        Identify(2, 1, 0, 0xBEEF, 0, 16, 8, 4, 2, 1, 4, 300, 10, 16, 32),
     ),
     (
         "report seed channels",
         SensorReport(1234, 7, 0b1001, False, False, False, 1, (200, 35, 220, 40, 38, 90)),
     ),
     ("report holds and error", SensorReport(65535, 0, 0, True, True, True, 0, (0, 255))),
+    ("report stale command", SensorReport(500, 3, 0, False, False, False, 0, (7,), True)),
     ("report no channels", SensorReport(0, 255, 15, False, False, False, 255, ())),
     ("ack", Ack(42)),
-    ("nak out of range", Nak(9, 3)),
+    ("nak out of range", Nak(9, 3, 0xABCD)),
 ]
 
 
 def _seal(body: bytes) -> str:
+    crc = crc16(body)
+    return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
+
+
+def _host(frame_type: int, seq: int, payload: bytes, length: int | None = None) -> str:
+    """A hand-made host frame; ``length`` overrides the length byte (to make it lie)."""
+    n = len(payload) if length is None else length
+    return _seal(bytes((frame_type, seq, n)) + payload)
+
+
+def _v1_board_frame(body: bytes) -> str:
+    """A frame as a protocol v1 board sent it: no length byte, the CRC without final xor."""
     crc = crc16_ccitt(body)
     return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
+
+
+def _board(frame_type: int, payload: bytes) -> str:
+    return _seal(bytes((frame_type, len(payload))) + payload)
 
 
 def frames() -> dict[str, Any]:
@@ -90,47 +111,70 @@ def frames() -> dict[str, Any]:
         out.append({
             "name": name, "direction": "host_to_board", "type": type(command).__name__,
             "seq": seq, "fields": message_fields(command), "wire": encode_host_frame(command, seq).hex(),
+            "crc": host_frame_crc(command, seq),
         })  # fmt: skip
     for name, message in BOARD_CASES:
         out.append({
             "name": name, "direction": "board_to_host", "type": type(message).__name__,
             "fields": message_fields(message), "wire": encode_board_frame(message).hex(),
         })  # fmt: skip
-    return {"protocol_version": 1, "frames": out}
+    return {"protocol_version": PROTOCOL_VERSION, "frames": out}
+
+
+def _crc_of(wire_hex: str) -> int:
+    body = cobs_decode(bytes.fromhex(wire_hex)[:-1])
+    return body[-2] << 8 | body[-1]
 
 
 def errors() -> dict[str, Any]:
-    good = encode_host_frame(SetMotors(3, 3), 5)
+    good = encode_host_frame(SetMotors(3, 3, 40), 5)
     flipped = bytearray(good)
-    flipped[3] ^= 0x04
+    flipped[4] ^= 0x04
+    inserted = good[:-1] + b"\x01\x00"  # COBS reads it as a trailing zero byte
+    truncated = good[:-2] + b"\x00"
+    v1_identify = _v1_board_frame(
+        bytes((0x80, 1, 1, 0, 0x34, 0x12, 0, 16, 8, 4, 2, 1, 4, 0x2C, 1, 1, 16, 32))
+    )
     h = "host_to_board"
     b = "board_to_host"
     cases = [
         ("crc damaged", h, bytes(flipped).hex(), "bad_crc", None, None),
+        ("zero inserted before the delimiter", h, inserted.hex(), "bad_crc", None, None),
+        ("last byte lost", h, truncated.hex(), "garbage", None, None),
         ("cobs code past end", h, "0511223300", "garbage", None, None),
-        ("too short for header and crc", h, (cobs_encode(b"\x02\x05") + b"\x00").hex(), "bad_length", None, None),
+        ("too short for header and crc", h, (cobs_encode(b"\x02\x05\x00") + b"\x00").hex(), "bad_length", None, None),
+        ("length byte disagrees", h, _host(0x03, 6, bytes((1, 1, 0, 0)), length=3), "bad_length", None, None),
         ("oversize run", h, "01" * 40 + "00", "oversize", None, None),
-        ("unknown host type", h, _seal(bytes((0x7E, 4))), "unknown_type", 0x7E, 4),
-        ("unknown board type", b, _seal(bytes((0x10,))), "unknown_type", 0x10, None),
-        ("motor speed 11", h, _seal(bytes((0x03, 6, 11, 0))), "out_of_range", 0x03, 6),
-        ("motor reserved bits", h, _seal(bytes((0x03, 6, 0x13, 0))), "out_of_range", 0x03, 6),
-        ("motors payload short", h, _seal(bytes((0x03, 6, 1))), "bad_length", 0x03, 6),
-        ("servo angle 181", h, _seal(bytes((0x04, 7, 0, 181))), "out_of_range", 0x04, 7),
-        ("lcd row 2", h, _seal(bytes((0x06, 8, 2, 0)) + b"hi"), "out_of_range", 0x06, 8),
-        ("lcd past column 16", h, _seal(bytes((0x06, 8, 0, 10)) + b"1234567"), "out_of_range", 0x06, 8),
-        ("lcd empty text", h, _seal(bytes((0x06, 8, 0, 0))), "bad_length", 0x06, 8),
-        ("lcd non ascii", h, _seal(bytes((0x06, 8, 0, 0, 0xE4))), "out_of_range", 0x06, 8),
-        ("report period 60001 ms", h, _seal(bytes((0x08, 9, 0x61, 0xEA, 1, 0))), "out_of_range", 0x08, 9),
-        ("watchdog 10 ms", h, _seal(bytes((0x09, 9, 10, 0))), "out_of_range", 0x09, 9),
-        ("report status bit 7", b, _seal(bytes((0x81, 0, 0, 0, 0x80, 0))), "out_of_range", 0x81, None),
+        ("unknown host type", h, _host(0x7E, 4, b""), "unknown_type", 0x7E, 4),
+        ("unknown board type", b, _board(0x10, b""), "unknown_type", 0x10, None),
+        ("motor speed 11", h, _host(0x03, 6, bytes((11, 0, 0, 0))), "out_of_range", 0x03, 6),
+        ("motor reserved bits", h, _host(0x03, 6, bytes((0x13, 0, 0, 0))), "out_of_range", 0x03, 6),
+        ("motors payload short", h, _host(0x03, 6, bytes((1, 1))), "bad_length", 0x03, 6),
+        ("servo angle 181", h, _host(0x04, 7, bytes((0, 181))), "out_of_range", 0x04, 7),
+        ("lcd row 2", h, _host(0x06, 8, bytes((2, 0)) + b"hi"), "out_of_range", 0x06, 8),
+        ("lcd past column 16", h, _host(0x06, 8, bytes((0, 10)) + b"1234567"), "out_of_range", 0x06, 8),
+        ("lcd empty text", h, _host(0x06, 8, bytes((0, 0))), "bad_length", 0x06, 8),
+        ("lcd non ascii", h, _host(0x06, 8, bytes((0, 0, 0xE4))), "out_of_range", 0x06, 8),
+        ("report period 60001 ms", h, _host(0x08, 9, bytes((0x61, 0xEA, 1, 0))), "out_of_range", 0x08, 9),
+        ("watchdog 10 ms", h, _host(0x09, 9, bytes((10, 0))), "out_of_range", 0x09, 9),
+        ("report too long", b, _board(0x81, bytes(22)), "bad_length", 0x81, None),
+        ("a protocol 1 identify", b, v1_identify, "legacy", None, None),
     ]  # fmt: skip
-    return {
-        "protocol_version": 1,
-        "errors": [
-            {"name": n, "direction": d, "wire": w, "error": e, "frame_type": t, "seq": s}
-            for n, d, w, e, t, s in cases
-        ],
-    }
+    rows = []
+    for n, d, w, e, t, s in cases:
+        crc = _crc_of(w) if t is not None else None
+        rows.append(
+            {
+                "name": n,
+                "direction": d,
+                "wire": w,
+                "error": e,
+                "frame_type": t,
+                "seq": s,
+                "crc": crc,
+            }
+        )
+    return {"protocol_version": PROTOCOL_VERSION, "errors": rows}
 
 
 SENSORS = {"analog": [10 * i for i in range(16)], "digital": 1, "dips": 0b0100}
@@ -142,43 +186,74 @@ def _h(command: Command, seq: int) -> str:
 
 
 def conversations() -> dict[str, Any]:
-    sync = "00" + _h(IdentifyRequest(1, 1), 0)
+    sync = "00" + _h(IdentifyRequest(2, 1), 0)
     stream = _h(ConfigureReports(20, (0, 2, 4, 6, 8, 10)), 1)
+    stop = _h(EmergencyStop(), 0)
 
     def step(t: int, rx: str = "") -> dict[str, Any]:
         return {"t": t, "rx": rx, "sensors": SENSORS}
 
+    def motors(left: int, right: int, seq: int, t: int) -> str:
+        return _h(SetMotors(left, right, t + 100), seq)
+
     talks: dict[str, list[dict[str, Any]]] = {
         "boot and handshake": [{"boot": True}, step(0, sync)],
-        "command before handshake is refused": [{"boot": True}, step(0, _h(SetMotors(5, 5), 1))],
+        "command before handshake is refused": [{"boot": True}, step(0, motors(5, 5, 1, 0))],
         "stream with ack riding on reports": [
-            {"boot": True}, step(0, sync), step(0, stream), step(5, _h(SetMotors(4, 4), 2)),
-            step(20), step(30, _h(SetMotors(4, -4), 3)), step(40),
+            {"boot": True}, step(0, sync), step(0, stream), step(5, motors(4, 4, 2, 5)),
+            step(20), step(30, motors(4, -4, 3, 30)), step(40),
         ],
         "duplicate applied once": [
-            {"boot": True}, step(0, sync), step(1, _h(SetMotors(6, 6), 1)),
-            step(2, _h(SetMotors(6, 6), 1)), step(3, _h(Ping(), 2)), step(4, _h(Ping(), 2)),
+            {"boot": True}, step(0, sync), step(1, motors(6, 6, 1, 1)),
+            step(2, motors(6, 6, 1, 1)), step(3, _h(Ping(), 2)), step(4, _h(Ping(), 2)),
         ],
         "gap is refused, then filled": [
             {"boot": True}, step(0, sync), step(1, _h(SetServo(0, 10), 2)),
             step(2, _h(SetServo(0, 40), 1)), step(3, _h(SetServo(0, 10), 2)),
         ],
         "watchdog stops the motors": [
-            {"boot": True}, step(0, sync), step(10, _h(SetMotors(7, 7), 1)), step(200),
+            {"boot": True}, step(0, sync), step(10, motors(7, 7, 1, 10)), step(200),
             step(309), step(310), step(400), step(401, _h(Ping(), 2)),
         ],
+        "duplicates do not feed the watchdog": [
+            {"boot": True}, step(0, sync), step(10, motors(7, 7, 1, 10)),
+            step(200, motors(7, 7, 1, 10)), step(309, _h(Ping(), 1)), step(310),
+        ],
         "emergency stop holds until release": [
-            {"boot": True}, step(0, sync), step(1, _h(SetMotors(5, 5), 1)),
-            step(2, _h(EmergencyStop(), 2)), step(3, _h(SetMotors(5, 5), 3)),
-            step(4, _h(SetMotors(5, 5), 3)), step(5, _h(SetMotors(0, 0), 4)),
-            step(6, _h(Release(), 5)), step(7, _h(SetMotors(5, 5), 6)),
+            {"boot": True}, step(0, sync), step(1, motors(5, 5, 1, 1)),
+            step(2, stop), step(3, motors(5, 5, 2, 3)),
+            step(4, motors(5, 5, 2, 4)), step(5, motors(0, 0, 2, 5)),
+            step(6, _h(Release(), 3)), step(7, motors(5, 5, 4, 7)),
+        ],
+        "emergency stop before the handshake and behind a gap": [
+            {"boot": True}, step(0, stop), step(1, sync), step(2, motors(5, 5, 1, 2)),
+            step(3, _h(Ping(), 3) + stop), step(4, motors(5, 5, 2, 4)),
+        ],
+        "emergency stop answered while streaming": [
+            {"boot": True}, step(0, sync), step(0, stream), step(5, motors(4, 4, 2, 5)),
+            step(8, stop), step(20), step(21, stop),
+        ],
+        "late motor command is not applied": [
+            {"boot": True}, step(0, sync), step(0, stream), step(50, _h(SetMotors(6, 6, 49), 2)),
+            step(60), step(61, _h(SetMotors(0, 0, 10), 3)), step(62, _h(SetMotors(3, 3, 62), 4)),
+            step(80),
+        ],
+        "late commands do not feed the watchdog": [
+            {"boot": True}, step(0, sync), step(10, motors(7, 7, 1, 10)),
+            step(200, _h(SetMotors(7, 7, 150), 2)), step(310),
+        ],
+        "refused command consumes nothing": [
+            {"boot": True}, step(0, sync), step(1, _h(SetServo(3, 10), 1)),
+            step(2, _h(SetServo(3, 10), 1)), step(3, _h(SetServo(0, 10), 2)),
+            step(4, _h(SetServo(0, 10), 1)), step(5, _h(SetLeds(0x10, 0x10), 2)),
+            step(6, _h(Ping(), 2)),
         ],
         "bad frames are dropped or refused": [
             {"boot": True}, step(0, sync), step(1, "deadbeef00"),
-            step(2, _seal(bytes((0x03, 1, 11, 0)))), step(3, _seal(bytes((0x7E, 2)))),
-            step(4, "01" * 40 + "00" + _h(Ping(), 3)),
-            step(5, _h(SetLeds(0x10, 0x10), 4)), step(6, _h(ConfigureReports(20, (0,)), 5)),
-            step(20),
+            step(2, _host(0x03, 1, bytes((11, 0, 0, 0)))), step(3, _host(0x7E, 1, b"")),
+            step(4, "01" * 40 + "00" + _h(Ping(), 1)),
+            step(5, _host(0x03, 2, bytes((1, 1, 0, 0)), length=3)),
+            step(6, _h(ConfigureReports(20, (0,)), 2)), step(20),
         ],
         "garbage then resync": [
             {"boot": True}, step(0, "7f3c11" + sync), step(1, "00" + sync),
@@ -186,7 +261,7 @@ def conversations() -> dict[str, Any]:
         ],
     }  # fmt: skip
     return {
-        "protocol_version": 1,
+        "protocol_version": PROTOCOL_VERSION,
         "board": BOARD,
         "conversations": [{"name": n, "steps": run_steps(BOARD, s)} for n, s in talks.items()],
     }
