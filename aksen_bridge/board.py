@@ -73,7 +73,7 @@ class Board:
         if self.link.connected:
             # Closing must not fail on a broken link; the watchdog stops the motors anyway.
             with contextlib.suppress(Exception):
-                await asyncio.wait_for(self.link.send(SetMotors(0, 0)), 0.5)
+                await asyncio.wait_for(self.link.send(SetMotors(0, 0, 0)), 0.5)
         await self.link.close()
 
     @property
@@ -94,11 +94,11 @@ class Board:
 
     async def set_motors(self, left: int, right: int) -> None:
         """Both wheels, -10..10 (negative is backward), changed together."""
-        await self.link.send(SetMotors(left, right))
+        await self.link.send(SetMotors(left, right, self.link.motor_deadline()))
 
     def drive(self, left: int, right: int) -> asyncio.Future[None]:
         """set_motors without waiting for the ack: the control loop's form."""
-        return self.link.submit(SetMotors(left, right))
+        return self.link.submit(SetMotors(left, right, self.link.motor_deadline()))
 
     async def set_servo(self, angle: int, port: int = 0) -> None:
         await self.link.send(SetServo(port, angle))

@@ -34,7 +34,7 @@ def run(quick: bool) -> dict[str, Any]:
 
     def encode_motors(n: int) -> None:
         for i in range(n):
-            encode_host_frame(SetMotors(7, -3), i & 0xFF)
+            encode_host_frame(SetMotors(7, -3, 1234), i & 0xFF)
 
     stream = wire * count
 
@@ -53,7 +53,7 @@ def run(quick: bool) -> dict[str, Any]:
 
     return {
         "report_wire_bytes": len(wire),
-        "motor_wire_bytes": len(encode_host_frame(SetMotors(7, -3), 1)),
+        "motor_wire_bytes": len(encode_host_frame(SetMotors(7, -3, 1234), 1)),
         "encode_report_frames_per_s": round(_rate(encode_reports, count)),
         "encode_motor_frames_per_s": round(_rate(encode_motors, count)),
         "decode_report_frames_per_s": round(_rate(decode_stream, count)),

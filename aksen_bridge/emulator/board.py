@@ -206,10 +206,11 @@ class PythonBoard:
             self._act.motors = [0] * len(self._act.motors)
         if not end.report_due(ms):
             return Tick(False, True) if tripped else _IDLE
-        if tx_backlog + 2 + 5 + len(end.channels) + 4 > TX_BUFFER:
-            rx_error = end.rx_error  # report() clears it; the next report must still carry it
+        if tx_backlog + 2 + 5 + len(end.channels) + 5 > TX_BUFFER:
+            # report() clears the flags; the next report must still carry them
+            rx_error, stale = end.rx_error, end.stale
             end.report(ms, self._digital, self._dips, self._analog)  # reschedules, not sent
-            end.rx_error = rx_error
+            end.rx_error, end.stale = rx_error, stale
             self.skipped_reports += 1
             return Tick(False, tripped)
         end.send_report(ms, self._digital, self._dips, self._analog)

@@ -99,15 +99,17 @@ class ScriptedHost:
                 self.end.acknowledge(event.ack)
                 if self.keep_reports:
                     self.reports.append(event)
+                # The report's own board time: the answer is decided now.
+                deadline = (event.time_ms + MOTOR_MAX_AGE_MS) & 0xFFFF
                 if self._done or (until_ms is not None and self.t_ms >= until_ms):
-                    self._send(SetMotors(0, 0))
+                    self._send(SetMotors(0, 0, deadline))
                     return True
                 wheels = self.policy(self, event)
                 for command in self._queued:
                     self._send(command)
                 self._queued.clear()
                 if wheels is not None:  # None: stay silent (a hung host, for tests)
-                    self._send(SetMotors(*wheels))
+                    self._send(SetMotors(*wheels, deadline))
             elif isinstance(event, Ack):
                 self.end.acknowledge(event.seq)
             elif isinstance(event, Nak):
@@ -116,6 +118,8 @@ class ScriptedHost:
                 self.errors.append(event)
         return False
 
+
+MOTOR_MAX_AGE_MS = 100
 
 Policy = Callable[[ScriptedHost, SensorReport], tuple[int, int] | None]
 

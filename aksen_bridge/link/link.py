@@ -31,6 +31,7 @@ from ..protocol import (
     Outstanding,
     SensorReport,
     SetWatchdog,
+    encode_host_frame,
     nak_consumes,
 )
 from ..transport import Transport, TransportClosed
@@ -103,6 +104,8 @@ class Link:
         self._ring = ReceiveRing(self.settings.window_bytes, None)
         self._pump_later: asyncio.TimerHandle | None = None
         self._gap_resent_at = 0.0
+        self._last_raw_ms: int | None = None  # the board's own clock in the latest report
+        self._last_raw_at = 0.0
 
     # --- lifecycle -------------------------------------------------------------------------
 
@@ -201,6 +204,13 @@ class Link:
 
     # --- sending ---------------------------------------------------------------------------
 
+    def motor_deadline(self, max_age_ms: int = 100) -> int:
+        """The board time (mod 65536) until which a SetMotors decided now may be applied."""
+        if self._last_raw_ms is None:
+            return 0  # no report yet: only a stop can be applied
+        elapsed = int((time.monotonic() - self._last_raw_at) * 1000)
+        return (self._last_raw_ms + elapsed + max_age_ms) & 0xFFFF
+
     def submit(self, command: Command) -> asyncio.Future[None]:
         """Queue ``command``; the future resolves at its ack, or fails with CommandRejected,
         LinkLost or LinkClosed. Never raises itself once the link is open."""
@@ -208,6 +218,10 @@ class Link:
         future.add_done_callback(_consume_exception)
         if self._closing:
             future.set_exception(LinkClosed("the link is closed"))
+            return future
+        if not command.SEQUENCED:
+            self._write(b"\x00" + encode_host_frame(command, 0))
+            future.set_result(None)
             return future
         if isinstance(command, _STICKY):
             self._sticky[type(command)] = command
@@ -328,11 +342,13 @@ class Link:
                 self._retransmit(now, everything=True)
             return
         if nak_consumes(nak.code):
+            # v2: a refusal consumes nothing, so every later frame is void; fail the refused
+            # one and handshake again to renumber.
             retired = self._host.retire(nak.seq)
             pending = self._pending.pop(nak.seq, None)
             if retired and pending and not pending.future.done():
                 pending.future.set_exception(CommandRejected(retired.command, nak.code))
-            self._pump()
+            self._resync("a command was refused")
 
     def _acknowledge(self, ack: int) -> None:
         done = self._host.acknowledge(ack)
@@ -359,6 +375,8 @@ class Link:
         self._rtt.floor_s = max(self.settings.rto_floor_s, period_ms / 1000 + 2 * frame_s)
 
     def _on_report(self, report: SensorReport) -> None:
+        self._last_raw_ms = report.time_ms
+        self._last_raw_at = time.monotonic()
         self.stats.reports += 1
         if report.rx_error:
             self.stats.board_rx_errors += 1
