@@ -20,6 +20,7 @@ sys.path.insert(0, str(HERE))
 from conversation import message_fields, run_steps  # noqa: E402
 
 from aksen_bridge.protocol import (  # noqa: E402
+    PROTOCOL_VERSION,
     Ack,
     BoardInfo,
     BoardMessage,
@@ -38,7 +39,6 @@ from aksen_bridge.protocol import (  # noqa: E402
     SetMotors,
     SetServo,
     SetWatchdog,
-    PROTOCOL_VERSION,
     cobs_decode,
     cobs_encode,
     crc16,
