@@ -18,12 +18,10 @@ from .link import Link, LinkSettings, LinkStats, Report
 from .protocol import (
     Command,
     ConfigureReports,
-    EmergencyStop,
     Identify,
     LcdClear,
     LcdText,
     Ping,
-    Release,
     SetLeds,
     SetMotors,
     SetServo,
@@ -93,12 +91,13 @@ class Board:
         return self.link.submit(command)
 
     async def set_motors(self, left: int, right: int) -> None:
-        """Both wheels, -10..10 (negative is backward), changed together."""
-        await self.link.send(SetMotors(left, right, self.link.motor_deadline()))
+        """Both wheels, -10..10 (negative is backward), changed together. The link stamps the
+        deadline (now + max_command_age_ms, in board time): a late frame is never applied."""
+        await self.link.send(SetMotors(left, right, 0))
 
     def drive(self, left: int, right: int) -> asyncio.Future[None]:
         """set_motors without waiting for the ack: the control loop's form."""
-        return self.link.submit(SetMotors(left, right, self.link.motor_deadline()))
+        return self.link.submit(SetMotors(left, right, 0))
 
     async def set_servo(self, angle: int, port: int = 0) -> None:
         await self.link.send(SetServo(port, angle))
@@ -119,10 +118,13 @@ class Board:
         await self.link.send(SetWatchdog(ttl_ms))
 
     async def estop(self) -> None:
-        await self.link.send(EmergencyStop())
+        """Latch the e-stop: returns once a report shows the board holding it. It stays latched
+        (re-applied after resets and reconnects, nonzero SetMotors refused) until release()."""
+        await self.link.estop()
 
     async def release(self) -> None:
-        await self.link.send(Release())
+        """Send Release; returns once the board acknowledged it and the e-stop is unlatched."""
+        await self.link.release()
 
     async def ping(self) -> None:
         await self.link.send(Ping())

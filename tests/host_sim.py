@@ -63,7 +63,7 @@ class SimBoard:
     version_patch: int | None = None
 
     def ms(self, now: float) -> int:
-        return int(round((now - self.t0) * 1000))
+        return round((now - self.t0) * 1000)
 
 
 class Sim:

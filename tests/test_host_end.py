@@ -15,6 +15,7 @@ from aksen_bridge.protocol import (
     SetLeds,
     SetMotors,
     SetServo,
+    SetWatchdog,
 )
 from aksen_bridge.protocol.host import (
     BoardReset,
@@ -149,7 +150,7 @@ def test_set_motors_carries_its_deadline_and_a_waiting_one_expires_unsent() -> N
     decided = sim.now
     sim.submit(SetMotors(3, 3, 0))
     sim.run(0.1)
-    ((applied_at, command),) = sim.applied(SetMotors)
+    ((_, command),) = sim.applied(SetMotors)
     board_decided = sim.board.ms(decided)
     assert command.deadline_ms == pytest.approx(board_decided + 100, abs=25)  # type: ignore[attr-defined]
     assert command.deadline_ms <= board_decided + 100  # type: ignore[attr-defined]
@@ -169,17 +170,17 @@ def test_set_motors_carries_its_deadline_and_a_waiting_one_expires_unsent() -> N
 
 def test_refusal_renumbers_the_later_commands_and_a_stale_nak_is_ignored() -> None:
     sim = connected(Sim(HostSettings(baudrate=None), baudrate=None))
-    a = sim.host.submit(SetLeds(1, 1), sim.now)
+    a = sim.host.submit(SetServo(0, 5), sim.now)
     bad = sim.host.submit(SetServo(3, 10), sim.now)  # the stub has one servo: OUT_OF_RANGE
-    c = sim.host.submit(SetServo(0, 20), sim.now)
-    d = sim.host.submit(SetLeds(2, 2), sim.now)
+    c = sim.host.submit(SetWatchdog(400), sim.now)
+    d = sim.host.submit(SetServo(0, 20), sim.now)
     sim._host_turn()
     sim.run(0.2)
     refused = [e for _, e in sim.of(CommandRefused)]
     assert [(e.handle, e.code) for e in refused] == [(bad, NakCode.OUT_OF_RANGE)]  # type: ignore[attr-defined]
     assert all(acked(sim, h) for h in (a, c, d))
-    kinds = [type(cmd).__name__ for _, cmd in sim.board.applied]
-    assert kinds == ["SetLeds", "SetServo", "SetLeds"]
+    assert [cmd for _, cmd in sim.board.applied] == [SetServo(0, 5), SetServo(0, 20)]
+    assert sim.board.end.ttl_ms == 400
     # A NAK naming a frame that is no longer outstanding changes nothing.
     from aksen_bridge.protocol import Nak, encode_board_frame
 

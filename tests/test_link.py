@@ -13,6 +13,7 @@ from aksen_bridge.board import Board
 from aksen_bridge.link import (
     BoardNotResponding,
     CommandRejected,
+    EStopActive,
     Link,
     LinkSettings,
     VersionMismatch,
@@ -58,7 +59,7 @@ async def test_handshake_reads_identify_and_commands_apply_once() -> None:
     bench = Bench(ProtocolBoard(boot_id=0xABCD))
     async with Link(bench.opener, FAST) as link:
         assert link.identify is not None and link.identify.boot_id == 0xABCD
-        await link.send(SetMotors(4, -4))
+        await link.send(SetMotors(4, -4, 0))
         await link.send(Ping())
         assert bench.board.motors == (4, -4)
         assert [type(c).__name__ for c in bench.board.applied] == ["SetMotors"]
@@ -84,8 +85,9 @@ async def test_lost_command_is_retransmitted_and_applied_once() -> None:
     board = ProtocolBoard()
     bench = Bench(board)
     async with Link(bench.opener, FAST) as link:
+        await link.send(Ping())  # the host end has read the board's clock
         board.faults.drop_host_frames = 1
-        await asyncio.wait_for(link.send(SetMotors(3, 3)), 2.0)
+        await asyncio.wait_for(link.send(SetMotors(3, 3, 0)), 2.0)
         assert board.motors == (3, 3)
         assert link.stats.retransmits >= 1
         assert sum(isinstance(c, SetMotors) for c in board.applied) == 1
@@ -97,8 +99,11 @@ async def test_refused_command_raises_and_changes_nothing() -> None:
     bench = Bench(board)
     async with Board.open(opener=bench.opener, settings=FAST) as api:
         await api.estop()
-        with pytest.raises(CommandRejected, match="ESTOP_ACTIVE"):
-            await api.set_motors(5, 5)
+        assert board.end.estop  # estop() returns once a report showed it
+        with pytest.raises(EStopActive, match="latched"):
+            await api.set_motors(5, 5)  # refused before it reaches the wire
+        with pytest.raises(CommandRejected, match="OUT_OF_RANGE"):
+            await api.set_servo(40, port=3)  # the stub has one servo
         assert board.motors == (0, 0)
         await api.release()
         await api.set_motors(5, 5)
@@ -118,7 +123,7 @@ async def test_board_reset_is_seen_and_settings_reapplied() -> None:
         await _until(lambda: board.end.synced and board.end.period_ms == 10)
         assert resets == [2]
         assert link.stats.resets == 1
-        await link.send(SetMotors(2, 2))
+        await link.send(SetMotors(2, 2, 0))
         assert board.motors == (2, 2)
     await bench.stop()
 
@@ -135,7 +140,7 @@ async def test_silent_board_is_reported_clearly() -> None:
 async def test_wrong_protocol_version_is_refused() -> None:
     bench = Bench(ProtocolBoard(faults=Faults(protocol_version=9)))
     link = Link(bench.opener, FAST)
-    with pytest.raises(VersionMismatch, match="board speaks protocol 9, this host speaks 1"):
+    with pytest.raises(VersionMismatch, match="board speaks protocol 9, this host speaks 2"):
         await link.open()
     await link.close()
     await bench.stop()
@@ -149,7 +154,7 @@ async def test_reconnects_after_the_cable_is_pulled() -> None:
         assert bench.board_side is not None
         bench.board_side.close()  # the cable
         await _until(lambda: bench.opens == 2 and link.connected)
-        await link.send(SetMotors(1, 1))
+        await link.send(SetMotors(1, 1, 0))
         assert board.motors == (1, 1)
         assert link.stats.reconnects == 1
     await bench.stop()
@@ -183,7 +188,7 @@ async def test_garbage_on_the_line_is_counted_and_the_stream_goes_on() -> None:
         await _until(lambda: link.stats.reports >= before + 3)
         assert link.stats.rx_errors["garbage"] >= 1
         assert link.stats.rx_errors["oversize"] == 1
-        await link.send(SetMotors(1, 2))
+        await link.send(SetMotors(1, 2, 0))
     await bench.stop()
 
 

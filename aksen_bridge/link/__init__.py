@@ -2,7 +2,10 @@
 
 from .errors import (
     BoardNotResponding,
+    CommandExpired,
     CommandRejected,
+    EStopActive,
+    GaveUp,
     LinkClosed,
     LinkError,
     LinkLost,
@@ -15,7 +18,10 @@ from .stats import LinkStats
 
 __all__ = [
     "BoardNotResponding",
+    "CommandExpired",
     "CommandRejected",
+    "EStopActive",
+    "GaveUp",
     "Link",
     "LinkClosed",
     "LinkError",

@@ -6,7 +6,10 @@ from ..protocol import NakCode
 
 __all__ = [
     "BoardNotResponding",
+    "CommandExpired",
     "CommandRejected",
+    "EStopActive",
+    "GaveUp",
     "LinkClosed",
     "LinkError",
     "LinkLost",
@@ -39,8 +42,20 @@ class CommandRejected(LinkError, ValueError):
         self.code = code
 
 
+class EStopActive(LinkError):
+    """The e-stop is latched: the command was flushed or refused without reaching the board."""
+
+
+class CommandExpired(LinkError, TimeoutError):
+    """A SetMotors waited past its deadline (max_command_age_ms) and was never sent."""
+
+
 class LinkLost(LinkError, ConnectionError):
     """The connection went away before the command was acknowledged."""
+
+
+class GaveUp(LinkLost):
+    """The board has been gone for give_up_s: the link has ended for good."""
 
 
 class LinkClosed(LinkError):

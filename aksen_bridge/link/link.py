@@ -1,9 +1,11 @@
-"""The link: protocol v1 over an asyncio byte transport, with handshake, acks, retransmits,
-reset detection, reconnects and statistics.
+"""The link: the sans-I/O host end (protocol/_host.py) driven over an asyncio byte transport.
 
-One reader task turns bytes into events; one timer task resends what is overdue and notices a
-silent board; callers submit commands and read reports. Nothing here knows about pilots or
-courses: data goes up as reports, commands come down.
+Everything the protocol decides (handshake, retransmits, pacing, deadlines, the e-stop, resets,
+silence, giving up) happens in HostEnd; this driver only moves bytes and time to it and turns
+its events into futures, reports and log lines. One task reads the transport (and reopens it
+with backoff when the host end says the link is down); one timer handle (``loop.call_at``)
+wakes the host end at its next deadline. Time is the event loop's clock, never the wall clock,
+so a virtual-clock loop (the emulator's) runs the link unchanged.
 """
 
 from __future__ import annotations
@@ -11,33 +13,33 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-import time
-from collections import deque
 from collections.abc import AsyncIterator, Awaitable, Callable
 from dataclasses import dataclass
 
-from ..protocol import (
-    MAX_WIRE_FRAME,
-    PROTOCOL_VERSION,
-    Ack,
-    BoardClock,
-    Command,
-    ConfigureReports,
-    FrameError,
+from ..protocol import Command, EmergencyStop, Identify, Release
+from ..protocol.host import (
+    BoardReset,
+    CommandAcked,
+    CommandExpired,
+    CommandFailed,
+    CommandRefused,
+    CommandSuperseded,
+    Connected,
+    EstopConfirmed,
+    FailReason,
+    FrameDropped,
+    GaveUp,
+    Handle,
     HostEnd,
-    Identify,
-    Nak,
-    NakCode,
-    Outstanding,
-    SensorReport,
-    SetWatchdog,
-    encode_host_frame,
-    nak_consumes,
+    HostEvent,
+    HostPhase,
+    LinkDown,
+    NoAnswer,
+    ReportArrived,
+    VersionRefused,
 )
 from ..transport import Transport, TransportClosed
-from .errors import BoardNotResponding, CommandRejected, LinkClosed, LinkLost, VersionMismatch
-from .ring import ReceiveRing
-from .rtt import RttEstimator
+from . import errors
 from .settings import LinkSettings
 from .stats import LinkStats
 
@@ -46,10 +48,14 @@ __all__ = ["Link", "Report"]
 log = logging.getLogger("aksen_bridge.link")
 
 Opener = Callable[[], Awaitable[Transport]]
-
-# Settings that the board forgets at a reset and the link re-applies after each handshake.
-_STICKY = (ConfigureReports, SetWatchdog)
 _REPORT_QUEUE = 256
+_FAILURES: dict[FailReason, type[errors.LinkError]] = {
+    FailReason.ESTOP: errors.EStopActive,
+    FailReason.LOST: errors.LinkLost,
+    FailReason.GAVE_UP: errors.GaveUp,
+    FailReason.CLOSED: errors.LinkClosed,
+    FailReason.VERSION: errors.VersionMismatch,
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,14 +71,7 @@ class Report:
     estop_hold: bool
     board_rx_error: bool
     ack: int
-    received_at: float  # host monotonic clock, for latency figures only
-
-
-@dataclass(slots=True)
-class _Pending:
-    outstanding: Outstanding
-    future: asyncio.Future[None]
-    sent_at: float
+    received_at: float  # the event loop's clock, for latency figures only
 
 
 class Link:
@@ -80,32 +79,24 @@ class Link:
 
     def __init__(self, opener: Opener, settings: LinkSettings | None = None) -> None:
         self.settings = settings or LinkSettings()
-        self.stats = LinkStats()
         self.identify: Identify | None = None
+        self.last_reset: BoardReset | None = None
         self._opener = opener
-        self._host = HostEnd()
-        self._rtt = RttEstimator(self.settings.rto_floor_s, self.settings.rto_ceiling_s)
-        self._transport: Transport | None = None
-        self._pending: dict[int, _Pending] = {}
-        self._queue: deque[tuple[Command, asyncio.Future[None]]] = deque()
-        self._sticky: dict[type[Command], Command] = {}
-        self._channels: tuple[int, ...] = ()
+        self._host = HostEnd(self.settings.host_settings())
+        self._stats = LinkStats()
+        self._futures: dict[Handle, asyncio.Future[None]] = {}
         self._reports: asyncio.Queue[Report | None] = asyncio.Queue(_REPORT_QUEUE)
-        self._identified: asyncio.Event = asyncio.Event()
-        self._ready = asyncio.Event()
+        self._transport: Transport | None = None
+        self._supervisor: asyncio.Task[None] | None = None
+        self._timer: asyncio.TimerHandle | None = None
+        self._stats_timer: asyncio.TimerHandle | None = None
+        self._first: asyncio.Future[Identify] | None = None
+        self._ended: errors.LinkError | None = None
         self._closing = False
-        self._tasks: list[asyncio.Task[None]] = []
-        self._last_rx = 0.0
-        self._last_tx = 0.0
-        self._clock = BoardClock()  # board time, continued across resets
         self._reset_listeners: list[Callable[[Identify], None]] = []
         self._stats_listeners: list[Callable[[LinkStats], None]] = []
-        self._resync_task: asyncio.Task[None] | None = None
-        self._ring = ReceiveRing(self.settings.window_bytes, None)
-        self._pump_later: asyncio.TimerHandle | None = None
-        self._gap_resent_at = 0.0
-        self._last_raw_ms: int | None = None  # the board's own clock in the latest report
-        self._last_raw_at = 0.0
+        self._reset_waiting = False  # a reset seen before its Identify: tell at the handshake
+        self._connections = 0
 
     # --- lifecycle -------------------------------------------------------------------------
 
@@ -117,33 +108,54 @@ class Link:
         await self.close()
 
     async def open(self) -> Identify:
-        """Open the transport and handshake; raises BoardNotResponding or VersionMismatch."""
-        identify = await self._connect()
-        self._tasks.append(asyncio.create_task(self._timers(), name="link-timers"))
-        self._tasks.append(asyncio.create_task(self._stats_loop(), name="link-stats"))
-        return identify
+        """Open the transport and handshake; raises BoardNotResponding, VersionMismatch or
+        TransportClosed (the port cannot be opened)."""
+        loop = asyncio.get_running_loop()
+        self._first = loop.create_future()
+        self._supervisor = asyncio.create_task(self._supervise(), name="link")
+        self._stats_timer = loop.call_later(self.settings.stats_interval_s, self._stats_tick)
+        try:
+            return await self._first
+        except BaseException:
+            await self.close()
+            raise
 
     async def close(self) -> None:
+        """Fail what waits (LinkClosed), end reports(), and cancel and await the one task."""
         self._closing = True
-        self._ready.clear()
-        tasks = [t for t in (*self._tasks, self._resync_task) if t is not None]
-        for task in tasks:
+        self._host.close(self._now_or_zero())
+        self._handle(self._host.events())
+        for timer in (self._timer, self._stats_timer):
+            if timer is not None:
+                timer.cancel()
+        self._drop_transport()
+        task, self._supervisor = self._supervisor, None
+        if task is not None and task is not asyncio.current_task():
             task.cancel()
-        for task in tasks:
             with contextlib.suppress(asyncio.CancelledError, Exception):
                 await task
-        self._tasks.clear()
-        if self._pump_later is not None:
-            self._pump_later.cancel()
-        if self._transport is not None:
-            self._transport.close()
-        self._fail_all(LinkClosed("the link was closed"))
-        with contextlib.suppress(asyncio.QueueFull):
-            self._reports.put_nowait(None)
+        self._end_reports()
 
     @property
     def connected(self) -> bool:
-        return self._ready.is_set()
+        return self._host.connected
+
+    @property
+    def host(self) -> HostEnd:
+        """The protocol state machine, for looking (tests, benchmarks); drive it via the link."""
+        return self._host
+
+    @property
+    def stats(self) -> LinkStats:
+        s, c, rtt = self._stats, self._host.counters, self._host.rtt
+        for name in ("frames_rx", "frames_tx", "bytes_tx", "reports", "retransmits", "naks",
+                     "handshakes", "resets", "board_rx_errors", "stale_reports", "expired",
+                     "superseded", "estops_sent", "keepalives"):  # fmt: skip
+            setattr(s, name, c[name])
+        s.rtt_ms = None if rtt.srtt_s is None else rtt.srtt_s * 1000
+        s.rto_ms = rtt.rto_s * 1000
+        s.connected = self._host.connected
+        return s
 
     def on_reset(self, listener: Callable[[Identify], None]) -> None:
         """Call ``listener`` with the new Identify whenever the board has reset."""
@@ -153,250 +165,44 @@ class Link:
         """Call ``listener`` with the statistics every ``stats_interval_s``."""
         self._stats_listeners.append(listener)
 
-    async def _connect(self) -> Identify:
-        transport = await self._opener()
-        self._transport = transport
-        self._tasks = [t for t in self._tasks if not t.done()]
-        self._tasks.append(asyncio.create_task(self._reader(transport), name="link-reader"))
-        try:
-            identify = await self._handshake()
-        except BaseException:
-            transport.close()
-            raise
-        self.stats.connected = True
-        self._ready.set()
-        self._pump()
-        return identify
-
-    async def _handshake(self) -> Identify:
-        """IdentifyRequest until Identify, then check the version and re-apply the settings."""
-        self._fail_all(LinkLost("handshake: earlier commands are void"), keep_queue=True)
-        deadline = time.monotonic() + self.settings.handshake_timeout_s
-        retry = self.settings.handshake_retry_s
-        self._identified.clear()
-        self._ready.clear()
-        while True:
-            self._write(self._host.handshake())
-            self.stats.handshakes += 1
-            try:
-                timeout = min(retry, max(deadline - time.monotonic(), 0.001))
-                await asyncio.wait_for(self._identified.wait(), timeout)
-                break
-            except TimeoutError:
-                if time.monotonic() >= deadline:
-                    raise BoardNotResponding(
-                        f"no answer from the board within {self.settings.handshake_timeout_s} s: "
-                        f"is it powered, flashed with the stub, and at "
-                        f"{self.settings.baudrate} baud?"
-                    ) from None
-                retry *= 2
-        identify = self.identify
-        assert identify is not None
-        if identify.protocol_version != PROTOCOL_VERSION:
-            raise VersionMismatch(
-                f"board speaks protocol {identify.protocol_version}, "
-                f"this host speaks {PROTOCOL_VERSION}; flash the matching firmware_stub"
-            )
-        self._channels = ()
-        for command in list(self._sticky.values()):
-            await self._send_now(command)
-        return identify
-
-    # --- sending ---------------------------------------------------------------------------
-
-    def motor_deadline(self, max_age_ms: int = 100) -> int:
-        """The board time (mod 65536) until which a SetMotors decided now may be applied."""
-        if self._last_raw_ms is None:
-            return 0  # no report yet: only a stop can be applied
-        elapsed = int((time.monotonic() - self._last_raw_at) * 1000)
-        return (self._last_raw_ms + elapsed + max_age_ms) & 0xFFFF
+    # --- commands --------------------------------------------------------------------------
 
     def submit(self, command: Command) -> asyncio.Future[None]:
-        """Queue ``command``; the future resolves at its ack, or fails with CommandRejected,
-        LinkLost or LinkClosed. Never raises itself once the link is open."""
-        future: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+        """Hand ``command`` to the host end. The future resolves at its ack (or, for a SetMotors
+        superseded by a newer one before it went out, with None as well); it fails with
+        CommandRejected, CommandExpired, EStopActive, LinkLost, GaveUp or LinkClosed. An
+        EmergencyStop resolves once a report confirms it. Never raises itself."""
+        loop = asyncio.get_running_loop()
+        future: asyncio.Future[None] = loop.create_future()
         future.add_done_callback(_consume_exception)
-        if self._closing:
-            future.set_exception(LinkClosed("the link is closed"))
+        if self._closing or self._ended is not None:
+            future.set_exception(self._ended or errors.LinkClosed("the link is closed"))
             return future
-        if not command.SEQUENCED:
-            self._write(b"\x00" + encode_host_frame(command, 0))
-            future.set_result(None)
-            return future
-        if isinstance(command, _STICKY):
-            self._sticky[type(command)] = command
-        self._queue.append((command, future))
-        self._pump()
+        handle = self._host.submit(command, loop.time())
+        self._futures[handle] = future
+        self._kick()
         return future
 
     async def send(self, command: Command) -> None:
         """Send ``command`` and wait for its ack."""
         await self.submit(command)
 
-    async def _send_now(self, command: Command) -> None:
-        """Send bypassing the ready gate (used inside the handshake)."""
-        future: asyncio.Future[None] = asyncio.get_running_loop().create_future()
-        future.add_done_callback(_consume_exception)
-        self._transmit(command, future)
-        await future
+    async def estop(self) -> None:
+        """Latch the e-stop; returns once a report shows the board holding it."""
+        await self.submit(EmergencyStop())
 
-    def _pump(self) -> None:
-        """Move queued commands onto the wire while the board's receive ring has room."""
-        if not self._ready.is_set():
-            return
-        ring = self._ring
-        ring.window = self.identify.rx_window if self.identify else self.settings.window_bytes
-        ring.baudrate = getattr(self._transport, "baudrate", None)
-        now = time.monotonic()
-        while self._queue:
-            command, future = self._queue[0]
-            if future.done():
-                self._queue.popleft()
-                continue
-            wait = ring.wait_s(len(command.pack()) + 6, now)
-            if wait > 0:
-                if self._pump_later is None:
-                    self._pump_later = asyncio.get_running_loop().call_later(wait, self._repump)
-                return
-            self._queue.popleft()
-            ring.fill(len(self._transmit(command, future).frame))
+    async def release(self) -> None:
+        """Release the e-stop; returns once the board acknowledged the Release."""
+        await self.submit(Release())
 
-    def _repump(self) -> None:
-        self._pump_later = None
-        self._pump()
-
-    def _transmit(self, command: Command, future: asyncio.Future[None]) -> Outstanding:
-        outstanding = self._host.send(command)
-        self._pending[outstanding.seq] = _Pending(outstanding, future, time.monotonic())
-        self._write(outstanding.frame)
-        return outstanding
-
-    def _write(self, data: bytes) -> None:
-        transport = self._transport
-        if transport is None or transport.closed:
-            return
-        try:
-            transport.write(data)
-        except TransportClosed:
-            return
-        self._last_tx = time.monotonic()
-        self.stats.frames_tx += data.count(0) - (1 if data.startswith(b"\x00") else 0)
-        self.stats.bytes_tx += len(data)
-
-    # --- receiving -------------------------------------------------------------------------
-
-    async def _reader(self, transport: Transport) -> None:
-        try:
-            while True:
-                data = await transport.read()
-                self._last_rx = time.monotonic()
-                self.stats.bytes_rx += len(data)
-                for event in self._host.receive_data(data):
-                    self._dispatch(event)
-        except TransportClosed as exc:
-            if not self._closing:
-                self._lost(str(exc))
-
-    def _dispatch(self, event: object) -> None:
-        if isinstance(event, FrameError):
-            self.stats.rx_errors[event.kind.value] += 1
-            log.debug("dropped frame: %s: %s", event.kind.value, event.detail)
-            return
-        self.stats.frames_rx += 1
-        if isinstance(event, SensorReport):
-            self._acknowledge(event.ack)
-            self._on_report(event)
-        elif isinstance(event, Ack):
-            self._acknowledge(event.seq)
-        elif isinstance(event, Nak):
-            self._on_nak(event)
-        elif isinstance(event, Identify):
-            self._on_identify(event)
-
-    def _on_identify(self, identify: Identify) -> None:
-        previous = self.identify
-        self.identify = identify
-        if previous is not None and previous.boot_id != identify.boot_id:
-            self.stats.resets += 1
-            self._clock.rebase()
-            log.warning("board reset (boot id %04x -> %04x)", previous.boot_id, identify.boot_id)
-            for listener in self._reset_listeners:
-                listener(identify)
-            if self._ready.is_set():
-                self._resync("board reset")
-                return
-        if not self._ready.is_set() and self._host.is_handshake_answer(identify.last_seq):
-            self._identified.set()
-
-    def _on_nak(self, nak: Nak) -> None:
-        self.stats.naks += 1
-        if nak.code == NakCode.NOT_SYNCED:
-            if self._ready.is_set():
-                self._resync("board lost our handshake")
-            return
-        if nak.code == NakCode.SEQ_GAP:
-            # Every frame behind a lost one earns a SEQ_GAP; one resend answers them all.
-            now = time.monotonic()
-            if now - self._gap_resent_at > (self._rtt.srtt_s or 0.02):
-                self._gap_resent_at = now
-                self._retransmit(now, everything=True)
-            return
-        if nak_consumes(nak.code):
-            # v2: a refusal consumes nothing, so every later frame is void; fail the refused
-            # one and handshake again to renumber.
-            retired = self._host.retire(nak.seq)
-            pending = self._pending.pop(nak.seq, None)
-            if retired and pending and not pending.future.done():
-                pending.future.set_exception(CommandRejected(retired.command, nak.code))
-            self._resync("a command was refused")
-
-    def _acknowledge(self, ack: int) -> None:
-        done = self._host.acknowledge(ack)
-        if not done:
-            return
-        now = time.monotonic()
-        for outstanding in done:
-            pending = self._pending.pop(outstanding.seq, None)
-            if pending is None:
-                continue
-            if outstanding.sends == 1:
-                self._rtt.sample(now - pending.sent_at)
-            if isinstance(outstanding.command, ConfigureReports):
-                self._channels = outstanding.command.channels
-                self._set_rto_floor(outstanding.command.period_ms)
-            if not pending.future.done():
-                pending.future.set_result(None)
-        self._pump()
-
-    def _set_rto_floor(self, period_ms: int) -> None:
-        """With the stream running, an ack waits for the next report: the timeout must cover a
-        report period and two whole frames on the wire, or steady traffic looks lost."""
-        frame_s = MAX_WIRE_FRAME * 10 / self.settings.baudrate
-        self._rtt.floor_s = max(self.settings.rto_floor_s, period_ms / 1000 + 2 * frame_s)
-
-    def _on_report(self, report: SensorReport) -> None:
-        self._last_raw_ms = report.time_ms
-        self._last_raw_at = time.monotonic()
-        self.stats.reports += 1
-        if report.rx_error:
-            self.stats.board_rx_errors += 1
-        board_time = self._clock.unwrap(report.time_ms)
-        channels = self._channels
-        analog = dict(zip(channels, report.analog, strict=False))
-        item = Report(
-            board_time, analog, report.digital, report.dips, report.watchdog_hold,
-            report.estop_hold, report.rx_error, report.ack, time.monotonic(),
-        )  # fmt: skip
-        if self._reports.full():
-            # A slow consumer gets the freshest reports: the oldest one is the least useful.
-            self._reports.get_nowait()
-        self._reports.put_nowait(item)
+    # --- reports ---------------------------------------------------------------------------
 
     async def reports(self) -> AsyncIterator[Report]:
-        """Reports as they arrive, across resets and reconnects, until the link closes."""
+        """Reports as they arrive, across resets and reconnects, until the link ends."""
         while True:
             item = await self._reports.get()
             if item is None:
+                self._reports.put_nowait(None)  # every later reader ends too
                 return
             yield item
 
@@ -411,108 +217,197 @@ class Link:
             item = got
         return item
 
-    # --- timers, loss and recovery ---------------------------------------------------------
+    # --- the task: open, read, reopen ------------------------------------------------------
 
-    async def _timers(self) -> None:
-        while True:
-            await asyncio.sleep(0.005)
-            now = time.monotonic()
-            if not self._ready.is_set():
-                continue
-            oldest = next(iter(self._pending.values()), None)
-            if oldest is not None and now - oldest.sent_at > self._rtt.rto_s:
-                self._rtt.timed_out()
-                self._retransmit(now)
-            # Silence counts only after we spoke: in lockstep the board waits for us.
-            silent = now - self._last_rx > self.settings.lost_after_s
-            if silent and self._last_tx > self._last_rx and self._transport is not None:
-                self._lost(f"no frame from the board for {self.settings.lost_after_s} s")
-
-    def _retransmit(self, now: float, *, everything: bool = False) -> None:
-        """Resend the oldest unacked command, or all of them after a SEQ_GAP.
-
-        On a timeout the oldest is enough: if it was lost, the board refused the later ones with
-        SEQ_GAP (and that NAK resends them all); if only its ack was lost, the board answers the
-        repeat with a cumulative ack that covers everything behind it. Resending all on every
-        timeout would flood a 9600-baud line exactly when it is already slow.
-        """
-        outstanding = self._host.outstanding()
-        if not outstanding:
-            return
-        self._write(b"\x00")
-        for item in outstanding if everything else outstanding[:1]:
-            item.sends += 1
-            self.stats.retransmits += 1
-            self._write(item.frame)
-        for pending in self._pending.values():
-            pending.sent_at = now  # the next timeout counts from this resend
-
-    def _resync(self, why: str) -> None:
-        if self._resync_task is not None and not self._resync_task.done():
-            return
-        log.warning("re-handshaking: %s", why)
-
-        async def run() -> None:
-            try:
-                await self._handshake()
-            except (BoardNotResponding, VersionMismatch) as exc:
-                self._lost(str(exc))
-                return
-            self._ready.set()
-            self._pump()
-
-        self._resync_task = asyncio.create_task(run(), name="link-resync")
-
-    def _lost(self, why: str) -> None:
-        """The transport is gone or mute: fail what is in flight and reconnect with backoff."""
-        if self._transport is None:
-            return
-        log.warning("link lost: %s", why)
-        self._transport.close()
-        self._transport = None
-        self._ready.clear()
-        self.stats.connected = False
-        self._fail_all(LinkLost(f"link lost: {why}"))
-        if self.settings.reconnect and not self._closing:
-            self._tasks.append(asyncio.create_task(self._reconnect(), name="link-reconnect"))
-
-    async def _reconnect(self) -> None:
+    async def _supervise(self) -> None:
         delay = self.settings.reconnect_initial_s
-        while not self._closing:
-            await asyncio.sleep(delay)
+        while not self._closing and self._host.phase is not HostPhase.ENDED:
             try:
-                await self._connect()
-            except (TransportClosed, BoardNotResponding, OSError) as exc:
-                log.info("reconnect failed (%s); next try in %.1f s", exc, delay)
+                transport = await self._opener()
+            except (TransportClosed, OSError) as exc:
+                if self._first is not None and not self._first.done():
+                    failure = exc if isinstance(exc, TransportClosed) else TransportClosed(str(exc))
+                    self._first.set_exception(failure)
+                    return
+                log.info("reopening the port failed (%s); next try in %.1f s", exc, delay)
+                await asyncio.sleep(delay)
                 delay = min(delay * 2, self.settings.reconnect_max_s)
                 continue
-            except VersionMismatch as exc:
-                log.error("reconnect refused: %s", exc)
+            before = self._connections
+            await self._serve(transport)
+            if self._first is not None and not self._first.done():
+                return  # the first handshake failed: open() raises, nothing reconnects
+            if not self.settings.reconnect or self._closing:
                 return
-            self.stats.reconnects += 1
-            log.info("reconnected")
+            if self._connections > before:
+                delay = self.settings.reconnect_initial_s
+            await asyncio.sleep(delay)
+            delay = min(delay * 2, self.settings.reconnect_max_s)
+
+    async def _serve(self, transport: Transport) -> None:
+        """Handshake and read until the transport closes (the host end or the far side)."""
+        loop = asyncio.get_running_loop()
+        self._transport = transport
+        self._host.connect(loop.time(), getattr(transport, "baudrate", None))
+        self._kick()
+        try:
+            while self._transport is transport:
+                data = await transport.read()
+                self._stats.bytes_rx += len(data)
+                self._handle(self._host.receive(data, loop.time()))
+                self._kick()
+        except TransportClosed as exc:
+            if self._transport is transport:
+                self._host.transport_lost(loop.time(), str(exc))
+                self._kick()
+        finally:
+            transport.close()
+            if self._transport is transport:
+                self._transport = None
+
+    def _drop_transport(self) -> None:
+        """Close the transport; the pending read fails and the task goes on to reopen it."""
+        transport = self._transport
+        self._transport = None
+        if transport is not None:
+            transport.close()
+
+    # --- the host end's clock and output ---------------------------------------------------
+
+    def _kick(self) -> None:
+        """Write what the host end wants written now, act on its events, re-arm the timer."""
+        loop = asyncio.get_running_loop()
+        for _ in range(8):  # events may ask for more output (a reset, a refusal); settles fast
+            now = loop.time()
+            data = self._host.poll(now)
+            transport = self._transport
+            if data and transport is not None and not transport.closed:
+                try:
+                    transport.write(data)
+                except TransportClosed as exc:
+                    self._host.transport_lost(now, str(exc))
+            events = self._host.events()
+            if not events:
+                break
+            self._handle(events)
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
+        deadline = self._host.next_deadline()
+        if deadline is not None and not self._closing:
+            self._timer = loop.call_at(max(deadline, loop.time()), self._on_timer)
+
+    def _on_timer(self) -> None:
+        self._timer = None
+        self._kick()
+
+    def _now_or_zero(self) -> float:
+        try:
+            return asyncio.get_running_loop().time()
+        except RuntimeError:
+            return 0.0
+
+    # --- events ----------------------------------------------------------------------------
+
+    def _handle(self, events: list[HostEvent]) -> None:
+        for event in events:
+            if isinstance(event, ReportArrived):
+                self._on_report(event)
+            elif isinstance(event, CommandAcked | CommandSuperseded):
+                self._settle(event.handle, None)
+            elif isinstance(event, CommandRefused):
+                self._settle(event.handle, errors.CommandRejected(event.handle.command, event.code))
+            elif isinstance(event, CommandExpired):
+                why = f"{event.handle.command!r} waited past its deadline and was not sent"
+                self._settle(event.handle, errors.CommandExpired(why))
+            elif isinstance(event, CommandFailed):
+                self._settle(event.handle, _FAILURES[event.reason](event.why))
+            elif isinstance(event, FrameDropped):
+                self._stats.rx_errors[event.kind] = self._stats.rx_errors.get(event.kind, 0) + 1
+                log.debug("dropped frame: %s: %s", event.kind, event.detail)
+            else:
+                self._on_state(event)
+
+    def _on_state(self, event: HostEvent) -> None:
+        if isinstance(event, Connected):
+            self.identify = event.identify
+            self._connections += 1
+            if self._connections > 1:
+                self._stats.reconnects += 1
+                log.info("reconnected (boot id %04x)", event.identify.boot_id)
+            if self._first is not None and not self._first.done():
+                self._first.set_result(event.identify)
+            if self._reset_waiting:
+                self._reset_waiting = False
+                self._tell_reset(event.identify)
+        elif isinstance(event, BoardReset):
+            self.last_reset = event
+            log.warning("board reset: %s", event.why)
+            if event.identify is not None:
+                self.identify = event.identify
+                self._tell_reset(event.identify)
+            else:
+                self._reset_waiting = True
+        elif isinstance(event, LinkDown):
+            log.warning("link lost: %s", event.why)
+            self._drop_transport()
+        elif isinstance(event, NoAnswer):
+            self._fail_first(errors.BoardNotResponding(event.why))
+            log.warning("handshake failed: %s", event.why)
+            self._drop_transport()
+        elif isinstance(event, VersionRefused | GaveUp):
+            kind = errors.VersionMismatch if isinstance(event, VersionRefused) else errors.GaveUp
+            self._ended = kind(event.why)
+            self._fail_first(self._ended)
+            log.error("link ended: %s", event.why)
+            self._drop_transport()
+            self._end_reports()
+        elif isinstance(event, EstopConfirmed):
+            log.info("e-stop confirmed by the board")
+
+    def _tell_reset(self, identify: Identify) -> None:
+        for listener in self._reset_listeners:
+            listener(identify)
+
+    def _fail_first(self, error: Exception) -> None:
+        if self._first is not None and not self._first.done():
+            self._first.set_exception(error)
+
+    def _settle(self, handle: Handle, error: Exception | None) -> None:
+        future = self._futures.pop(handle, None)
+        if future is None or future.done():
             return
+        if error is None:
+            future.set_result(None)
+        else:
+            future.set_exception(error)
 
-    def _fail_all(self, error: Exception, keep_queue: bool = False) -> None:
-        for pending in self._pending.values():
-            if not pending.future.done():
-                pending.future.set_exception(error)
-        self._pending.clear()
-        self._host.acknowledge((self._host.next_seq - 1) % 256)
-        if not keep_queue:
-            while self._queue:
-                _, future = self._queue.popleft()
-                if not future.done():
-                    future.set_exception(error)
+    def _on_report(self, event: ReportArrived) -> None:
+        if not event.configured:
+            return  # the host end's own (a clock reading), or from a stream not asked for
+        r = event.report
+        item = Report(
+            event.board_time_ms, dict(zip(event.channels, r.analog, strict=False)), r.digital,
+            r.dips, r.watchdog_hold, r.estop_hold, r.rx_error, r.ack,
+            asyncio.get_running_loop().time(),
+        )  # fmt: skip
+        if self._reports.full():
+            # A slow consumer gets the freshest reports: the oldest one is the least useful.
+            self._reports.get_nowait()
+        self._reports.put_nowait(item)
 
-    async def _stats_loop(self) -> None:
-        while True:
-            await asyncio.sleep(self.settings.stats_interval_s)
-            self.stats.rtt_ms = None if self._rtt.srtt_s is None else self._rtt.srtt_s * 1000
-            self.stats.rto_ms = self._rtt.rto_s * 1000
-            log.info("%s", self.stats.line())
-            for listener in self._stats_listeners:
-                listener(self.stats)
+    def _end_reports(self) -> None:
+        if self._reports.full():
+            self._reports.get_nowait()
+        self._reports.put_nowait(None)
+
+    def _stats_tick(self) -> None:
+        loop = asyncio.get_running_loop()
+        self._stats_timer = loop.call_later(self.settings.stats_interval_s, self._stats_tick)
+        stats = self.stats
+        log.info("%s", stats.line())
+        for listener in self._stats_listeners:
+            listener(stats)
 
 
 def _consume_exception(future: asyncio.Future[None]) -> None:

@@ -26,6 +26,11 @@ class LinkStats:
     reconnects: int = 0
     rx_errors: dict[str, int] = field(default_factory=lambda: {k.value: 0 for k in FrameErrorKind})
     board_rx_errors: int = 0  # reports whose flag says the board dropped a frame of ours
+    stale_reports: int = 0  # reports whose flag says a SetMotors arrived past its deadline
+    expired: int = 0  # SetMotors dropped in the host end: past their deadline before sending
+    superseded: int = 0  # SetMotors replaced by a newer one before they went out
+    estops_sent: int = 0
+    keepalives: int = 0
     rtt_ms: float | None = None
     rto_ms: float = 0.0
     connected: bool = False
@@ -43,5 +48,5 @@ class LinkStats:
             f"{self.bytes_tx} B, reports {self.reports}, rx errors {errors}, board rx errors "
             f"{self.board_rx_errors}, retransmits {self.retransmits}, naks {self.naks}, "
             f"rtt {rtt} ms, rto {self.rto_ms:.0f} ms, resets {self.resets}, "
-            f"reconnects {self.reconnects}"
+            f"reconnects {self.reconnects}, stale {self.stale_reports}, expired {self.expired}"
         )

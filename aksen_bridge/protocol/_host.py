@@ -11,6 +11,7 @@ caller's clock in seconds (the asyncio loop's, or a test's fake one); nothing he
 
 from __future__ import annotations
 
+import itertools
 import re
 from collections import deque
 from dataclasses import dataclass, field
@@ -18,7 +19,6 @@ from enum import StrEnum
 
 from ._clock import BoardClock
 from ._constants import (
-    MAX_REPORT_PERIOD_MS,
     MAX_WIRE_FRAME,
     PROTOCOL_VERSION,
     SEQ_MODULO,
@@ -55,10 +55,13 @@ from ._messages import (
     EmergencyStop,
     Identify,
     IdentifyRequest,
+    LcdClear,
+    LcdText,
     Nak,
     Ping,
     Release,
     SensorReport,
+    SetLeds,
     SetMotors,
 )
 from ._pacing import WirePacer
@@ -68,15 +71,22 @@ from ._rtt import RttEstimator
 __all__ = ["HostEnd", "HostPhase", "Outstanding", "nak_consumes"]
 
 _ESTOP_FRAME = DELIMITER + encode_host_frame(EmergencyStop(), 0)
-# With reports off the board's clock is unknown; one report at once (a period the board will
-# not reach again before the stream is switched off) gives the host a reading of it.
-_CLOCK_PROBE = ConfigureReports(MAX_REPORT_PERIOD_MS, ())
+# With reports off the board's clock is unknown: a stream of empty reports, switched off again
+# once the first has arrived, gives the host a reading of it. Slow, so it costs little; not too
+# slow, because a lost report (or a repeated probe) is acked only by the next one.
+_CLOCK_PROBE = ConfigureReports(250, ())
 _BACKWARDS_MS = 5  # board time stepping back further than this is a restarted clock
 _DRIFT_MS_PER_S = 0.2  # how far two crystals may part: 200 ppm
 # SetMotors frames unacknowledged at once: only the newest matters, and every extra one in
 # flight is one more frame to resend (and one more NAK back) when the line drops a byte.
 _MOTORS_IN_FLIGHT = 2
+_DISPLAY = (LcdText, LcdClear, SetLeds)
+_DISPLAY_PATIENCE_S = 0.2
 _HALF = SEQ_MODULO // 2
+
+
+def _frame_size(handle: Handle) -> int:
+    return len(handle.command.pack()) + 7  # header 3, CRC 2, COBS 1, delimiter 1
 
 
 def nak_consumes(code: int) -> bool:
@@ -151,12 +161,17 @@ class HostEnd:
         self._motors: Handle | None = None
         self._front: deque[Handle] = deque()  # the host end's own: replays and the clock probe
         self._queue: deque[Handle] = deque()
+        self._display: deque[Handle] = deque()  # LCD and LEDs: last, and never in the way
         self._stream: ConfigureReports | None = None  # what the board acked last
         self._clock = BoardClock()
         self._ref: tuple[int, float] | None = None  # (raw board ms, host time) of a report
         self._last_raw: int | None = None
         self._estop = _Estop()
         self._hs: _Handshake | None = None
+        self._answered_seq: int | None = None
+        self._orders = itertools.count(1)
+        self._last_report_at = 0.0
+        self._nudged = False
         self._reset_seen = False
         self._connected_once = False
         self._last_rx: float | None = None
@@ -183,8 +198,11 @@ class HostEnd:
         self._start_handshake(now)
 
     def transport_lost(self, now: float, why: str) -> None:
-        if self.phase in (HostPhase.HANDSHAKING, HostPhase.CONNECTED):
+        if self._live():
             self._down(now, why)
+
+    def _live(self) -> bool:
+        return self.phase in (HostPhase.HANDSHAKING, HostPhase.CONNECTED)
 
     def close(self, now: float) -> None:
         self._end(None, FailReason.CLOSED, "the link is closed")
@@ -195,9 +213,9 @@ class HostEnd:
 
     def receive(self, data: bytes, now: float) -> list[HostEvent]:
         """Take bytes from the board; returns every event since the last call."""
-        if self.phase in (HostPhase.HANDSHAKING, HostPhase.CONNECTED):
+        if self._live():
             for event in self._decoder.feed(data):
-                if self.phase is HostPhase.ENDED:
+                if not self._live():
                     break
                 if isinstance(event, FrameError):
                     self._on_error(event)
@@ -227,6 +245,7 @@ class HostEnd:
             self._down(now, f"no frame from the board for {self.settings.lost_after_s:g} s")
         else:
             self._retransmit_tick(now)
+            self._nudge(now)
             self._send_due(now, out)
             self._keepalive(now, out)
         return bytes(out)
@@ -255,8 +274,11 @@ class HostEnd:
                 times.append(self._timer_at + self.rtt.rto_s)
             if self._blocked is not None:
                 times.append(self._pacer.ready_at(self._blocked, self._pacer.at))
-            if not self._reports_flow():
+            if self._keepalive_possible():
                 times.append(self._last_tx + s.keepalive_s)
+            nudge_at = self._nudge_at()
+            if nudge_at is not None:
+                times.append(nudge_at)
         return min(times, default=None)
 
     # --- commands --------------------------------------------------------------------------
@@ -269,7 +291,7 @@ class HostEnd:
             return self.release(now)
         if isinstance(command, IdentifyRequest):
             raise ValueError("the host end handshakes by itself; IdentifyRequest is not submitted")
-        handle = Handle(command, now)
+        handle = Handle(command, now, order=next(self._orders))
         if self.phase is HostPhase.ENDED:
             self._fail(handle, self._end_reason, self._end_why)
         elif isinstance(command, SetMotors):
@@ -282,7 +304,7 @@ class HostEnd:
             self._motors = handle
         else:
             self.state.note(command)
-            self._queue.append(handle)
+            (self._display if isinstance(command, _DISPLAY) else self._queue).append(handle)
         return handle
 
     def estop(self, now: float) -> Handle:
@@ -299,7 +321,8 @@ class HostEnd:
         if self._motors is not None:
             self._supersede(self._motors)
             self._motors = None
-        waiting, self._queue = self._queue, deque()
+        waiting = [*self._queue, *self._display]
+        self._queue, self._display = deque(), deque()
         for queued in waiting:
             self._fail(queued, FailReason.ESTOP, "flushed by the e-stop")
         if e.confirmed:
@@ -335,7 +358,7 @@ class HostEnd:
 
     @property
     def waiting(self) -> int:
-        return len(self._queue) + len(self._front) + (self._motors is not None)
+        return len(self._queue) + len(self._display) + len(self._front) + (self._motors is not None)
 
     @property
     def decoder(self) -> FrameDecoder:
@@ -374,8 +397,10 @@ class HostEnd:
         if identify.protocol_version != PROTOCOL_VERSION:
             self._refuse_version(identify.protocol_version)
             return
-        hs = self._hs
-        answer = hs is not None and identify.last_seq == (hs.next_seq - 1) % SEQ_MODULO
+        # While connected, the request last answered still counts: a repeated request (or a
+        # boot Identify taken for the answer) is answered once more.
+        asked = self._hs.next_seq if self._hs is not None else self._answered_seq
+        answer = asked is not None and identify.last_seq == (asked - 1) % SEQ_MODULO
         same_boot = self.identify is not None and self.identify.boot_id == identify.boot_id
         if self.phase is HostPhase.CONNECTED:
             if answer and same_boot:
@@ -395,15 +420,16 @@ class HostEnd:
         self.phase = HostPhase.CONNECTED
         self._connected_once = True
         self._reset_seen = False
+        hs = self._hs
+        if hs is not None:
+            self._answered_seq = hs.next_seq
+            if hs.tries == 1 and self.rtt.srtt_s is None:
+                self.rtt.sample(now - hs.started)  # answered at the first try: no ambiguity
         self._hs = None
         self._pacer.limit = self._pacing_limit(identify.rx_window)
         self._timer_at = None
         self._emit(Connected(identify))
         replay = self.state.replay()
-        wanted = self.state.reports
-        if wanted is None or wanted.period_ms == 0:
-            # Reports off: read the board's clock once, so SetMotors deadlines can be set.
-            replay = [_CLOCK_PROBE, wanted or ConfigureReports(0, ()), *replay[bool(wanted) :]]
         self._front.extendleft(Handle(c, now, internal=True) for c in reversed(replay))
 
     def _on_report(self, report: SensorReport, now: float) -> None:
@@ -416,6 +442,7 @@ class HostEnd:
             if step < -_BACKWARDS_MS:
                 self._reset(now, None, "board time went backwards")
         self._last_raw = report.time_ms
+        self._last_report_at, self._nudged = now, False
         self._note_board_clock(report, now)
         if self.phase is HostPhase.CONNECTED:
             self._acknowledge(report.ack, now)
@@ -472,6 +499,10 @@ class HostEnd:
         if isinstance(command, ConfigureReports):
             self._stream = command
             self._set_rto_floor()
+            wanted = self.state.reports
+            if command is _CLOCK_PROBE and (wanted is None or wanted.period_ms == 0):
+                # Only now: switched off in the same breath, its report might never be sent.
+                self._front.appendleft(Handle(wanted or ConfigureReports(0, ()), now, True))
         handle = frame.handle
         if handle is None:
             return
@@ -541,15 +572,17 @@ class HostEnd:
         hs.retry_s *= 2
 
     def _retransmit_tick(self, now: float) -> None:
-        if self._inflight and self._timer_at is not None:
-            if now >= self._timer_at + self.rtt.rto_s:
-                # The oldest alone: if it was lost the board NAKs the rest with SEQ_GAP (and that
-                # resends them all); if its ack was lost the repeat earns a cumulative one.
-                self.rtt.timed_out()
-                self._inflight[0].resend = True
-                self._timer_at = now
+        timer = self._timer_at
+        if self._inflight and timer is not None and now >= timer + self.rtt.rto_s:
+            # The oldest alone: if it was lost the board NAKs the rest with SEQ_GAP (and that
+            # resends them all); if its ack was lost the repeat earns a cumulative one.
+            self.rtt.timed_out()
+            self._inflight[0].resend = True
+            self._timer_at = now
 
     def _send_due(self, now: float, out: bytearray) -> None:
+        if self._motors is not None and self._ref is None:
+            self._probe_board_clock(now)
         led = False
         for frame in self._inflight:
             if not frame.resend:
@@ -567,15 +600,15 @@ class HostEnd:
             if frame.sends == 1:
                 frame.sent_at = now
         while len(self._inflight) < self.settings.window:
-            handle = self._next_to_send()
+            handle = self._next_to_send(now)
             if handle is None:
                 return
             command = handle.command
             if isinstance(command, SetMotors):
                 command = self._stamp(command, handle)
-            frame = encode_host_frame(command, self.next_seq)
-            if not self._pacer.fits(len(frame), now):
-                self._blocked = len(frame)
+            encoded = encode_host_frame(command, self.next_seq)
+            if not self._pacer.fits(len(encoded), now):
+                self._blocked = len(encoded)
                 return
             self._take(handle)
             outstanding = self._outstanding(command, handle, self.next_seq)
@@ -584,26 +617,52 @@ class HostEnd:
             self.next_seq = (self.next_seq + 1) % SEQ_MODULO
             if self._timer_at is None:
                 self._timer_at = now
-            self._write(out, frame, now)
+            self._write(out, encoded, now)
 
-    def _next_to_send(self) -> Handle | None:
-        if self._motors is not None and self._ref is not None:
-            flying = sum(isinstance(f.command, SetMotors) for f in self._inflight)
-            if flying < _MOTORS_IN_FLIGHT:
-                return self._motors
+    def _probe_board_clock(self, now: float) -> None:
+        """A SetMotors needs the board's clock for its deadline, and no report has told it:
+        with reports off, ask for one (reports on: the next report will do)."""
+        wanted = self.state.reports
+        if wanted is not None and wanted.period_ms > 0:
+            return
+        pending = [f.command for f in self._inflight] + [h.command for h in self._front]
+        if not any(c is _CLOCK_PROBE for c in pending):
+            self._front.appendleft(Handle(_CLOCK_PROBE, now, internal=True))
+
+    def _next_to_send(self, now: float) -> Handle | None:
+        """The host end's own frames, then in the order submitted; the display (LCD, LEDs)
+        only when the line is free for it, or once it has waited long enough not to starve.
+
+        Submission order keeps a control cycle together: its claw frame, then its motors,
+        which a lockstep board also takes as the end of the host's turn. A bulky LCD row held
+        back by the pacing must not delay the wheels or the claw.
+        """
         if self._front:
             return self._front[0]
-        if self._queue:
-            return self._queue[0]
-        return None
+        motors = self._motors
+        if motors is not None:
+            flying = sum(isinstance(f.command, SetMotors) for f in self._inflight)
+            if self._ref is None or flying >= _MOTORS_IN_FLIGHT:
+                motors = None
+        other = self._queue[0] if self._queue else None
+        if other is not None and (motors is None or other.order < motors.order):
+            return other
+        display = self._display[0] if self._display else None
+        if display is not None and (motors is None or display.order < motors.order):
+            starving = now - display.decided_at >= _DISPLAY_PATIENCE_S
+            if motors is None or starving or self._pacer.fits(_frame_size(display), now):
+                return display
+        return motors
 
     def _take(self, handle: Handle) -> None:
         if handle is self._motors:
             self._motors = None
         elif self._front and handle is self._front[0]:
             self._front.popleft()
-        else:
+        elif self._queue and handle is self._queue[0]:
             self._queue.popleft()
+        else:
+            self._display.popleft()
 
     def _stamp(self, command: SetMotors, handle: Handle) -> SetMotors:
         """The deadline in board time: the board's clock at the decision plus the max age."""
@@ -614,12 +673,32 @@ class HostEnd:
 
     def _keepalive(self, now: float, out: bytearray) -> None:
         # With reports off nothing else proves the board alive, and the watchdog wants feeding.
-        quiet = now - self._last_tx >= self.settings.keepalive_s
-        if quiet and not self._reports_flow() and self.waiting == 0:
-            if len(self._inflight) < self.settings.window:
-                self.counters["keepalives"] += 1
-                self._front.append(Handle(Ping(), now, internal=True))
-                self._send_due(now, out)
+        if now - self._last_tx >= self.settings.keepalive_s and self._keepalive_possible():
+            self.counters["keepalives"] += 1
+            self._front.append(Handle(Ping(), now, internal=True))
+            self._send_due(now, out)
+
+    def _nudge_at(self) -> float | None:
+        if self._nudged or not self._inflight or not self._reports_flow():
+            return None
+        assert self._stream is not None
+        return self._last_report_at + max(
+            2 * self._stream.period_ms / 1000, self.settings.keepalive_s
+        )
+
+    def _nudge(self, now: float) -> None:
+        """Reports stopped while frames wait for their acks: one new Ping. A lockstep board
+        (the emulator's) sends its next report only after a new frame, not after resends; a
+        real board is heading for LinkDown anyway. Once per silence, since a new frame feeds
+        the watchdog and must not keep a robot moving on a command nobody renews."""
+        nudge_at = self._nudge_at()
+        if nudge_at is not None and now >= nudge_at and len(self._inflight) < self.settings.window:
+            self._nudged = True
+            self._front.append(Handle(Ping(), now, internal=True))
+
+    def _keepalive_possible(self) -> bool:
+        window_open = len(self._inflight) < self.settings.window
+        return not self._reports_flow() and self.waiting == 0 and window_open
 
     def _write(self, out: bytearray, data: bytes, now: float) -> None:
         out += data
@@ -671,8 +750,8 @@ class HostEnd:
             return False
         if now - self._last_rx < s.give_up_s:
             return False
-        self._end(GaveUp(f"no frame from the board for {s.give_up_s:g} s: giving up"),
-                  FailReason.GAVE_UP, f"gave up: no frame from the board for {s.give_up_s:g} s")  # fmt: skip
+        why = f"no frame from the board for {s.give_up_s:g} s: giving up"
+        self._end(GaveUp(why), FailReason.GAVE_UP, why)
         return True
 
     def _refuse_version(self, version: int) -> None:
@@ -690,10 +769,11 @@ class HostEnd:
         if event is not None:
             self._emit(event)
         pending = [f.handle for f in self._inflight if f.handle is not None]
-        pending += [*self._front, *self._queue, *self._estop.waiters]
+        pending += [*self._front, *self._queue, *self._display, *self._estop.waiters]
         if self._motors is not None:
             pending.append(self._motors)
-        self._inflight, self._front, self._queue, self._motors = [], deque(), deque(), None
+        self._inflight, self._front, self._motors = [], deque(), None
+        self._queue, self._display = deque(), deque()
         self._estop.waiters = []
         for handle in pending:
             self._fail(handle, reason, why)
@@ -713,15 +793,15 @@ class HostEnd:
 
     def _expire_motors(self, now: float) -> None:
         handle = self._motors
-        if handle is not None and handle.expires_at is not None:
-            if now + self._send_time(handle) >= handle.expires_at:
-                self._motors = None
-                self.counters["expired"] += 1
-                self._resolve(handle, CommandExpired(handle))
+        expires = handle.expires_at if handle is not None else None
+        if handle is not None and expires is not None and now + self._send_time(handle) >= expires:
+            self._motors = None
+            self.counters["expired"] += 1
+            self._resolve(handle, CommandExpired(handle))
 
     def _send_time(self, handle: Handle) -> float:
         # A frame that cannot reach the board before its deadline is not worth the line.
-        return self._pacer.byte_time_s(len(handle.command.pack()) + 7)
+        return self._pacer.byte_time_s(_frame_size(handle))
 
     def _supersede(self, handle: Handle) -> None:
         self.counters["superseded"] += 1
