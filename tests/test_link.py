@@ -18,7 +18,7 @@ from aksen_bridge.link import (
     LinkSettings,
     VersionMismatch,
 )
-from aksen_bridge.protocol import ConfigureReports, EmergencyStop, Ping, SetMotors
+from aksen_bridge.protocol import ConfigureReports, EmergencyStop, Ping, SetMotors, SetServo
 from aksen_bridge.transport import Transport, memory_pipe
 
 FAST = LinkSettings(handshake_timeout_s=1.0, handshake_retry_s=0.05, reconnect_initial_s=0.02)
@@ -85,12 +85,12 @@ async def test_lost_command_is_retransmitted_and_applied_once() -> None:
     board = ProtocolBoard()
     bench = Bench(board)
     async with Link(bench.opener, FAST) as link:
-        await link.send(Ping())  # the host end has read the board's clock
+        await link.send(SetMotors(0, 0, 0))  # the host end has read the board's clock
         board.faults.drop_host_frames = 1
         await asyncio.wait_for(link.send(SetMotors(3, 3, 0)), 2.0)
         assert board.motors == (3, 3)
         assert link.stats.retransmits >= 1
-        assert sum(isinstance(c, SetMotors) for c in board.applied) == 1
+        assert sum(isinstance(c, SetMotors) and c.left == 3 for c in board.applied) == 1
     await bench.stop()
 
 
@@ -223,3 +223,130 @@ def test_the_receive_ring_model_holds_back_what_would_overflow() -> None:
     assert wait == pytest.approx(16 * 10 / 9600)  # 16 bytes must drain first
     assert ring.wait_s(24, now=wait) == pytest.approx(0.0)
     assert ReceiveRing(window=32, baudrate=None).wait_s(1000, now=0.0) == 0.0
+
+
+def _tasks() -> int:
+    return len([t for t in asyncio.all_tasks() if not t.done()])
+
+
+CHURN = LinkSettings(
+    handshake_timeout_s=0.02, handshake_retry_s=0.005, lost_after_s=0.05, give_up_s=60.0,
+    reconnect_initial_s=0.001, reconnect_max_s=0.001,
+)  # fmt: skip
+
+
+async def test_a_hundred_failed_handshakes_leak_no_task_on_the_pipe() -> None:
+    board = ProtocolBoard()
+    bench = Bench(board)
+    async with Link(bench.opener, CHURN) as link:
+        await link.send(Ping())
+        await asyncio.sleep(0.01)
+        before = _tasks()
+        board.faults.mute = True  # the board goes silent: link lost, then failed handshakes
+        await _until(lambda: bench.opens >= 101, timeout=30.0)
+        assert link.stats.handshakes >= 100 and not link.connected
+        await asyncio.sleep(0.01)
+        assert _tasks() <= before
+        board.faults.mute = False
+        await _until(lambda: link.connected)
+        await link.send(SetMotors(1, 1, 0))
+    await bench.stop()
+
+
+async def test_a_hundred_failed_handshakes_leak_no_task_on_a_pty() -> None:
+    pty = PtyBoard(ProtocolBoard())
+    await pty.start()
+    opens = 0
+
+    async def opener() -> Transport:
+        nonlocal opens
+        opens += 1
+        from aksen_bridge.transport import open_serial
+
+        return await open_serial(pty.path, 9600)
+
+    try:
+        async with Link(opener, CHURN) as link:
+            await link.send(Ping())
+            before = _tasks()
+            pty.board.faults.mute = True
+            await _until(lambda: opens >= 101, timeout=60.0)
+            await asyncio.sleep(0.01)
+            assert _tasks() <= before
+        await asyncio.sleep(0.05)  # pyserial-asyncio's own connection_lost call finishing
+        assert _tasks() <= before - 1  # closing awaited the link's one task
+    finally:
+        await pty.stop()
+
+
+async def test_a_healthy_board_with_reports_off_is_never_lost() -> None:
+    bench = Bench(ProtocolBoard())
+    async with Board.open(opener=bench.opener, settings=FAST) as api:
+        await api.set_motors(2, 2)
+        await asyncio.sleep(2.0)
+        await api.set_motors(3, 3)
+        assert bench.board.motors == (3, 3)
+        assert api.stats.reconnects == 0 and api.stats.keepalives >= 10
+        assert bench.opens == 1
+    await bench.stop()
+
+
+async def test_a_board_gone_for_good_ends_the_link_and_its_reports() -> None:
+    from aksen_bridge.link import GaveUp
+
+    board = ProtocolBoard()
+    bench = Bench(board)
+    settings = LinkSettings(
+        handshake_timeout_s=0.1, handshake_retry_s=0.02, lost_after_s=0.2, give_up_s=0.6,
+        reconnect_initial_s=0.02, reconnect_max_s=0.05,
+    )  # fmt: skip
+    async with Link(bench.opener, settings) as link:
+        await link.send(ConfigureReports(10, (0,)))
+        board.faults.mute = True
+        await _until(lambda: not link.connected)
+        pending = link.submit(SetServo(0, 10))  # waits in the host end for a reconnect
+        started = asyncio.get_running_loop().time()
+        async for _ in link.reports():
+            pass  # ends when the link gives up
+        waited = asyncio.get_running_loop().time() - started
+        assert 0.2 < waited < 2.0  # give_up_s after the last frame, 0.2 s of it before started
+        with pytest.raises(GaveUp, match="giving up"):
+            await pending
+        with pytest.raises(GaveUp):
+            await link.send(Ping())
+    await bench.stop()
+
+
+async def test_estop_over_a_pty_is_confirmed_and_survives_a_reset() -> None:
+    pty = PtyBoard(ProtocolBoard(boot_id=0x0E57))
+    await pty.start()
+    try:
+        async with Board.open(pty.path, settings=FAST) as api:
+            await api.configure_reports(20, (0, 2))
+            await api.set_motors(4, 4)
+            asked = asyncio.get_running_loop().time()
+            await api.estop()
+            took = asyncio.get_running_loop().time() - asked
+            assert pty.board.end.estop and pty.board.motors == (0, 0)
+            assert took < 0.2
+            with pytest.raises(EStopActive):
+                await api.set_motors(1, 1)
+            pty.board.reset(boot_id=0x0E58)
+            await _until(lambda: pty.board.end.estop and pty.board.end.period_ms == 20)
+            assert api.link.last_reset is not None
+            await api.release()
+            await api.set_motors(2, 2)
+            assert pty.board.motors == (2, 2)
+    finally:
+        await pty.stop()
+
+
+async def test_closing_stops_the_motors_and_awaits_every_task() -> None:
+    before = _tasks()
+    bench = Bench(ProtocolBoard())
+    async with Board.open(opener=bench.opener, settings=FAST) as api:
+        await api.set_motors(5, 5)
+        assert bench.board.motors == (5, 5)
+    assert bench.board.motors == (0, 0)
+    await bench.stop()
+    assert _tasks() <= before

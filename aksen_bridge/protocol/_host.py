@@ -555,7 +555,8 @@ class HostEnd:
         if now >= hs.started + self.settings.handshake_timeout_s:
             self.phase = HostPhase.DOWN
             self._hs = None
-            baud = f"{self.settings.baudrate} baud" if self.settings.baudrate else "its baud rate"
+            rate = self._pacer.baudrate or self.settings.baudrate
+            baud = f"{rate} baud" if rate else "its baud rate"
             self._emit(NoAnswer(
                 f"no answer from the board within {self.settings.handshake_timeout_s:g} s: is it "
                 f"powered, flashed with the stub, and at {baud}?"
