@@ -13,8 +13,15 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from aksen_bridge.protocol import BoardEnd, BoardInfo, Command, EmergencyStop, SetMotors
-from aksen_bridge.protocol.host import HostEnd, HostEvent, HostSettings
+from aksen_bridge.protocol import (
+    BoardEnd,
+    BoardInfo,
+    Command,
+    ConfigureReports,
+    EmergencyStop,
+    SetMotors,
+)
+from aksen_bridge.protocol.host import CommandAcked, HostEnd, HostEvent, HostSettings
 
 
 @dataclass
@@ -191,3 +198,17 @@ def patch_version(data: bytes, version: int) -> bytes:
         elif hasattr(event, "TYPE"):
             out += encode_board_frame(event)  # type: ignore[arg-type]
     return bytes(out)
+
+
+def connected(sim: Sim, period_ms: int = 0) -> Sim:
+    sim.connect()
+    sim.run(1.0, until=lambda: sim.host.connected and sim.host.waiting + sim.host.in_flight == 0)
+    assert sim.host.connected
+    if period_ms:
+        sim.submit(ConfigureReports(period_ms, (0, 2, 4, 6, 8, 10)))
+        sim.run(0.2)
+    return sim
+
+
+def acked(sim: Sim, handle: object) -> bool:
+    return any(isinstance(e, CommandAcked) and e.handle is handle for _, e in sim.events)

@@ -4,11 +4,10 @@ deadlines, refusals, resets, keepalive, versions. No sleeps, no I/O (tests/host_
 from __future__ import annotations
 
 import pytest
-from host_sim import Sim
+from host_sim import Sim, acked, connected
 
 from aksen_bridge.protocol import (
     BoardInfo,
-    ConfigureReports,
     LcdText,
     NakCode,
     Ping,
@@ -19,7 +18,6 @@ from aksen_bridge.protocol import (
 )
 from aksen_bridge.protocol.host import (
     BoardReset,
-    CommandAcked,
     CommandExpired,
     CommandRefused,
     CommandSuperseded,
@@ -33,20 +31,6 @@ from aksen_bridge.protocol.host import (
     VersionRefused,
     WirePacer,
 )
-
-
-def connected(sim: Sim, period_ms: int = 0) -> Sim:
-    sim.connect()
-    sim.run(1.0, until=lambda: sim.host.connected and sim.host.waiting + sim.host.in_flight == 0)
-    assert sim.host.connected
-    if period_ms:
-        sim.submit(ConfigureReports(period_ms, (0, 2, 4, 6, 8, 10)))
-        sim.run(0.2)
-    return sim
-
-
-def acked(sim: Sim, handle: object) -> bool:
-    return any(isinstance(e, CommandAcked) and e.handle is handle for _, e in sim.events)
 
 
 def test_handshake_retries_at_250_ms_doubling_and_gives_up_after_5_s() -> None:

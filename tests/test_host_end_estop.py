@@ -3,8 +3,8 @@ re-applied after a reset, and released only by an acknowledged Release. Fake clo
 
 from __future__ import annotations
 
-from host_sim import Sim
-from test_host_end import acked, connected
+import pytest
+from host_sim import Sim, acked, connected
 
 from aksen_bridge.protocol import (
     ConfigureReports,
@@ -128,3 +128,29 @@ def test_estop_before_the_handshake_works_on_an_unsynced_board() -> None:
     sim.submit(ConfigureReports(20, (0,)))
     sim.run(0.2)
     assert sim.host.latched and sim.board.end.period_ms == 20
+
+
+@pytest.mark.parametrize(
+    ("damage", "applied_s", "confirmed_s"), [(0.01, 0.05, 0.3), (0.1, 0.2, 2.0)]
+)
+def test_estop_gets_through_byte_damage(
+    damage: float, applied_s: float, confirmed_s: float
+) -> None:
+    for seed in range(10):
+        sim = Sim(damage=damage, seed=seed)
+        asked = estop_while_driving(sim)
+        applied = sim.applied(EmergencyStop)
+        assert applied and applied[0][0] - asked <= applied_s
+        assert sim.of(EstopConfirmed)[0][0] - asked <= confirmed_s
+
+
+def estop_while_driving(sim: Sim) -> float:
+    sim.connect()
+    sim.run(3.0, until=lambda: sim.host.connected)
+    sim.submit(ConfigureReports(20, (0, 2, 4, 6, 8, 10)))
+    driving(sim)
+    sim.run(1.0)
+    asked = sim.now
+    sim.estop()
+    sim.run(3.0, until=lambda: bool(sim.of(EstopConfirmed)))
+    return asked
