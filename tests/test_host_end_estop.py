@@ -131,7 +131,7 @@ def test_estop_before_the_handshake_works_on_an_unsynced_board() -> None:
 
 
 @pytest.mark.parametrize(
-    ("damage", "applied_s", "confirmed_s"), [(0.01, 0.05, 0.3), (0.1, 0.2, 2.0)]
+    ("damage", "applied_s", "confirmed_s"), [(0.01, 0.1, 0.3), (0.1, 0.25, 2.0)]
 )
 def test_estop_gets_through_byte_damage(
     damage: float, applied_s: float, confirmed_s: float

@@ -82,6 +82,9 @@ _DRIFT_MS_PER_S = 0.2  # how far two crystals may part: 200 ppm
 _MOTORS_IN_FLIGHT = 2
 _DISPLAY = (LcdText, LcdClear, SetLeds)
 _DISPLAY_PATIENCE_S = 0.2
+# Reports missing this long with frames unacked: one new Ping (see _nudge). Long enough that a
+# noisy line, which loses reports by the handful, does not fill the window with pings.
+_NUDGE_AFTER_S = 0.25
 _HALF = SEQ_MODULO // 2
 
 
@@ -490,6 +493,11 @@ class HostEnd:
         del self._inflight[:covered]
         if done[-1].sends == 1:
             self.rtt.sample(now - done[-1].sent_at)
+        else:
+            # No sample (Karn), but progress: the line carries frames at the present timeout,
+            # so it need not stay doubled (a lossy line would otherwise sit at the ceiling,
+            # where every frame is resent and no sample ever comes).
+            self.rtt.backoff = 1
         for frame in done:
             self._acked(frame, now)
         self._timer_at = now if self._inflight else None
@@ -588,6 +596,7 @@ class HostEnd:
         for frame in self._inflight:
             if not frame.resend:
                 continue
+            self._refresh_motors(frame, now)
             data = frame.frame if led else DELIMITER + frame.frame
             if not self._pacer.fits(len(data), now):
                 self._blocked = len(data)
@@ -619,6 +628,37 @@ class HostEnd:
             if self._timer_at is None:
                 self._timer_at = now
             self._write(out, encoded, now)
+
+    def _refresh_motors(self, frame: Outstanding, now: float) -> None:
+        """A resend of the last SetMotors in flight that would arrive past its deadline carries
+        the newest waiting decision instead, under the same seq.
+
+        Either the board has consumed that seq (then the new content is a duplicate: acked, not
+        applied, as the stale original would have been) or it has not (then the newest decision
+        is applied in its place, and nothing older follows it). Without this, a lossy line
+        spends its resends on commands the board will refuse to apply."""
+        waiting = self._motors
+        if waiting is None or self._ref is None or not isinstance(frame.command, SetMotors):
+            return
+        if frame.handle is None or frame.handle.expires_at is None:
+            return
+        if now + self._send_time(frame.handle) < frame.handle.expires_at:
+            return
+        last = [f for f in self._inflight if isinstance(f.command, SetMotors)][-1]
+        if frame is not last:
+            return
+        self._supersede(frame.handle)
+        self._motors = None
+        assert isinstance(waiting.command, SetMotors)
+        command = self._stamp(waiting.command, waiting)
+        fresh = self._outstanding(command, waiting, frame.seq)
+        frame.command, frame.handle, frame.frame, frame.crc = (
+            command,
+            waiting,
+            fresh.frame,
+            fresh.crc,
+        )
+        frame.sends = max(frame.sends, 1)  # an ack may answer either content: no RTT sample
 
     def _probe_board_clock(self, now: float) -> None:
         """A SetMotors needs the board's clock for its deadline, and no report has told it:
@@ -682,10 +722,10 @@ class HostEnd:
     def _nudge_at(self) -> float | None:
         if self._nudged or not self._inflight or not self._reports_flow():
             return None
+        if any(isinstance(f.command, Ping) for f in self._inflight):
+            return None
         assert self._stream is not None
-        return self._last_report_at + max(
-            2 * self._stream.period_ms / 1000, self.settings.keepalive_s
-        )
+        return self._last_report_at + max(4 * self._stream.period_ms / 1000, _NUDGE_AFTER_S)
 
     def _nudge(self, now: float) -> None:
         """Reports stopped while frames wait for their acks: one new Ping. A lockstep board
