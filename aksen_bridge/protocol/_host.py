@@ -82,9 +82,10 @@ _DRIFT_MS_PER_S = 0.2  # how far two crystals may part: 200 ppm
 _MOTORS_IN_FLIGHT = 2
 _DISPLAY = (LcdText, LcdClear, SetLeds)
 _DISPLAY_PATIENCE_S = 0.2
-# Reports missing this long with frames unacked: one new Ping (see _nudge). Long enough that a
-# noisy line, which loses reports by the handful, does not fill the window with pings.
-_NUDGE_AFTER_S = 0.25
+# Reports missing for the watchdog's TTL and this long with frames unacked: a new Ping (see
+# _nudge). Long enough that a noisy line, which loses reports by the handful, does not fill the
+# window with pings.
+_NUDGE_AFTER_S = 0.05
 _HALF = SEQ_MODULO // 2
 
 
@@ -174,7 +175,7 @@ class HostEnd:
         self._answered_seq: int | None = None
         self._orders = itertools.count(1)
         self._last_report_at = 0.0
-        self._nudged = False
+        self._nudged_at = float("-inf")
         self._reset_seen = False
         self._connected_once = False
         self._last_rx: float | None = None
@@ -445,7 +446,7 @@ class HostEnd:
             if step < -_BACKWARDS_MS:
                 self._reset(now, None, "board time went backwards")
         self._last_raw = report.time_ms
-        self._last_report_at, self._nudged = now, False
+        self._last_report_at = now
         self._note_board_clock(report, now)
         if self.phase is HostPhase.CONNECTED:
             self._acknowledge(report.ack, now)
@@ -720,21 +721,24 @@ class HostEnd:
             self._send_due(now, out)
 
     def _nudge_at(self) -> float | None:
-        if self._nudged or not self._inflight or not self._reports_flow():
-            return None
-        if any(isinstance(f.command, Ping) for f in self._inflight):
+        if not self._inflight or not self._reports_flow():
             return None
         assert self._stream is not None
-        return self._last_report_at + max(4 * self._stream.period_ms / 1000, _NUDGE_AFTER_S)
+        ttl_ms = self.state.watchdog.ttl_ms if self.state.watchdog else None
+        if ttl_ms is None:
+            ttl_ms = self.identify.watchdog_ttl_ms if self.identify else 300
+        # Longer than the watchdog's TTL: a real board whose reports stopped still stops.
+        wait = max(4 * self._stream.period_ms / 1000, ttl_ms / 1000 + _NUDGE_AFTER_S)
+        return max(self._last_report_at, self._nudged_at) + wait
 
     def _nudge(self, now: float) -> None:
-        """Reports stopped while frames wait for their acks: one new Ping. A lockstep board
-        (the emulator's) sends its next report only after a new frame, not after resends; a
-        real board is heading for LinkDown anyway. Once per silence, since a new frame feeds
-        the watchdog and must not keep a robot moving on a command nobody renews."""
+        """Reports stopped while frames wait for their acks: a new Ping. A lockstep board (the
+        emulator's) sends its next report only after a new frame, not after resends; a real
+        board is heading for LinkDown anyway. Seldom, since a new frame feeds the watchdog,
+        which must still stop a robot whose commands nobody renews."""
         nudge_at = self._nudge_at()
         if nudge_at is not None and now >= nudge_at and len(self._inflight) < self.settings.window:
-            self._nudged = True
+            self._nudged_at = now
             self._front.append(Handle(Ping(), now, internal=True))
 
     def _keepalive_possible(self) -> bool:
