@@ -1,4 +1,4 @@
-/* Dispatch of received frames through the commands.def table: sequencing, acks, NAKs, effects. */
+/* Dispatch of received frames (protocol v2) through the commands.def table: sequencing, acks, NAKs, effects. */
 #include "board.h"  /* hal_motors, hal_servo, hal_led, hal_lcd_* */
 #include "config.h" /* limits, BoardInfo */
 #include "core.h"   /* core, NAK codes */
@@ -10,7 +10,7 @@
 /* The verdict on a frame's sequence number (BoardEnd._admit). */
 #define ADMIT_NEW 0
 #define ADMIT_DUP 1
-#define ADMIT_DONE 2 /* refused with a NAK already queued */
+#define ADMIT_DONE 2 /* refused with a NAK already sent */
 
 #define MOTOR_BACKWARD 0x80
 #define MOTOR_RESERVED 0x70
@@ -89,21 +89,25 @@ static u8 check_set_watchdog(const u8 *p, u8 len)
 
 /* --- effects (after sequencing; board limits first) ------------------------------------- */
 
+/* What a run handler returns besides a NAK code: applied (ack, feeds the watchdog), or consumed
+   and acked without feeding it (a stale SetMotors). */
+#define RUN_APPLIED 0
+#define RUN_STALE 0x80
+
 static u8 run_identify_request(const u8 *p, u8 len)
 {
     (void)len;
     core.last_seq = (u8)(p[1] - 1); /* the host's next command is next_seq */
     core.synced = 1;
-    core.nak_valid = 0;
     command_send_identify();
-    return 0;
+    return RUN_APPLIED;
 }
 
 static u8 run_ping(const u8 *p, u8 len)
 {
     (void)p;
     (void)len;
-    return 0;
+    return RUN_APPLIED;
 }
 
 static s8 motor_speed(u8 b)
@@ -112,6 +116,15 @@ static s8 motor_speed(u8 b)
     return (s8)(b & MOTOR_BACKWARD ? -speed : speed);
 }
 
+/* Past its deadline by 1..32767 ms (board time mod 65536); up to 32.7 s ahead is in time. */
+static u8 stale(u16 deadline)
+{
+    u16 late = (u16)((u16)core.now - deadline);
+    return (u8)(late != 0 && late < 0x8000u);
+}
+
+/* The e-stop refusal first, then staleness: a stale command is consumed but not applied,
+   except that a stale stop still stops (a stop is never harmful). */
 static u8 run_set_motors(const u8 *p, u8 len)
 {
     s8 left = motor_speed(p[0]);
@@ -119,8 +132,14 @@ static u8 run_set_motors(const u8 *p, u8 len)
     (void)len;
     if (core.estop && (left || right))
         return NAK_ESTOP_ACTIVE;
+    if (stale(le16(p + 2))) {
+        core.stale = 1;
+        if (!left && !right)
+            hal_motors(0, 0);
+        return RUN_STALE;
+    }
     hal_motors(left, right);
-    return 0;
+    return RUN_APPLIED;
 }
 
 static u8 run_set_servo(const u8 *p, u8 len)
@@ -129,7 +148,7 @@ static u8 run_set_servo(const u8 *p, u8 len)
     if (p[0] >= BOARD_SERVOS)
         return NAK_OUT_OF_RANGE;
     hal_servo(p[0], p[1]);
-    return 0;
+    return RUN_APPLIED;
 }
 
 /* LEDs whose bit is in the mask take the matching bit of values; the others stay. */
@@ -142,13 +161,13 @@ static u8 run_set_leds(const u8 *p, u8 len)
     for (i = 0; i < BOARD_LEDS; i++)
         if (p[0] >> i & 1)
             hal_led(i, (u8)(p[1] >> i & 1));
-    return 0;
+    return RUN_APPLIED;
 }
 
 static u8 run_lcd_text(const u8 *p, u8 len)
 {
     hal_lcd_text(p[0], p[1], p + 2, (u8)(len - 2));
-    return 0;
+    return RUN_APPLIED;
 }
 
 static u8 run_lcd_clear(const u8 *p, u8 len)
@@ -156,7 +175,7 @@ static u8 run_lcd_clear(const u8 *p, u8 len)
     (void)p;
     (void)len;
     hal_lcd_clear();
-    return 0;
+    return RUN_APPLIED;
 }
 
 static u8 run_configure_reports(const u8 *p, u8 len)
@@ -180,23 +199,30 @@ static u8 run_configure_reports(const u8 *p, u8 len)
     core.period_ms = period;
     core.channels = mask;
     core.next_report_ms = core.now;
-    return 0;
+    return RUN_APPLIED;
 }
 
+/* The TTL is read by the watchdog, which may run in the millisecond interrupt. */
 static u8 run_set_watchdog(const u8 *p, u8 len)
 {
+    u16 ttl = le16(p);
     (void)len;
-    core.ttl_ms = le16(p);
-    return 0;
+    hal_watchdog_lock();
+    core.ttl_ms = ttl;
+    hal_watchdog_unlock();
+    return RUN_APPLIED;
 }
 
+/* Unsequenced: applied whenever it arrives, synced or not, and answered at once with a report
+   that shows the hold. */
 static u8 run_emergency_stop(const u8 *p, u8 len)
 {
     (void)p;
     (void)len;
     core.estop = 1;
     hal_motors(0, 0);
-    return 0;
+    core_send_report();
+    return RUN_APPLIED;
 }
 
 static u8 run_release(const u8 *p, u8 len)
@@ -204,7 +230,7 @@ static u8 run_release(const u8 *p, u8 len)
     (void)p;
     (void)len;
     core.estop = 0;
-    return 0;
+    return RUN_APPLIED;
 }
 
 /* --- the table ---------------------------------------------------------------------------- */
@@ -220,22 +246,16 @@ static const struct command commands[] = {
 
 /* --- replies ---------------------------------------------------------------------------- */
 
-static void send_nak(u8 seq, u8 code)
+/* A refusal names the frame it refuses by seq and by the CRC it arrived with (little-endian, like
+   every field but the frame CRC), so the host can tell it from a NAK of an earlier frame. */
+static void send_nak(u8 seq, u8 code, u16 crc)
 {
-    frame_tx[0] = TYPE_NAK;
-    frame_tx[1] = seq;
-    frame_tx[2] = code;
-    frame_send(3);
-}
-
-/* A NAK for a frame that consumed (or re-presented) its sequence number: remembered so that a
-   retransmission hears the refusal again rather than an ack. */
-static void nak_consumed(u8 seq, u8 code)
-{
-    core.nak_valid = 1;
-    core.nak_seq = seq;
-    core.nak_code = code;
-    send_nak(seq, code);
+    u8 *b = frame_tx + BOARD_HEADER_SIZE;
+    b[0] = seq;
+    b[1] = code;
+    b[2] = (u8)crc;
+    b[3] = (u8)(crc >> 8);
+    frame_send(TYPE_NAK, 4);
 }
 
 /* With the stream running the ack rides on the next report; a ping is answered at once. */
@@ -243,64 +263,72 @@ static void send_ack(u8 seq, u8 immediate)
 {
     if (!immediate && core.period_ms != 0)
         return;
-    frame_tx[0] = TYPE_ACK;
-    frame_tx[1] = seq;
-    frame_send(2);
+    frame_tx[BOARD_HEADER_SIZE] = seq;
+    frame_send(TYPE_ACK, 1);
 }
 
 void command_send_identify(void)
 {
-    u8 *b = frame_tx;
-    b[0] = TYPE_IDENTIFY;
-    b[1] = PROTOCOL_VERSION;
-    b[2] = FIRMWARE_MAJOR;
-    b[3] = FIRMWARE_MINOR;
-    b[4] = (u8)core.boot_id;
-    b[5] = (u8)(core.boot_id >> 8);
-    b[6] = core.last_seq;
-    b[7] = BOARD_ANALOG_CHANNELS;
-    b[8] = BOARD_DIGITAL_INPUTS;
-    b[9] = BOARD_DIP_SWITCHES;
-    b[10] = BOARD_MOTORS;
-    b[11] = BOARD_SERVOS;
-    b[12] = BOARD_LEDS;
-    b[13] = (u8)core.ttl_ms;
-    b[14] = (u8)(core.ttl_ms >> 8);
-    b[15] = BOARD_MIN_REPORT_PERIOD_MS;
-    b[16] = BOARD_MAX_REPORT_CHANNELS;
-    b[17] = BOARD_RX_WINDOW;
-    frame_send(18);
+    u8 *b = frame_tx + BOARD_HEADER_SIZE;
+    b[0] = PROTOCOL_VERSION;
+    b[1] = FIRMWARE_MAJOR;
+    b[2] = FIRMWARE_MINOR;
+    b[3] = (u8)core.boot_id;
+    b[4] = (u8)(core.boot_id >> 8);
+    b[5] = core.last_seq;
+    b[6] = BOARD_ANALOG_CHANNELS;
+    b[7] = BOARD_DIGITAL_INPUTS;
+    b[8] = BOARD_DIP_SWITCHES;
+    b[9] = BOARD_MOTORS;
+    b[10] = BOARD_SERVOS;
+    b[11] = BOARD_LEDS;
+    b[12] = (u8)core.ttl_ms;
+    b[13] = (u8)(core.ttl_ms >> 8);
+    b[14] = BOARD_MIN_REPORT_PERIOD_MS;
+    b[15] = BOARD_MAX_REPORT_CHANNELS;
+    b[16] = BOARD_RX_WINDOW;
+    frame_send(TYPE_IDENTIFY, 17);
 }
 
 /* --- dispatch ----------------------------------------------------------------------------- */
 
-/* Judge a sequence number: consume it, call it a duplicate, or refuse it (BoardEnd._admit). */
-static u8 admit(u8 seq, u8 unsequenced)
+/* Only an applied frame proves the host's control loop is alive (spec v2, "Watchdog feeding"):
+   not a duplicate, a refusal, a damaged or a stale frame. The state is shared with the watchdog,
+   which may run in the millisecond interrupt. */
+static void feed_watchdog(void)
+{
+    hal_watchdog_lock();
+    core.last_rx_ms = core.now;
+    core.watchdog_hold = 0;
+    hal_watchdog_unlock();
+}
+
+/* Judge a sequence number without consuming it: new, a duplicate, or refused with a NAK. */
+static u8 admit(u8 seq, u16 crc)
 {
     u8 delta;
-    if (unsequenced)
-        return ADMIT_NEW;
     if (!core.synced) {
-        send_nak(seq, NAK_NOT_SYNCED);
+        send_nak(seq, NAK_NOT_SYNCED, crc);
         return ADMIT_DONE;
     }
     delta = (u8)(seq - core.last_seq);
-    if (delta == 1) {
-        core.last_seq = seq;
+    if (delta == 1)
         return ADMIT_NEW;
-    }
     if (delta == 0 || delta >= 128)
         return ADMIT_DUP;
-    send_nak(seq, NAK_SEQ_GAP);
+    send_nak(seq, NAK_SEQ_GAP, crc);
     return ADMIT_DONE;
 }
 
+/* A frame whose CRC and length byte passed. Refusals (codec or board) consume nothing: last_seq
+   advances only for a command that was applied or is a stale SetMotors. */
 void command_frame(void)
 {
     const struct command *cmd = 0;
     u8 seq = frame_rx[1];
+    u8 len = frame_rx[2];
     const u8 *payload = frame_rx + HOST_HEADER_SIZE;
-    u8 len = (u8)(frame_rx_len - HOST_HEADER_SIZE - CRC_SIZE);
+    u16 crc = (u16)((u16)frame_rx[frame_rx_len - 2] << 8 | frame_rx[frame_rx_len - 1]);
     u8 flags = 0;
     u8 code;
     u8 i;
@@ -316,32 +344,35 @@ void command_frame(void)
         code = cmd->check(payload, len);
     if (cmd != 0)
         flags = cmd->flags;
-
-    /* Any frame whose CRC passed proves the host is alive, even one refused below. */
-    core.last_rx_ms = core.now;
-    core.watchdog_hold = 0;
-
-    if (code != 0) {
+    if (code != 0)
         core.rx_error = 1;
-        if (admit(seq, (u8)(flags & CMD_UNSEQUENCED)) != ADMIT_DONE)
-            nak_consumed(seq, code);
+
+    if (flags & CMD_UNSEQUENCED) {
+        if (code != 0) {
+            send_nak(seq, code, crc);
+            return;
+        }
+        feed_watchdog(); /* first: the e-stop's report shows the watchdog flag cleared */
+        cmd->run(payload, len); /* answers for itself (Identify, a report) */
         return;
     }
-    switch (admit(seq, (u8)(flags & CMD_UNSEQUENCED))) {
+    switch (admit(seq, crc)) {
     case ADMIT_DONE:
         return;
     case ADMIT_DUP:
-        if (core.nak_valid && core.nak_seq == seq)
-            send_nak(seq, core.nak_code);
-        else
-            send_ack(seq, (u8)(flags & CMD_IMMEDIATE));
+        send_ack(seq, (u8)(flags & CMD_IMMEDIATE));
         return;
     default:
         break;
     }
-    code = cmd->run(payload, len);
-    if (code != 0)
-        nak_consumed(seq, code);
-    else if (!(flags & CMD_UNSEQUENCED))
-        send_ack(seq, (u8)(flags & CMD_IMMEDIATE));
+    if (code == 0)
+        code = cmd->run(payload, len);
+    if (code != RUN_APPLIED && code != RUN_STALE) {
+        send_nak(seq, code, crc);
+        return;
+    }
+    core.last_seq = seq;
+    send_ack(seq, (u8)(flags & CMD_IMMEDIATE));
+    if (code == RUN_APPLIED)
+        feed_watchdog();
 }

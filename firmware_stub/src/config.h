@@ -2,12 +2,13 @@
 #ifndef CONFIG_H
 #define CONFIG_H
 
-/* Protocol v1 numbers; aksen_bridge/protocol/_constants.py is the reference. */
-#define PROTOCOL_VERSION 1
+/* Protocol v2 numbers; aksen_bridge/protocol/_constants.py is the reference. */
+#define PROTOCOL_VERSION 2
 #define MAX_WIRE_FRAME 32 /* COBS(body) + 0x00 */
 #define MAX_BODY_SIZE 30  /* header + payload + CRC */
 #define CRC_SIZE 2
-#define HOST_HEADER_SIZE 2 /* type, seq */
+#define HOST_HEADER_SIZE 3  /* type, seq, len */
+#define BOARD_HEADER_SIZE 2 /* type, len */
 #define MAX_MOTOR_SPEED 10
 #define MAX_SERVO_ANGLE 180
 #define MAX_SERVO_PORT 7 /* codec limit; the board limit is BOARD_SERVOS */
@@ -32,6 +33,16 @@
 #define BOARD_MIN_REPORT_PERIOD_MS MIN_REPORT_PERIOD_MS
 #define BOARD_MAX_REPORT_CHANNELS 16
 #define BOARD_RX_WINDOW 32 /* the UART receive ring holds this many bytes */
+
+/* The wire size of a board frame with n payload bytes: header, CRC, the COBS code byte and the
+   delimiter (bodies are shorter than 254 bytes, so COBS adds exactly one byte). */
+#define BOARD_WIRE_SIZE(n) (BOARD_HEADER_SIZE + (n) + CRC_SIZE + 2)
+
+/* The most one received frame makes the board send: the SensorReport that answers an
+   EmergencyStop, with every analog channel (27 bytes; Identify is 23, Nak 10, Ack 7). The core
+   takes a frame's delimiter from the receive ring only while the transmit ring has this much
+   room, so an answer never waits for space (docs/firmware.md, "Sending"). */
+#define MAX_REPLY_WIRE BOARD_WIRE_SIZE(5 + BOARD_MAX_REPORT_CHANNELS)
 
 /* Where the claw servo goes at power-up (the seed closes the claw: 10 degrees). */
 #define POWERUP_SERVO_ANGLE 10

@@ -18,34 +18,36 @@
 #define TYPE_ACK 0x82
 #define TYPE_NAK 0x83
 
-/* What BoardEnd keeps; one instance, shared by command.c and core.c. */
+/* What BoardEnd keeps; one instance, shared by command.c and core.c. The volatile fields are
+   also read (and watchdog_hold set) by the watchdog, which may run in the ms interrupt. */
 struct core_state {
-    u32 now;            /* board time of the main-loop pass being run */
-    u32 last_rx_ms;     /* last frame whose CRC passed: feeds the watchdog */
-    u32 next_report_ms; /* when the next report is due */
+    u32 now;                 /* board time of the main-loop pass being run */
+    volatile u32 last_rx_ms; /* the last applied frame: feeds the watchdog */
+    u32 next_report_ms;      /* when the next report is due */
     u16 boot_id;
-    u16 ttl_ms;         /* watchdog time-to-live */
-    u16 period_ms;      /* report period, 0 = no stream */
-    u16 channels;       /* analog channels in the report, bit mask */
-    u8 synced;          /* an IdentifyRequest has set last_seq */
-    u8 last_seq;        /* the last sequence number consumed */
-    u8 estop;           /* e-stop hold: nonzero SetMotors refused */
-    u8 watchdog_hold;   /* the watchdog stopped the motors; cleared by the next frame */
-    u8 rx_error;        /* a frame was dropped since the last report */
-    u8 nak_valid;       /* the last NAK sent for a consumed frame, re-sent to its duplicates */
-    u8 nak_seq;
-    u8 nak_code;
+    volatile u16 ttl_ms;     /* watchdog time-to-live */
+    u16 period_ms;           /* report period, 0 = no stream */
+    u16 channels;            /* analog channels in the report, bit mask */
+    u8 synced;               /* an IdentifyRequest has set last_seq */
+    u8 last_seq;             /* the last sequence number consumed */
+    u8 estop;                /* e-stop hold: nonzero SetMotors refused */
+    volatile u8 watchdog_hold; /* the watchdog stopped the motors; cleared by the next feed */
+    u8 rx_error;             /* a frame was dropped or refused since the last report */
+    u8 stale;                /* a SetMotors came after its deadline since the last report */
+    u8 held;                 /* a delimiter waits in the core for transmit room */
 };
 
 extern struct core_state core;
 
-void core_boot(void);             /* reset the state and send the unasked Identify */
-void core_rx(u8 byte, u32 now);   /* one received byte */
-void core_poll(u32 now);          /* watchdog and report schedule */
-void core_step(void);             /* one main-loop pass: all received bytes, then poll */
+void core_boot(void);           /* reset the state and send the unasked Identify */
+void core_rx(u8 byte, u32 now); /* one received byte */
+void core_poll(u32 now);        /* watchdog (unless in the interrupt) and report schedule */
+void core_step(void);           /* one main-loop pass: received bytes while answers fit, then poll */
+void core_watchdog(u32 now);    /* stop the motors once no frame fed the watchdog for its TTL */
+void core_send_report(void);    /* a report now, outside the schedule (the e-stop's answer) */
 
 /* command.c */
-void command_frame(void);         /* a frame with a good CRC is in frame_rx */
+void command_frame(void);       /* a frame with a good CRC and length byte is in frame_rx */
 void command_send_identify(void);
 
 #endif

@@ -1,4 +1,4 @@
-/* COBS framing of protocol v1: one received byte at a time in, one whole frame at a time out. */
+/* COBS framing of protocol v2: one received byte at a time in, one whole frame at a time out. */
 #include "frame.h"
 
 #include "board.h" /* hal_uart_put */
@@ -6,6 +6,7 @@
 
 u8 frame_rx[MAX_BODY_SIZE];
 u8 frame_rx_len;
+u8 frame_drop;
 u8 frame_tx[MAX_BODY_SIZE];
 
 /* Decoder state: COBS is undone as the bytes come, so only the decoded body is stored. */
@@ -21,7 +22,14 @@ static void rx_reset(void)
     rx_block = 0;
 }
 
-/* A delimiter arrived: judge the collected frame. */
+/* A structural error: the frame is dropped whole and never answered. */
+static u8 drop(u8 why)
+{
+    frame_drop = why;
+    return FRAME_DROPPED;
+}
+
+/* A delimiter arrived: judge the collected frame, in the order of docs/protocol.md 2.1. */
 static u8 rx_end(void)
 {
     u8 len = frame_rx_len;
@@ -36,11 +44,16 @@ static u8 rx_end(void)
     if (rx_count == 0)
         return FRAME_MORE; /* an idle or resynchronising delimiter, not a frame */
     rx_reset();
-    if (broken || len < HOST_HEADER_SIZE + CRC_SIZE)
-        return FRAME_DROPPED;
+    if (broken)
+        return drop(DROP_GARBAGE);
+    if (len < HOST_HEADER_SIZE + CRC_SIZE)
+        return drop(DROP_SHORT);
     crc = crc16(frame_rx, (u8)(len - CRC_SIZE));
     if (frame_rx[len - 2] != (u8)(crc >> 8) || frame_rx[len - 1] != (u8)crc)
-        return FRAME_DROPPED;
+        return drop(DROP_CRC);
+    /* After the CRC: a sender's length byte that disagrees with the frame is still structural. */
+    if (frame_rx[2] != (u8)(len - HOST_HEADER_SIZE - CRC_SIZE))
+        return drop(DROP_LENGTH);
     return FRAME_READY;
 }
 
@@ -55,7 +68,7 @@ u8 frame_feed(u8 byte)
         /* No delimiter within a frame's length: drop it whole, as the reference does. */
         rx_reset();
         rx_discard = 1;
-        return FRAME_DROPPED;
+        return drop(DROP_OVERSIZE);
     }
     if (rx_count == 0)
         frame_rx_len = 0;
@@ -72,13 +85,19 @@ u8 frame_feed(u8 byte)
     return FRAME_MORE;
 }
 
-/* Seal frame_tx with its CRC (big-endian) and send it COBS-encoded with the 0x00 delimiter. */
-void frame_send(u8 len)
+/* Put the header before frame_tx's payload and the CRC (big-endian) after it, and send it
+   COBS-encoded with the 0x00 delimiter: BOARD_WIRE_SIZE(payload_len) bytes. The caller has made
+   sure the transmit ring has room for all of them, so no hal_uart_put waits. */
+void frame_send(u8 type, u8 payload_len)
 {
-    u16 crc = crc16(frame_tx, len);
+    u8 len = (u8)(BOARD_HEADER_SIZE + payload_len);
+    u16 crc;
     u8 start = 0;
     u8 end;
 
+    frame_tx[0] = type;
+    frame_tx[1] = payload_len;
+    crc = crc16(frame_tx, len);
     frame_tx[len++] = (u8)(crc >> 8);
     frame_tx[len++] = (u8)crc;
     for (;;) {

@@ -7,14 +7,22 @@
 
 /* The decoder's three answers, as Klipper's command_find_block and FrameDecoder.feed. */
 #define FRAME_MORE 0    /* keep feeding */
-#define FRAME_READY 1   /* frame_rx holds a body of frame_rx_len bytes whose CRC matched */
-#define FRAME_DROPPED 2 /* garbage, oversize, too short or bad CRC: nothing in it is trusted */
+#define FRAME_READY 1   /* frame_rx holds a body of frame_rx_len bytes: CRC and len byte agree */
+#define FRAME_DROPPED 2 /* structurally bad (frame_drop says why): nothing in it is trusted */
+
+/* Why the last FRAME_DROPPED frame was dropped, in the order the checks run (docs/protocol.md). */
+#define DROP_OVERSIZE 1 /* 31 bytes and no delimiter */
+#define DROP_GARBAGE 2  /* not valid COBS */
+#define DROP_SHORT 3    /* body shorter than header + CRC */
+#define DROP_CRC 4      /* CRC mismatch */
+#define DROP_LENGTH 5   /* the len byte disagrees with the body */
 
 extern u8 frame_rx[MAX_BODY_SIZE];
 extern u8 frame_rx_len;
-extern u8 frame_tx[MAX_BODY_SIZE]; /* the body to send, filled by the caller */
+extern u8 frame_drop;
+extern u8 frame_tx[MAX_BODY_SIZE]; /* payload from frame_tx[BOARD_HEADER_SIZE], filled by the caller */
 
 u8 frame_feed(u8 byte);
-void frame_send(u8 len); /* appends the CRC to frame_tx[0..len) and sends it COBS-encoded */
+void frame_send(u8 type, u8 payload_len); /* header + CRC around frame_tx's payload, COBS, 0x00 */
 
 #endif
