@@ -67,7 +67,7 @@ $(BUILD)/$(1)/%.rel: $(1)/%.c $(HEADERS)
 	$(SDCC) $(SDCC_FLAGS) $(2) -c $$< -o $$@
 endef
 $(eval $(call sdcc_build,aksen,$(AKSEN_DEFS)))
-$(eval $(call sdcc_build,ucsim,))
+$(eval $(call sdcc_build,ucsim,-DCORE_WATCHDOG_IN_ISR))
 
 $(BUILD)/aksen/aksen.ihx: $(call rels,aksen,$(AKSEN_SRC))
 	$(SDCC) $(SDCC_FLAGS) -o $@ $^ $(AKSEN_LINK)

@@ -1,4 +1,5 @@
-/* Hardware layer of the AkSen build: the board library for I/O, the C515C's own baud generator. */
+/* Hardware layer of the AkSen build: the board library for I/O, the C515C's own baud generator
+   and its hardware watchdog against a stalled main loop. */
 #include "aksen.h" /* the library calls */
 
 #include "../mcs51/serial.h" /* serial_init, serial_baud_init */
@@ -12,6 +13,19 @@ __sfr __at(0xBA) S0RELH;
 __sfr __at(0xAA) S0RELL;
 __sfr __at(0x87) PCON_C515C;
 __sbit __at(0xDF) ADCON0_BD; /* ADCON0.7: serial 0 clocked by the baud-rate generator */
+
+/* The C515C watchdog timer (docs/firmware.md, "Watchdogs"): started once, refreshed by every
+   main-loop pass with WDT then SWDT set in consecutive instructions; if a pass stalls past its
+   period, the chip resets, and a reset stops the motors and sends the unasked Identify. */
+__sfr __at(0x86) C515C_WDTREL;
+__sbit __at(0xAE) C515C_WDT;  /* IEN0.6 */
+__sbit __at(0xBE) C515C_SWDT; /* IEN1.6 */
+#ifndef AKSEN_HW_WATCHDOG
+#define AKSEN_HW_WATCHDOG 1
+#endif
+#ifndef AKSEN_WDTREL
+#define AKSEN_WDTREL 0x80 /* prescaler on, reload 0: the longest period the C515C has */
+#endif
 
 /* Which motor_richtung() value drives each wheel forward; flip one for a mirrored motor. */
 #ifndef AKSEN_FORWARD_LEFT
@@ -33,6 +47,32 @@ void serial_baud_init(void)
 u32 hal_ms(void)
 {
     return akt_time();
+}
+
+/* The motor watchdog runs in the main loop here (akt_time's interrupt is the library's, and the
+   library's motor calls must not be re-entered from an interrupt of ours): nothing to lock. */
+void hal_watchdog_lock(void)
+{
+}
+
+void hal_watchdog_unlock(void)
+{
+}
+
+static void hw_watchdog_refresh(void)
+{
+#if AKSEN_HW_WATCHDOG
+    C515C_WDT = 1;
+    C515C_SWDT = 1;
+#endif
+}
+
+static void hw_watchdog_start(void)
+{
+#if AKSEN_HW_WATCHDOG
+    C515C_WDTREL = AKSEN_WDTREL;
+    C515C_SWDT = 1; /* once started it runs until the next reset */
+#endif
 }
 
 u8 hal_analog(u8 channel)
@@ -115,6 +155,9 @@ void AksenMain(void)
     lcd_cls();
     serial_init();
     core_boot();
-    for (;;)
+    hw_watchdog_start();
+    for (;;) {
+        hw_watchdog_refresh();
         core_step();
+    }
 }

@@ -20,6 +20,7 @@ static unsigned rx_len, rx_pos;
 #define TX_CAP 4096
 static u8 tx_buf[TX_CAP];
 static unsigned tx_len;
+static u32 drained_at; /* --tx-ring: board time up to which the ring has sent its bytes */
 
 void host_clock_start(void)
 {
@@ -136,8 +137,32 @@ u8 hal_uart_get(u8 *byte)
    sends into an unplugged cable: the board must never hang on its output. */
 void hal_uart_put(u8 byte)
 {
-    if (tx_len < TX_CAP)
+    if (tx_len < (world.tx_ring ? world.tx_ring : TX_CAP))
         tx_buf[tx_len++] = byte;
+    else if (world.tx_ring)
+        world.tx_dropped++;
+}
+
+/* Room in the 4 KB buffer, after handing the fd what it takes: a socket or a read pty always has
+   room, so the core never defers a frame there (the vector tests need BoardEnd's timing). With
+   --tx-ring N the HAL plays the 8051's N-byte ring instead (board_host.c tx_ring). */
+u8 hal_uart_tx_room(void)
+{
+    unsigned cap = world.tx_ring ? world.tx_ring : TX_CAP;
+    unsigned room;
+    if (!world.tx_ring && tx_len > TX_CAP / 2)
+        host_uart_flush();
+    room = tx_len < cap ? cap - tx_len : 0;
+    return (u8)(room > 255 ? 255 : room);
+}
+
+/* The main loop runs the watchdog in this build: nothing to lock. */
+void hal_watchdog_lock(void)
+{
+}
+
+void hal_watchdog_unlock(void)
+{
 }
 
 /* Busy only while the fd takes no more bytes (a full pty or socket): the kernel's buffer plays
@@ -148,15 +173,26 @@ u8 hal_uart_tx_busy(void)
     return tx_len != 0;
 }
 
+/* With --tx-ring the ring sends one byte per millisecond of board time (9600 baud is 1.04 ms a
+   byte); an idle line banks nothing. Without it, all the fd takes. */
 void host_uart_flush(void)
 {
-    while (tx_len != 0) {
-        ssize_t w = write(world.uart_fd, tx_buf, tx_len);
+    unsigned limit = tx_len;
+    if (world.tx_ring) {
+        u32 now = hal_ms();
+        u32 sent = (u32)(now - drained_at);
+        drained_at = now;
+        if (sent < limit)
+            limit = (unsigned)sent;
+    }
+    while (limit != 0) {
+        ssize_t w = write(world.uart_fd, tx_buf, limit);
         if (w < 0 && errno == EINTR)
             continue;
         if (w <= 0)
             return; /* the reader is slow: the rest goes out when the fd is writable */
         memmove(tx_buf, tx_buf + w, tx_len - (unsigned)w);
         tx_len -= (unsigned)w;
+        limit -= (unsigned)w;
     }
 }

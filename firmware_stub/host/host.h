@@ -19,6 +19,8 @@ struct host_world {
     u32 clock_ms;           /* the lockstep clock */
     int uart_fd;
     int side_fd;            /* -1: no side channel */
+    u8 tx_ring;             /* --tx-ring N: play the 8051's N-byte transmit ring (0: off) */
+    unsigned long tx_dropped; /* bytes put into a full ring: the core must never cause one */
 };
 
 extern struct host_world world;

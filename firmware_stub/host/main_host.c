@@ -19,11 +19,14 @@
 
 static const char usage[] =
     "usage: aksen-host [--pty PATH | --uart-fd N] [--side-fd N] [--lockstep] [--boot-id N]\n"
-    "  --pty PATH   make a pty, link PATH to its slave end and print 'pty <name>'\n"
+    "                  [--tx-ring N]\n"
+    "  --pty PATH   make a pty, link PATH to its slave, print 'pty <name>'\n"
     "  --uart-fd N  use the inherited fd N (a pty master or a socket) as the UART\n"
-    "  --side-fd N  inherited fd of the side channel (docs/firmware.md)\n"
-    "  --lockstep   the clock only moves by the side channel's 'T <ms>'\n"
+    "  --side-fd N  the side channel's inherited fd (docs/firmware.md)\n"
+    "  --lockstep   the clock moves only by the side channel's 'T <ms>'\n"
     "  --boot-id N  Identify.boot_id (default: from the process id)\n";
+static const char usage_more[] = /* C89 caps a string literal at 509 characters */
+    "  --tx-ring N  play the 8051's N-byte transmit ring, one byte out per board ms\n";
 
 static void die(const char *what)
 {
@@ -36,7 +39,7 @@ static long number(const char *text)
     char *end;
     long v = strtol(text, &end, 0);
     if (*text == '\0' || *end != '\0') {
-        fprintf(stderr, "aksen-host: not a number: %s\n%s", text, usage);
+        fprintf(stderr, "aksen-host: not a number: %s\n%s%s", text, usage, usage_more);
         exit(2);
     }
     return v;
@@ -87,7 +90,7 @@ static void flush_all(void)
     struct pollfd pfd;
     int spins = 0;
     host_uart_flush();
-    while (hal_uart_tx_busy() && spins++ < 100) {
+    while (!world.tx_ring && hal_uart_tx_busy() && spins++ < 100) {
         pfd.fd = world.uart_fd;
         pfd.events = POLLOUT;
         poll(&pfd, 1, 10);
@@ -100,9 +103,10 @@ static void send_state(void)
     char line[256];
     int n;
     u8 r, c;
-    n = sprintf(line, "= t=%u motors=%d,%d servo=%u leds=%u estop=%u watchdog=%u synced=%u",
+    n = sprintf(line,
+                "= t=%u motors=%d,%d servo=%u leds=%u estop=%u watchdog=%u synced=%u txdrop=%lu",
                 (unsigned)hal_ms(), world.motor[0], world.motor[1], world.servo, world.leds,
-                core.estop, core.watchdog_hold, core.synced);
+                core.estop, core.watchdog_hold, core.synced, world.tx_dropped);
     for (r = 0; r < 2; r++) {
         n += sprintf(line + n, " lcd%u=", r);
         for (c = 0; c < 16; c++)
@@ -203,10 +207,13 @@ int main(int argc, char **argv)
             world.side_fd = (int)number(argv[++i]);
         else if (!strcmp(argv[i], "--boot-id") && i + 1 < argc)
             world.boot_id = (u16)number(argv[++i]);
+        else if (!strcmp(argv[i], "--tx-ring") && i + 1 < argc)
+            world.tx_ring = (u8)number(argv[++i]);
         else if (!strcmp(argv[i], "--lockstep"))
             world.lockstep = 1;
         else {
             fputs(usage, stderr);
+            fputs(usage_more, stderr);
             return 2;
         }
     }

@@ -1,7 +1,7 @@
 /* UART of the 8051 builds: a receive ring filled by the interrupt, a transmit ring drained by it. */
 #include "serial.h"
 
-#include "../src/board.h"  /* hal_uart_get, hal_uart_put, hal_uart_tx_busy */
+#include "../src/board.h"  /* hal_uart_get, hal_uart_put, hal_uart_tx_room, hal_uart_tx_busy */
 #include "../src/config.h" /* BOARD_RX_WINDOW */
 
 /* Our own SFR names: the real board's regc515c.h must not meet SDCC's 8051.h in one file. */
@@ -57,10 +57,13 @@ u8 hal_uart_get(u8 *byte)
     return 1;
 }
 
+/* Never waits: the core puts a frame only when hal_uart_tx_room said it fits. A byte put into a
+   full ring anyway is dropped (the frame's CRC then fails at the host) rather than stall the
+   main loop, and with it the watchdog and the receiver. */
 void hal_uart_put(u8 byte)
 {
-    while ((u8)(tx_head - tx_tail) == TX_SIZE)
-        ; /* full: the interrupt frees a slot every byte time (about 1 ms at 9600 baud) */
+    if ((u8)(tx_head - tx_tail) == TX_SIZE)
+        return;
     S0_ES = 0;
     if (!tx_busy) {
         tx_busy = 1;
@@ -70,6 +73,12 @@ void hal_uart_put(u8 byte)
         tx_head++;
     }
     S0_ES = 1;
+}
+
+/* One byte read of each index: the interrupt only ever frees room, so the answer is safe. */
+u8 hal_uart_tx_room(void)
+{
+    return (u8)(TX_SIZE - (u8)(tx_head - tx_tail));
 }
 
 u8 hal_uart_tx_busy(void)

@@ -1,7 +1,9 @@
-/* Hardware layer of the uCsim build: timer 1 baud, timer 0 clock, I/O over the simulator interface. */
+/* Hardware layer of the uCsim build: timer 1 baud, timer 0 clock and motor watchdog, I/O over the
+   simulator interface. Built with CORE_WATCHDOG_IN_ISR: the watchdog runs in timer 0's interrupt,
+   so it stops the motors even while the main loop is stalled (the 'H' input record stalls it). */
 #include "../mcs51/serial.h" /* serial_init, serial_isr (its vector needs main's file) */
 #include "../src/board.h"    /* the interface implemented here */
-#include "../src/core.h"     /* core_boot, core_step */
+#include "../src/core.h"     /* core_boot, core_step, core_watchdog */
 
 __sfr __at(0x89) TMOD;
 __sfr __at(0x8A) TL0;
@@ -29,12 +31,29 @@ static u16 boot_id = 0x5151;
 static u8 input[3];
 static u8 input_len;
 static u32 last_poll;
+static void stall(u16 span);
+static u8 wd_saved; /* ET0 as hal_watchdog_lock found it */
 
+/* The millisecond clock and the motor watchdog: a stalled main loop cannot keep the motors on. */
 void timer0_isr(void) __interrupt(1)
 {
     TH0 = (u8)(T0_RELOAD >> 8);
     TL0 = (u8)T0_RELOAD;
     ms++;
+    core_watchdog(ms);
+}
+
+/* The core's writes of the watchdog state happen with timer 0's interrupt masked. They do not
+   nest, and the core calls no hal_ function in between. */
+void hal_watchdog_lock(void)
+{
+    wd_saved = ET0;
+    ET0 = 0;
+}
+
+void hal_watchdog_unlock(void)
+{
+    ET0 = wd_saved;
 }
 
 /* Timer 1 in mode 2 with TH1 0xFD: 9600 baud at 11.0592 MHz (uCsim has no C515C generator). */
@@ -48,9 +67,10 @@ void serial_baud_init(void)
 u32 hal_ms(void)
 {
     u32 now;
+    u8 saved = ET0;
     ET0 = 0; /* four bytes: not atomic against the timer interrupt */
     now = ms;
-    ET0 = 1;
+    ET0 = saved;
     return now;
 }
 
@@ -70,6 +90,9 @@ static void input_record(void)
         break;
     case 'B':
         boot_id = (u16)(input[1] | (u16)input[2] << 8);
+        break;
+    case 'H':
+        stall((u16)(input[1] | (u16)input[2] << 8));
         break;
     default:
         break;
@@ -97,6 +120,26 @@ static void out_char(char c)
     SIF = (u8)c;
 }
 
+/* An output line is written whole with timer 0's interrupt masked: the watchdog in it may write
+   its own "M 0 0" line, which must not land inside another. From the interrupt itself, ET0 is
+   put back as it was. */
+static u8 line_saved;
+
+static void line_begin(char c)
+{
+    u8 saved = ET0;
+    ET0 = 0;
+    line_saved = saved;
+    out_char(c);
+    out_char(' ');
+}
+
+static void line_end(void)
+{
+    out_char('\n');
+    ET0 = line_saved;
+}
+
 static void out_num(s16 v)
 {
     char digits[6];
@@ -120,6 +163,18 @@ static void out_hex(u8 v)
     out_char(hex[v & 15]);
 }
 
+/* The 'H' record: the main loop stalls for that many ms (interrupts keep running), then says
+   "H <ms>". A test of the watchdog in the interrupt: the motors must stop during the stall. */
+static void stall(u16 span)
+{
+    u32 start = hal_ms();
+    while ((u32)(hal_ms() - start) < span)
+        ;
+    line_begin('H');
+    out_num((s16)(span & 0x7FFF));
+    line_end();
+}
+
 u8 hal_analog(u8 channel)
 {
     return channel < 16 ? analog_in[channel] : 0;
@@ -138,51 +193,50 @@ u8 hal_dips(void)
 /* Actuator events go out as the host build's side-channel lines (docs/firmware.md). */
 void hal_motors(s8 left, s8 right)
 {
-    out_char('M');
-    out_char(' ');
+    line_begin('M');
     out_num(left);
     out_char(' ');
     out_num(right);
-    out_char('\n');
+    line_end();
 }
 
 void hal_servo(u8 port, u8 angle)
 {
-    out_char('V');
-    out_char(' ');
+    line_begin('V');
     out_num(port);
     out_char(' ');
     out_num(angle);
-    out_char('\n');
+    line_end();
 }
 
 void hal_led(u8 n, u8 on)
 {
-    out_char('L');
-    out_char(' ');
+    line_begin('L');
     out_num(n);
     out_char(' ');
     out_num(on);
-    out_char('\n');
+    line_end();
 }
 
 void hal_lcd_clear(void)
 {
+    u8 saved = ET0;
+    ET0 = 0;
     out_char('C');
     out_char('\n');
+    ET0 = saved;
 }
 
 void hal_lcd_text(u8 row, u8 column, const u8 *text, u8 len)
 {
-    out_char('X');
-    out_char(' ');
+    line_begin('X');
     out_num(row);
     out_char(' ');
     out_num(column);
     out_char(' ');
     while (len--)
         out_hex(*text++);
-    out_char('\n');
+    line_end();
 }
 
 u16 hal_boot_id(void)
@@ -195,11 +249,11 @@ void main(void)
     TMOD = (u8)((TMOD & 0xF0) | 0x01); /* timer 0: 16-bit, reloaded by its interrupt */
     TH0 = (u8)(T0_RELOAD >> 8);
     TL0 = (u8)T0_RELOAD;
-    ET0 = 1;
     TR0 = 1;
     poll_inputs(); /* a boot id written before the start is taken now */
     serial_init();
     core_boot();
+    ET0 = 1; /* the clock and the watchdog from here: core_boot has set the TTL */
     for (;;) {
         /* The interface is asked at most once a millisecond: each question costs the host a
            system call, and the world does not change faster. */
