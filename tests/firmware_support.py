@@ -47,10 +47,34 @@ from aksen_bridge.protocol import (
     SetMotors,
     SetServo,
     SetWatchdog,
+    cobs_decode,
+    cobs_encode,
+    crc16,
+    encode_host_frame,
 )
 
 BOOT_ID = 0x1234
+FAR_DEADLINE = 30_000  # ms ahead of board time: a SetMotors deadline that is always in time
 SENSORS: dict[str, Any] = {"analog": [10 * i for i in range(16)], "digital": 1, "dips": 0b0100}
+
+
+def host_frame(frame_type: int, seq: int, payload: bytes, length: int | None = None) -> str:
+    """The wire hex of a hand-made host frame; ``length`` overrides the length byte."""
+    n = len(payload) if length is None else length
+    body = bytes((frame_type, seq, n)) + payload
+    crc = crc16(body)
+    return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
+
+
+def wire_crc(wire_hex: str) -> int:
+    """The CRC a frame carries (what a NAK for it names), from its wire hex."""
+    body = cobs_decode(bytes.fromhex(wire_hex).rstrip(b"\x00"))
+    return body[-2] << 8 | body[-1]
+
+
+def motors(left: int, right: int, now_ms: int = 0, ahead: int = FAR_DEADLINE) -> SetMotors:
+    """SetMotors whose deadline is ``ahead`` ms after board time ``now_ms``."""
+    return SetMotors(left, right, (now_ms + ahead) % 65536)
 
 
 @pytest.fixture(scope="session")
@@ -164,6 +188,16 @@ class Talk:
     def raw(self, data: bytes) -> None:
         self._write(data)
 
+    def refused(self, seq: int) -> None:
+        """A refusal NAK for ``seq``: v2 boards consume nothing, so ``seq`` is sent again
+        next."""
+        self.host.retire(seq)
+        self.host.next_seq = seq
+
+    def emergency_stop(self) -> None:
+        """EmergencyStop is unsequenced (seq 0); the board answers with a report."""
+        self._write(encode_host_frame(EmergencyStop(), 0))
+
     def _pull(self, timeout: float) -> None:
         for event in self.decoder.feed(self._read(timeout)):
             assert not isinstance(event, FrameError), f"the board sent a bad frame: {event}"
@@ -234,7 +268,7 @@ def conversation(
     talk.handshake()
     ident = talk.expect(lambda m: isinstance(m, Identify), 1.0 * slack)
     assert isinstance(ident, Identify) and ident.last_seq == talk.host.next_seq - 1
-    assert ident.protocol_version == 1 and ident.rx_window == 32
+    assert ident.protocol_version == 2 and ident.rx_window == 32
 
     # The stream at the configured period, with the values the world set.
     analog = [7 * i + 3 for i in range(16)]
@@ -262,16 +296,18 @@ def conversation(
     talk.send(ConfigureReports(0, ()))
     talk.collect(0.1 * slack)
 
-    # A motor command, applied and acked (the stream is off: an Ack frame).
+    # A motor command, applied and acked (the stream is off: an Ack frame). Its deadline is far
+    # ahead of the board time of the last report, so it is in time.
+    now = last.time_ms
     board.events()
-    seq = talk.send(SetMotors(5, -3))
+    seq = talk.send(motors(5, -3, now))
     talk.expect(is_ack(seq), 1.0 * slack)
     wait_event(board, MotorsEvent(5, -3), 1.0 * slack)
 
     # The watchdog stops the motors once the host goes quiet for its TTL.
     seq = talk.send(SetWatchdog(100))
     talk.expect(is_ack(seq), 1.0 * slack)
-    seq = talk.send(SetMotors(4, 4))
+    seq = talk.send(motors(4, 4, now))
     talk.expect(is_ack(seq), 1.0 * slack)
     started = time.monotonic()
     wait_event(board, MotorsEvent(4, 4), 1.0 * slack)
@@ -279,22 +315,22 @@ def conversation(
     if real_clock:
         assert time.monotonic() - started >= 0.08
 
-    # E-stop holds the motors until Release.
+    # E-stop (unsequenced, confirmed by a report) holds the motors until Release.
     seq = talk.send(SetWatchdog(2000))
     talk.expect(is_ack(seq), 1.0 * slack)
-    seq = talk.send(SetMotors(6, 6))
+    seq = talk.send(motors(6, 6, now))
     talk.expect(is_ack(seq), 1.0 * slack)
     wait_event(board, MotorsEvent(6, 6), 1.0 * slack)
-    seq = talk.send(EmergencyStop())
-    talk.expect(is_ack(seq), 1.0 * slack)
+    talk.emergency_stop()
+    talk.expect(lambda m: isinstance(m, SensorReport) and m.estop_hold, 1.0 * slack)
     wait_event(board, MotorsEvent(0, 0), 1.0 * slack)
-    seq = talk.send(SetMotors(6, 6))
+    seq = talk.send(motors(6, 6, now))
     talk.expect(is_nak(seq, NakCode.ESTOP_ACTIVE), 1.0 * slack)
-    talk.host.retire(seq)
-    seq = talk.send(SetMotors(0, 0))
+    talk.refused(seq)
+    seq = talk.send(motors(0, 0, now))
     talk.expect(is_ack(seq), 1.0 * slack)
     seq = talk.send(Release())
     talk.expect(is_ack(seq), 1.0 * slack)
-    seq = talk.send(SetMotors(6, 6))
+    seq = talk.send(motors(6, 6, now))
     talk.expect(is_ack(seq), 1.0 * slack)
     wait_event(board, MotorsEvent(6, 6), 1.0 * slack)

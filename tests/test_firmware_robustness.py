@@ -7,7 +7,15 @@ from __future__ import annotations
 import random
 
 import pytest
-from firmware_support import c_steps, host_build, lockstep_board, python_steps
+from firmware_support import (
+    c_steps,
+    host_build,
+    host_frame,
+    lockstep_board,
+    motors,
+    python_steps,
+    wire_crc,
+)
 
 from aksen_bridge.firmware import HostBoard
 from aksen_bridge.protocol import (
@@ -18,6 +26,7 @@ from aksen_bridge.protocol import (
     Ping,
     SetMotors,
     cobs_encode,
+    crc16,
     crc16_ccitt,
     encode_board_frame,
     encode_host_frame,
@@ -28,32 +37,42 @@ __all__ = ["host_build", "lockstep_board"]
 SYNC = "00" + encode_host_frame(IdentifyRequest(1, 1), 0).hex()
 
 
-def _seal(body: bytes) -> str:
-    crc = crc16_ccitt(body)
+def _sealed(body: bytes, crc: int) -> str:
     return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
 
+
+_PING = bytes((0x02, 1, 0))
+_GOOD_PING = _sealed(_PING, crc16(_PING))
 
 # (name, rx after the handshake, the NAK code expected for seq 1, or None for a silent drop)
 BAD = [
     ("garbage", "deadbeef1234", None),
     ("overlong frame", "41" * 80, None),
-    ("unknown type", _seal(bytes((0x7E, 1))), NakCode.UNKNOWN_TYPE),
-    ("motor speed 11", _seal(bytes((0x03, 1, 11, 0))), NakCode.OUT_OF_RANGE),
-    ("motor backward 15", _seal(bytes((0x03, 1, 0, 0x8F))), NakCode.OUT_OF_RANGE),
-    ("motor reserved bits", _seal(bytes((0x03, 1, 0x20, 0))), NakCode.OUT_OF_RANGE),
-    ("servo angle 181", _seal(bytes((0x04, 1, 0, 181))), NakCode.OUT_OF_RANGE),
-    ("servo port 1 (one servo)", _seal(bytes((0x04, 1, 1, 90))), NakCode.OUT_OF_RANGE),
-    ("lcd row 2", _seal(bytes((0x06, 1, 2, 0)) + b"hi"), NakCode.OUT_OF_RANGE),
-    ("lcd column 16", _seal(bytes((0x06, 1, 0, 16)) + b"h"), NakCode.OUT_OF_RANGE),
-    ("lcd past the row end", _seal(bytes((0x06, 1, 1, 12)) + b"12345"), NakCode.OUT_OF_RANGE),
-    ("lcd control char", _seal(bytes((0x06, 1, 0, 0)) + b"\x07"), NakCode.OUT_OF_RANGE),
-    ("lcd 17 chars", _seal(bytes((0x06, 1, 0, 0)) + b"x" * 17), NakCode.BAD_LENGTH),
-    ("led 4 (four LEDs)", _seal(bytes((0x05, 1, 0x10, 0x10))), NakCode.OUT_OF_RANGE),
-    ("report channel list fine, period 60001", _seal(bytes((0x08, 1, 0x61, 0xEA, 1, 0))),
+    ("unknown type", host_frame(0x7E, 1, b""), NakCode.UNKNOWN_TYPE),
+    ("motor speed 11", host_frame(0x03, 1, bytes((11, 0, 0, 0))), NakCode.OUT_OF_RANGE),
+    ("motor backward 15", host_frame(0x03, 1, bytes((0, 0x8F, 0, 0))), NakCode.OUT_OF_RANGE),
+    ("motor reserved bits", host_frame(0x03, 1, bytes((0x20, 0, 0, 0))), NakCode.OUT_OF_RANGE),
+    ("motors without deadline (v1 size)", host_frame(0x03, 1, bytes((1, 1))), NakCode.BAD_LENGTH),
+    ("servo angle 181", host_frame(0x04, 1, bytes((0, 181))), NakCode.OUT_OF_RANGE),
+    ("servo port 1 (one servo)", host_frame(0x04, 1, bytes((1, 90))), NakCode.OUT_OF_RANGE),
+    ("lcd row 2", host_frame(0x06, 1, bytes((2, 0)) + b"hi"), NakCode.OUT_OF_RANGE),
+    ("lcd column 16", host_frame(0x06, 1, bytes((0, 16)) + b"h"), NakCode.OUT_OF_RANGE),
+    ("lcd past the row end", host_frame(0x06, 1, bytes((1, 12)) + b"12345"), NakCode.OUT_OF_RANGE),
+    ("lcd control char", host_frame(0x06, 1, bytes((0, 0)) + b"\x07"), NakCode.OUT_OF_RANGE),
+    ("lcd 17 chars", host_frame(0x06, 1, bytes((0, 0)) + b"x" * 17), NakCode.BAD_LENGTH),
+    ("led 4 (four LEDs)", host_frame(0x05, 1, bytes((0x10, 0x10))), NakCode.OUT_OF_RANGE),
+    ("report channel list fine, period 60001", host_frame(0x08, 1, bytes((0x61, 0xEA, 1, 0))),
      NakCode.OUT_OF_RANGE),
-    ("watchdog 49 ms", _seal(bytes((0x09, 1, 49, 0))), NakCode.OUT_OF_RANGE),
-    ("ping with payload", _seal(bytes((0x02, 1, 0))), NakCode.BAD_LENGTH),
-    ("too short", _seal(bytes((0x02,))), None),
+    ("watchdog 49 ms", host_frame(0x09, 1, bytes((49, 0))), NakCode.OUT_OF_RANGE),
+    ("ping with payload", host_frame(0x02, 1, b"\x00"), NakCode.BAD_LENGTH),
+    ("estop with payload (unsequenced)", host_frame(0x0A, 1, b"\x00"), NakCode.BAD_LENGTH),
+    ("too short", _sealed(bytes((0x02, 1)), crc16(bytes((0x02, 1)))), None),
+    # Structural in v2: dropped after the CRC, never NAKed, never feeding the watchdog.
+    ("length byte says 1, payload 0", host_frame(0x02, 1, b"", length=1), None),
+    ("length byte says 0, payload 2", host_frame(0x04, 1, bytes((0, 90)), length=0), None),
+    ("v1 CRC (no final xor)", _sealed(_PING, crc16_ccitt(_PING)), None),
+    ("0x01 inserted before the delimiter", _GOOD_PING[:-2] + "0100", None),
+    ("trailing zero in the body", _sealed(_PING + b"\x00", crc16(_PING + b"\x00")), None),
 ]  # fmt: skip
 
 
@@ -61,7 +80,7 @@ BAD = [
 def test_bad_input_answered_as_reference(
     lockstep_board: HostBoard, name: str, rx: str, code: int | None
 ) -> None:
-    ping = encode_host_frame(Ping(), 2).hex()
+    ping = encode_host_frame(Ping(), 1).hex()
     steps = [
         {"boot": True},
         {"t": 0, "rx": SYNC},
@@ -70,11 +89,11 @@ def test_bad_input_answered_as_reference(
     ]
     got = c_steps(lockstep_board, steps)
     assert got == python_steps(steps), name
-    expected = "" if code is None else encode_board_frame(Nak(1, code)).hex()
+    expected = "" if code is None else encode_board_frame(Nak(1, code, wire_crc(rx))).hex()
     assert got[2]["tx"] == expected
     assert got[2]["events"] == []  # a refused command changes nothing
-    if code is not None:  # seq 1 was consumed, so the ping (seq 2) is next and acked
-        assert got[3]["tx"] == encode_board_frame(Ack(2)).hex()
+    # Nothing consumed seq 1, neither a refusal nor a drop: the ping with seq 1 is the next.
+    assert got[3]["tx"] == encode_board_frame(Ack(1)).hex()
 
 
 def _chunk(rng: random.Random, seq: int) -> bytes:
@@ -84,11 +103,13 @@ def _chunk(rng: random.Random, seq: int) -> bytes:
         if rng.random() < 0.3:
             data[rng.randrange(len(data))] = 0
         return bytes(data)
-    if roll < 0.75:  # a well-formed frame of any type and payload
-        body = bytes((rng.randrange(0x0D), seq)) + rng.randbytes(rng.randint(0, 20))
-        return bytes.fromhex(_seal(body))
-    if roll < 0.9:  # a valid command, maybe damaged
-        frame = bytearray(encode_host_frame(SetMotors(rng.randint(-10, 10), 0), seq))
+    if roll < 0.75:  # a well-formed frame of any type and payload (sometimes a lying length)
+        payload = rng.randbytes(rng.randint(0, 20))
+        length = None if rng.random() < 0.9 else rng.randrange(26)
+        return bytes.fromhex(host_frame(rng.randrange(0x0D), seq, payload, length))
+    if roll < 0.9:  # a valid command, maybe damaged, maybe stale
+        command = SetMotors(rng.randint(-10, 10), 0, rng.randrange(65536))
+        frame = bytearray(encode_host_frame(command, seq))
         if rng.random() < 0.5:
             frame[rng.randrange(len(frame))] ^= 1 << rng.randrange(8)
         return bytes(frame)

@@ -15,6 +15,7 @@ from firmware_support import (
     c_steps,
     events_for,
     host_build,
+    host_frame,
     lockstep_board,
     python_steps,
 )
@@ -34,8 +35,6 @@ from aksen_bridge.protocol import (
     SetMotors,
     SetServo,
     SetWatchdog,
-    cobs_encode,
-    crc16_ccitt,
     encode_host_frame,
 )
 
@@ -110,17 +109,16 @@ def test_vector_frame_after_handshake(lockstep_board: HostBoard, name: str, wire
 # --- random conversations ----------------------------------------------------------------
 
 
-def _seal(body: bytes) -> str:
-    crc = crc16_ccitt(body)
-    return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
-
-
-def _random_command(rng: random.Random) -> Command:
+def _random_command(rng: random.Random, t: int) -> Command:
     kind = rng.randrange(12)
     if kind == 0:
         return Ping()
     if kind in (1, 2):
-        return SetMotors(rng.randint(-10, 10), rng.randint(-10, 10) if kind == 1 else 0)
+        # Mostly in time, some stale (just or long past), some on the wrap edges of the rule.
+        ahead = rng.choice((40, 200, 5000, 0, -1, -30, -32767, -32768, 32767))
+        left = rng.randint(-10, 10)
+        right = rng.randint(-10, 10) if kind == 1 else rng.choice((0, 0, left))
+        return SetMotors(left, right, (t + ahead) % 65536)
     if kind == 3:
         return SetServo(rng.randint(0, 1), rng.randint(0, 180))
     if kind == 4:
@@ -144,15 +142,18 @@ def _random_command(rng: random.Random) -> Command:
     return IdentifyRequest(1, rng.randrange(256))
 
 
-def _random_rx(rng: random.Random, next_seq: list[int]) -> str:
-    """A few frames: mostly in sequence, some duplicates, gaps, damage and raw junk."""
+def _random_rx(rng: random.Random, next_seq: list[int], t: int) -> str:
+    """A few frames: mostly in sequence, some duplicates, gaps, damage and raw junk. The host
+    numbering here ignores refusals (a refused seq is not consumed), so later frames of a step
+    after a refusal are gaps: the board must NAK them so, as BoardEnd does."""
     parts = []
     for _ in range(rng.choice((0, 0, 1, 1, 1, 2, 3))):
         roll = rng.random()
-        command = _random_command(rng)
-        if isinstance(command, IdentifyRequest):
-            next_seq[0] = command.next_seq
-            parts.append(encode_host_frame(command, rng.randrange(256)).hex())
+        command = _random_command(rng, t)
+        if not command.SEQUENCED:
+            if isinstance(command, IdentifyRequest):
+                next_seq[0] = command.next_seq
+            parts.append(encode_host_frame(command, rng.choice((0, rng.randrange(256)))).hex())
             continue
         if roll < 0.7:
             seq = next_seq[0]
@@ -168,8 +169,8 @@ def _random_rx(rng: random.Random, next_seq: list[int]) -> str:
         elif damage < 0.1:
             wire = bytearray(rng.randbytes(rng.randint(1, 45)))
         elif damage < 0.15:
-            body = bytes((rng.randrange(256), seq)) + rng.randbytes(rng.randint(0, 20))
-            wire = bytearray(bytes.fromhex(_seal(body)))
+            payload = rng.randbytes(rng.randint(0, 20))
+            wire = bytearray(bytes.fromhex(host_frame(rng.randrange(256), seq, payload)))
         parts.append(wire.hex())
     return "".join(parts)
 
@@ -193,7 +194,7 @@ def test_random_conversation(lockstep_board: HostBoard, seed: int) -> None:
                 "dips": rng.randrange(16),
             }
         )
-        steps.append({"t": t, "rx": _random_rx(rng, next_seq), "sensors": sensors})
+        steps.append({"t": t, "rx": _random_rx(rng, next_seq, t), "sensors": sensors})
     c = c_steps(lockstep_board, steps)
     py = python_steps(steps)
     for i, (a, b) in enumerate(zip(c, py, strict=True)):
