@@ -213,15 +213,15 @@ static u8 run_set_watchdog(const u8 *p, u8 len)
     return RUN_APPLIED;
 }
 
-/* Unsequenced: applied whenever it arrives, synced or not, and answered at once with a report
-   that shows the hold. */
+/* Unsequenced: applied whenever it arrives, synced or not, and answered by a report out of turn
+   (this pass's, once the transmitter is free) whose e-stop bit confirms the hold. */
 static u8 run_emergency_stop(const u8 *p, u8 len)
 {
     (void)p;
     (void)len;
     core.estop = 1;
     hal_motors(0, 0);
-    core_send_report();
+    core.report_asap = 1;
     return RUN_APPLIED;
 }
 
@@ -353,14 +353,17 @@ void command_frame(void)
             return;
         }
         feed_watchdog(); /* first: the e-stop's report shows the watchdog flag cleared */
-        cmd->run(payload, len); /* answers for itself (Identify, a report) */
+        cmd->run(payload, len); /* answers for itself (Identify, or a report due at once) */
         return;
     }
     switch (admit(seq, crc)) {
     case ADMIT_DONE:
         return;
     case ADMIT_DUP:
-        send_ack(seq, (u8)(flags & CMD_IMMEDIATE));
+        /* A repeat of a consumed frame is re-acked; one that the codec refuses gets no answer
+           (BoardEnd._on_error NAKs only a new frame). */
+        if (code == 0)
+            send_ack(seq, (u8)(flags & CMD_IMMEDIATE));
         return;
     default:
         break;

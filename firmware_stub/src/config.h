@@ -38,11 +38,11 @@
    delimiter (bodies are shorter than 254 bytes, so COBS adds exactly one byte). */
 #define BOARD_WIRE_SIZE(n) (BOARD_HEADER_SIZE + (n) + CRC_SIZE + 2)
 
-/* The most one received frame makes the board send: the SensorReport that answers an
-   EmergencyStop, with every analog channel (27 bytes; Identify is 23, Nak 10, Ack 7). The core
-   takes a frame's delimiter from the receive ring only while the transmit ring has this much
-   room, so an answer never waits for space (docs/firmware.md, "Sending"). */
-#define MAX_REPLY_WIRE BOARD_WIRE_SIZE(5 + BOARD_MAX_REPORT_CHANNELS)
+/* The most one received frame makes the board send at once: Identify, 23 bytes (Nak 10, Ack 7;
+   the e-stop's report waits for an idle transmitter like every report). The core takes a
+   frame's delimiter from the receive ring only while the transmit ring has this much room, so
+   an answer never waits for space (core.c core_step, docs/firmware.md "Sending"). */
+#define MAX_REPLY_WIRE BOARD_WIRE_SIZE(17)
 
 /* Where the claw servo goes at power-up (the seed closes the claw: 10 degrees). */
 #define POWERUP_SERVO_ANGLE 10

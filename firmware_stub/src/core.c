@@ -62,18 +62,17 @@ static void report(u32 now)
     frame_send(TYPE_REPORT, n);
 }
 
-void core_send_report(void)
+/* A scheduled report moves the schedule on (a late one does not make the next ones come
+   faster); the e-stop's answer out of turn leaves it alone. */
+static void send_due_report(u32 now)
 {
-    report(core.now);
-}
-
-static void send_scheduled_report(u32 now)
-{
-    u32 next = core.next_report_ms + core.period_ms;
-    /* A late report does not make the next ones come faster. */
-    if ((s32)(next - now) <= 0)
-        next = now + core.period_ms;
-    core.next_report_ms = next;
+    if (core.period_ms != 0 && (s32)(now - core.next_report_ms) >= 0) {
+        u32 next = core.next_report_ms + core.period_ms;
+        if ((s32)(next - now) <= 0)
+            next = now + core.period_ms;
+        core.next_report_ms = next;
+    }
+    core.report_asap = 0;
     report(now);
 }
 
@@ -96,9 +95,10 @@ void core_poll(u32 now)
 #endif
     /* A due report waits for an idle transmitter (so it always fits) and then carries the
        readings of that moment: reports never queue up behind each other, and answers to frames
-       go first (docs/protocol.md 3.6). */
-    if (core.period_ms != 0 && (s32)(now - core.next_report_ms) >= 0 && !hal_uart_tx_busy())
-        send_scheduled_report(now);
+       go first (docs/protocol.md 3.6). The e-stop's report takes the same way. */
+    if ((core.report_asap || (core.period_ms != 0 && (s32)(now - core.next_report_ms) >= 0)) &&
+        !hal_uart_tx_busy())
+        send_due_report(now);
 }
 
 /* Bytes are taken from the receive ring as long as any answer fits: only a frame's delimiter

@@ -34,6 +34,7 @@ struct core_state {
     volatile u8 watchdog_hold; /* the watchdog stopped the motors; cleared by the next feed */
     u8 rx_error;             /* a frame was dropped or refused since the last report */
     u8 stale;                /* a SetMotors came after its deadline since the last report */
+    u8 report_asap;          /* an EmergencyStop wants its report in this pass */
     u8 held;                 /* a delimiter waits in the core for transmit room */
 };
 
@@ -44,7 +45,6 @@ void core_rx(u8 byte, u32 now); /* one received byte */
 void core_poll(u32 now);        /* watchdog (unless in the interrupt) and report schedule */
 void core_step(void);           /* one main-loop pass: received bytes while answers fit, then poll */
 void core_watchdog(u32 now);    /* stop the motors once no frame fed the watchdog for its TTL */
-void core_send_report(void);    /* a report now, outside the schedule (the e-stop's answer) */
 
 /* command.c */
 void command_frame(void);       /* a frame with a good CRC and length byte is in frame_rx */
