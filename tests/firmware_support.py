@@ -287,8 +287,10 @@ def conversation(
     # one may follow it closely (36 ms, then 4): single gaps vary, the grid and the mean not.
     assert all(1 <= g <= 60 for g in gaps), f"report spacing in board time: {gaps}"
     assert abs(sum(gaps) / len(gaps) - 20) <= 1.0, f"report spacing in board time: {gaps}"
-    t0 = reports[0].time_ms
-    on_grid = [((r.time_ms - t0) % 65536 + 1) % 20 <= 2 for r in reports]
+    # The grid's phase is the one most reports keep: the first reports may run a few ms late
+    # (on the 8051 a v2 report of 17 bytes plus its build time nearly fills the 20 ms period).
+    phase = max(range(20), key=lambda p: sum((r.time_ms - p) % 20 == 0 for r in reports))
+    on_grid = [((r.time_ms - phase) % 20 + 1) % 20 <= 2 for r in reports]
     assert sum(on_grid) >= 0.8 * len(on_grid), f"reports off the 20 ms grid: {gaps}"
     last = reports[-1]
     assert last.analog == tuple(analog[c] for c in (0, 2, 4, 6, 8, 10))

@@ -51,7 +51,7 @@ def test_servo_leds_and_state(pty_board: tuple[HostBoard, Talk]) -> None:
     talk.expect(is_ack(seq))
     seq = talk.send(SetServo(1, 40))  # the stub has one servo
     talk.expect(is_nak(seq, NakCode.OUT_OF_RANGE))
-    talk.host.retire(seq)
+    talk.refused(seq)  # not consumed: the ping takes the same seq
     seq = talk.send(Ping())
     talk.expect(is_ack(seq))
     events = board.events(timeout=0.5)
