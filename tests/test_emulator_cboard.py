@@ -43,6 +43,7 @@ from aksen_bridge.protocol import (
     SensorReport,
     SetLeds,
     SetServo,
+    encode_host_frame,
 )
 
 BOARDS = ["python", "c-host"]
@@ -103,8 +104,8 @@ def test_watchdog_stops_the_robot_when_the_host_goes_quiet(board: str) -> None:
 @pytest.mark.parametrize("board", BOARDS)
 def test_emergency_stop_holds_the_robot(board: str) -> None:
     def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int] | None:
-        if host.t_ms == 200:
-            host.queue(EmergencyStop())
+        if host.t_ms == 200:  # unsequenced in v2: written as is, not numbered by the host end
+            host.transport.write(encode_host_frame(EmergencyStop(), 0))
         return 6, 6
 
     _, host, emulator = drive(on(board, quiet()), policy, 600)
