@@ -46,13 +46,18 @@ else
 	@echo "warning: $(SDCC) not found: the aksen and ucsim builds are skipped" >&2
 endif
 
-host: $(BUILD)/host/aksen-host
+host: $(BUILD)/host/aksen-host $(BUILD)/host/aksen-fuzz
 aksen: $(BUILD)/aksen/aksen.ihx
 ucsim: $(BUILD)/ucsim/ucsim.ihx
 
 $(BUILD)/host/aksen-host: $(CORE) host/board_host.c host/main_host.c $(HEADERS)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) -o $@ $(CORE) host/board_host.c host/main_host.c
+
+# The damage campaign's decoder-only entry point (tests/test_firmware_robustness.py).
+$(BUILD)/host/aksen-fuzz: src/crc16.c src/frame.c host/fuzz_host.c $(HEADERS)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) -o $@ src/crc16.c src/frame.c host/fuzz_host.c
 
 # One rule per build directory: SDCC compiles one file per call and names the .rel after it.
 define sdcc_build

@@ -83,6 +83,12 @@ def host_build() -> Path:
     return build("host") / "aksen-host"
 
 
+@pytest.fixture(scope="session")
+def fuzz_build(host_build: Path) -> Path:
+    """The decoder-only entry point of the damage campaign, built with the host build."""
+    return host_build.parent / "aksen-fuzz"
+
+
 @pytest.fixture
 def lockstep_board(host_build: Path) -> Iterator[HostBoard]:
     with HostBoard(lockstep=True, boot_id=BOOT_ID, uart="socket", executable=host_build) as b:

@@ -1,14 +1,19 @@
 """Bad input to the host build: garbage, overlong frames, unknown types and out-of-range values
 are answered as the Python reference answers them, and the parser never crashes or sticks. The
-fuzz test feeds 100,000 random chunks in lockstep and compares every step with BoardEnd."""
+fuzz test feeds 100,000 random chunks in lockstep and compares every step with BoardEnd; the
+damage campaign feeds 1,000,000 damaged frames per damage class to the C decoder and counts the
+ones it wrongly accepts."""
 
 from __future__ import annotations
 
 import random
+import subprocess
+from pathlib import Path
 
 import pytest
 from firmware_support import (
     c_steps,
+    fuzz_build,
     host_build,
     host_frame,
     lockstep_board,
@@ -20,11 +25,18 @@ from firmware_support import (
 from aksen_bridge.firmware import HostBoard
 from aksen_bridge.protocol import (
     Ack,
+    Command,
+    ConfigureReports,
     IdentifyRequest,
+    LcdText,
     Nak,
     NakCode,
     Ping,
+    SetLeds,
     SetMotors,
+    SetServo,
+    SetWatchdog,
+    cobs_decode,
     cobs_encode,
     crc16,
     crc16_ccitt,
@@ -32,7 +44,7 @@ from aksen_bridge.protocol import (
     encode_host_frame,
 )
 
-__all__ = ["host_build", "lockstep_board"]
+__all__ = ["fuzz_build", "host_build", "lockstep_board"]
 
 SYNC = "00" + encode_host_frame(IdentifyRequest(1, 1), 0).hex()
 
@@ -142,3 +154,102 @@ def test_fuzz_100k_chunks_then_ping(lockstep_board: HostBoard) -> None:
     answer = c_steps(lockstep_board, tail)
     assert answer[1]["tx"] == encode_board_frame(Ack(9)).hex()
     assert lockstep_board.running
+
+
+# --- the damage-class campaign -----------------------------------------------------------
+
+DAMAGE_CLASSES = ("insert", "delete", "truncate", "bit flips", "shifted delimiter", "overwrite")
+FRAMES_PER_CLASS = 1_000_000
+
+
+def _base_frames(rng: random.Random, count: int = 2000) -> list[tuple[bytes, bytes]]:
+    """Valid host frames of every kind: (wire with its delimiter, body with its CRC)."""
+    out = []
+    for _ in range(count):
+        kind = rng.randrange(8)
+        seq = rng.randrange(256)
+        command: Command
+        if kind == 0:
+            command = Ping()
+        elif kind == 1:
+            command = SetMotors(rng.randint(-10, 10), rng.randint(-10, 10), rng.randrange(65536))
+        elif kind == 2:
+            command = SetServo(0, rng.randrange(181))
+        elif kind == 3:
+            text = "".join(chr(rng.randint(32, 126)) for _ in range(rng.randint(1, 16)))
+            command = LcdText(rng.randrange(2), 0, text)
+        elif kind == 4:
+            channels = tuple(sorted(rng.sample(range(16), rng.randint(0, 16))))
+            command = ConfigureReports(rng.choice((0, 20, 100)), channels)
+        elif kind == 5:
+            command = SetWatchdog(rng.randint(50, 10_000))
+        elif kind == 6:
+            command = SetLeds(rng.randrange(16), rng.randrange(16))
+        else:
+            command, seq = IdentifyRequest(2, rng.randrange(256)), 0
+        wire = encode_host_frame(command, seq)
+        out.append((wire, cobs_decode(wire[:-1])))
+    return out
+
+
+def _damaged(cls: int, rng: random.Random, frames: list[tuple[bytes, bytes]]) -> bytes:
+    """One record for aksen-fuzz: a frame damaged the way class ``cls`` damages (the C side
+    appends one 0x00 after it, the next frame's leading delimiter)."""
+    wire, body = frames[rng.randrange(len(frames))]
+    n = len(wire)  # the last byte is the delimiter
+    if cls == 0:  # a byte inserted anywhere before the delimiter
+        pos = rng.randrange(n)
+        damaged = wire[:pos] + bytes((rng.randrange(256),)) + wire[pos:]
+    elif cls == 1:  # a byte lost
+        pos = rng.randrange(n - 1)
+        damaged = wire[:pos] + wire[pos + 1 :]
+    elif cls == 2:  # the frame cut short, then a delimiter
+        damaged = wire[: rng.randrange(1, n - 1)] + b"\x00"
+    elif cls == 3:  # 1..3 bits flipped
+        flipped = bytearray(wire)
+        for bit in rng.sample(range((n - 1) * 8), rng.randint(1, 3)):
+            flipped[bit >> 3] ^= 1 << (bit & 7)
+        damaged = bytes(flipped)
+    elif cls == 4:  # the delimiter early (the frame split) or late (run into the next one)
+        if rng.random() < 0.5:
+            k = rng.randrange(1, n - 1)
+            damaged = wire[:k] + b"\x00" + wire[k:-1]
+        else:
+            other = frames[rng.randrange(len(frames))][0]
+            damaged = wire[:-1] + other[: rng.randrange(1, len(other) - 1)] + b"\x00"
+    else:  # one byte overwritten with another value (0x00 included)
+        pos = rng.randrange(n - 1)
+        overwritten = bytearray(wire)
+        overwritten[pos] = (overwritten[pos] + rng.randrange(1, 256)) & 0xFF
+        damaged = bytes(overwritten)
+    return bytes((cls, len(damaged))) + damaged + bytes((len(body),)) + body
+
+
+@pytest.mark.slow
+def test_damage_classes_on_the_c_decoder(fuzz_build: Path) -> None:
+    """1,000,000 damaged frames per class through the C decoder (aksen-fuzz, frame.c itself):
+    at most 2^-16 of the frames that reach the CRC check are accepted as a frame that was not
+    sent. About 15 s: Python makes the damage, C decodes it."""
+    rng = random.Random(20261216)
+    frames = _base_frames(rng)
+    process = subprocess.Popen([str(fuzz_build)], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+    assert process.stdin is not None
+    for cls in range(len(DAMAGE_CLASSES)):
+        for _ in range(FRAMES_PER_CLASS // 100_000):
+            chunk = [_damaged(cls, rng, frames) for _ in range(100_000)]
+            process.stdin.write(b"".join(chunk))
+    out, _ = process.communicate(timeout=120)
+    assert process.returncode == 0
+    rows = {}
+    for line in out.decode().splitlines():
+        f = line.split()
+        rows[int(f[1])] = {f[i]: int(f[i + 1]) for i in range(2, len(f), 2)}
+    assert sorted(rows) == list(range(len(DAMAGE_CLASSES)))
+    for cls, name in enumerate(DAMAGE_CLASSES):
+        row = rows[cls]
+        assert row["records"] == FRAMES_PER_CLASS
+        assert row["reached"] > 0, name
+        rate = row["accepted"] / row["reached"]
+        print(f"{name}: {row['accepted']} of {row['reached']} frames that reached the CRC check "
+              f"accepted (rate {rate:.2e}; {row['candidates']} frames judged)")  # fmt: skip
+        assert rate <= 2**-16, f"{name}: {row}"

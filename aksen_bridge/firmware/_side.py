@@ -89,11 +89,12 @@ class BoardState:
     watchdog_hold: bool
     synced: bool
     lcd: tuple[str, str]
+    tx_dropped: int = 0  # bytes put into a full --tx-ring: the core must never cause one
 
 
 def parse_state(line: str) -> BoardState:
-    """Parse ``= t=.. motors=l,r servo=.. leds=.. estop=.. watchdog=.. synced=.. lcd0=..``
-    (the LCD rows as hex, ``lcd1`` too)."""
+    """Parse ``= t=.. motors=l,r servo=.. leds=.. estop=.. watchdog=.. synced=.. txdrop=..
+    lcd0=..`` (the LCD rows as hex, ``lcd1`` too; ``txdrop`` may be absent)."""
     f = line.split()
     if not f or f[0] != "=":
         raise ValueError(f"not a state line: {line!r}")
@@ -111,4 +112,5 @@ def parse_state(line: str) -> BoardState:
             bytes.fromhex(kv["lcd0"]).decode("ascii"),
             bytes.fromhex(kv["lcd1"]).decode("ascii"),
         ),
+        tx_dropped=int(kv.get("txdrop", "0")),
     )

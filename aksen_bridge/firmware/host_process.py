@@ -36,8 +36,12 @@ class HostBoard(ChildProcess):
         uart: Literal["pty", "socket"] = "pty",
         executable: Path | None = None,
         before_boot: Callable[[str], None] | None = None,
+        tx_ring: int | None = None,
     ) -> None:
         self.lockstep = lockstep
+        # The 8051's transmit ring played by the HAL (N bytes, one out per board ms), so that a
+        # test sees the core wait for room; None: the 4 KB buffer that never runs full.
+        self.tx_ring = tx_ring
         # Called with the pty path before the board boots: a client that must see the boot
         # Identify opens the port here, since opening a serial port flushes what was waiting.
         self.before_boot = before_boot
@@ -76,6 +80,8 @@ class HostBoard(ChildProcess):
         args += ["--boot-id", str(self.boot_id)]
         if self.lockstep:
             args.append("--lockstep")
+        if self.tx_ring is not None:
+            args += ["--tx-ring", str(self.tx_ring)]
         self._process = subprocess.Popen(args, pass_fds=(uart_fd, theirs.fileno()))
         theirs.close()
         if self.uart_kind == "socket":

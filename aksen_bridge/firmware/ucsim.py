@@ -45,6 +45,7 @@ class UcsimBoard(ChildProcess):
         self._fout = -1
         self._lines: LineReader | None = None
         self._events: list[ActuatorEvent] = []
+        self._stalls: list[int] = []  # "H <ms>" lines: a stall of the main loop has ended
 
     def start(self) -> Self:
         s51 = require_tool("s51", "running the firmware in the uCsim simulator")
@@ -147,6 +148,37 @@ class UcsimBoard(ChildProcess):
     def set_dips(self, bits: int) -> None:
         self._record(b"S", bits, 0)
 
+    def stall(self, ms: int) -> None:
+        """Make the firmware's main loop busy-wait ``ms`` (1..32767) ms, interrupts running: the
+        'H' record, a test of the watchdog in the timer interrupt. It ends with an "H <ms>"
+        line (``stall_ended``)."""
+        if not 1 <= ms <= 0x7FFF:
+            raise ValueError(f"a stall lasts 1..32767 ms, not {ms}")
+        self._record(b"H", ms & 0xFF, ms >> 8)
+
+    def stall_ended(self, timeout: float) -> list[ActuatorEvent]:
+        """Wait for the end of a stall; returns the actuator events that came before it."""
+        assert self._lines is not None
+        deadline = time.monotonic() + timeout
+        while not self._stalls:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError(f"the main loop's stall did not end within {timeout} s")
+            self._take_line(self._lines.read_line(left))
+        self._stalls.pop(0)
+        out, self._events = self._events, []
+        return out
+
+    def _take_line(self, line: str | None) -> None:
+        if line is None:
+            return
+        if line.startswith("H "):
+            self._stalls.append(int(line.split()[1]))
+            return
+        event = parse_event(line)
+        if event is not None:
+            self._events.append(event)
+
     def events(self, timeout: float = 0.0) -> list[ActuatorEvent]:
         """Actuator events so far (waiting up to ``timeout`` for the first one)."""
         assert self._lines is not None
@@ -155,9 +187,7 @@ class UcsimBoard(ChildProcess):
             line = self._lines.read_line(wait if not self._events else 0.0)
             if line is None:
                 break
-            event = parse_event(line)
-            if event is not None:
-                self._events.append(event)
+            self._take_line(line)
             wait = 0.0
         out, self._events = self._events, []
         return out
