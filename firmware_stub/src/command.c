@@ -198,6 +198,7 @@ static u8 run_configure_reports(const u8 *p, u8 len)
         return NAK_OUT_OF_RANGE;
     core.period_ms = period;
     core.channels = mask;
+    core.channel_count = count;
     core.next_report_ms = core.now;
     return RUN_APPLIED;
 }

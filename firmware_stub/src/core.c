@@ -95,9 +95,11 @@ void core_poll(u32 now)
 #endif
     /* A due report waits for an idle transmitter (so it always fits) and then carries the
        readings of that moment: reports never queue up behind each other, and answers to frames
-       go first (docs/protocol.md 3.6). The e-stop's report takes the same way. */
-    if ((core.report_asap || (core.period_ms != 0 && (s32)(now - core.next_report_ms) >= 0)) &&
-        !hal_uart_tx_busy())
+       go first (docs/protocol.md 3.6). The e-stop's report goes as soon as it fits: a steady
+       flow of answers must not hold back the confirmation of a stop. */
+    if (core.report_asap ? hal_uart_tx_room() >= BOARD_WIRE_SIZE(5 + core.channel_count)
+                         : core.period_ms != 0 && (s32)(now - core.next_report_ms) >= 0 &&
+                               !hal_uart_tx_busy())
         send_due_report(now);
 }
 

@@ -28,6 +28,7 @@ struct core_state {
     volatile u16 ttl_ms;     /* watchdog time-to-live */
     u16 period_ms;           /* report period, 0 = no stream */
     u16 channels;            /* analog channels in the report, bit mask */
+    u8 channel_count;        /* how many bits channels has set */
     u8 synced;               /* an IdentifyRequest has set last_seq */
     u8 last_seq;             /* the last sequence number consumed */
     u8 estop;                /* e-stop hold: nonzero SetMotors refused */
