@@ -12,7 +12,9 @@ from pathlib import Path
 
 import pytest
 from firmware_support import (
+    BOOT_ID,
     c_steps,
+    drain,
     fuzz_build,
     host_build,
     host_frame,
@@ -27,6 +29,11 @@ from aksen_bridge.protocol import (
     Ack,
     Command,
     ConfigureReports,
+    Direction,
+    EmergencyStop,
+    FrameDecoder,
+    FrameError,
+    Identify,
     IdentifyRequest,
     LcdText,
     Nak,
@@ -35,6 +42,7 @@ from aksen_bridge.protocol import (
     SetLeds,
     SetMotors,
     SetServo,
+    SensorReport,
     SetWatchdog,
     cobs_decode,
     cobs_encode,
@@ -253,3 +261,78 @@ def test_damage_classes_on_the_c_decoder(fuzz_build: Path) -> None:
         print(f"{name}: {row['accepted']} of {row['reached']} frames that reached the CRC check "
               f"accepted (rate {rate:.2e}; {row['candidates']} frames judged)")  # fmt: skip
         assert rate <= 2**-16, f"{name}: {row}"
+
+
+# --- sending: a frame starts only when it fits ---------------------------------------------
+
+
+def test_a_frame_starts_only_when_the_ring_has_room(host_build: Path) -> None:
+    """The HAL plays the 8051's 32-byte transmit ring (one byte out per board ms) and drops what
+    is put into it when full: the core must never do that. Bursts whose answers (Identify 23,
+    Nak 10, Ack 7, the e-stop's report, the 1 ms stream of 27-byte reports) far outgrow the
+    line wait in the receive buffer instead, and every answer comes, whole and in order; the
+    stream's reports find the gaps between bursts, and each e-stop's report comes at once."""
+    with HostBoard(
+        lockstep=True, boot_id=BOOT_ID, uart="socket", executable=host_build, tx_ring=32
+    ) as board:
+        assert board.uart is not None
+        board.set_analog([10 * i for i in range(16)])
+        sent: list[str] = []  # the answer expected for each frame, in order
+        estops: list[int] = []  # board times at which an e-stop was sent
+        out = bytearray()
+
+        def step(t: int, frames: bytes = b"") -> None:
+            assert board.uart is not None
+            board.uart.sendall(frames)
+            board.step(t)
+            out.extend(drain(board.uart))
+
+        step(0, bytes.fromhex(SYNC))
+        sent.append("identify")
+        step(1, encode_host_frame(ConfigureReports(1, tuple(range(16))), 1))
+        seq = 1
+        t = 2
+        for burst in range(60):
+            frames = encode_host_frame(Ping(), (seq + 1) % 256)  # the next: an Ack at once
+            frames += encode_host_frame(Ping(), (seq + 9) % 256)  # a gap: Nak SEQ_GAP
+            sent += ["ack", "gap"]
+            seq = (seq + 1) % 256
+            frames += encode_host_frame(IdentifyRequest(2, (seq + 1) % 256), 0)
+            sent.append("identify")
+            if burst % 10 == 5:
+                frames += encode_host_frame(EmergencyStop(), 0)  # answered by a report
+                estops.append(t)
+            step(t, frames)
+            for _ in range(99):  # a host keeps to the receive window: a burst every 100 ms
+                t += 1
+                step(t)
+            t += 1
+        step(t, encode_host_frame(ConfigureReports(0, ()), (seq + 1) % 256))
+        sent.append("ack")  # the stream is off: an Ack frame
+        for _ in range(200):  # let the line drain: one byte a millisecond
+            t += 1
+            step(t)
+        state = board.state()
+
+    assert state.tx_dropped == 0, "the core put bytes into a full transmit ring"
+    events = FrameDecoder(Direction.BOARD_TO_HOST).feed(bytes(out))
+    assert not [e for e in events if isinstance(e, FrameError)]
+    answers = []
+    for m in events:
+        if isinstance(m, Identify):
+            answers.append("identify")
+        elif isinstance(m, Ack):
+            answers.append("ack")
+        elif isinstance(m, Nak):
+            assert m.code == NakCode.SEQ_GAP
+            answers.append("gap")
+    assert answers[0] == "identify"  # the boot's, unasked
+    assert answers[1:] == sent
+    reports = [m for m in events if isinstance(m, SensorReport)]
+    assert len(reports) > 60 and all(len(r.analog) == 16 for r in reports)
+    # Each e-stop's report goes out right behind the report on the line when its burst came
+    # (27 bytes) and the burst's 40 bytes of answers ahead of it: no scheduled report between.
+    first_hold = [next(r.time_ms for r in reports if r.time_ms >= t) for t in estops]
+    delays = [r - t for r, t in zip(first_hold, estops, strict=True)]
+    assert all(40 - 5 - 1 <= d <= 27 + 40 for d in delays), delays  # it fits at 5 left
+    assert all(r.estop_hold for r in reports if r.time_ms >= estops[0])
