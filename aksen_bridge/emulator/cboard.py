@@ -52,7 +52,7 @@ __all__ = ["CBoard", "Divergence", "UcsimCBoard"]
 
 @dataclass(frozen=True, slots=True)
 class Divergence:
-    """A C main-loop pass whose UART output is not what protocol v1 (BoardEnd) sends."""
+    """A C main-loop pass whose UART output is not what protocol v2 (BoardEnd) sends."""
 
     board_ms: int
     world_ms: int
