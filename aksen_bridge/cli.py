@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -76,7 +77,7 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
     from .courses import CourseError
-    from .emulator import Emulator, PtyPort, Scenario, render_png, render_svg, wait_until_open
+    from .emulator import Emulator, PtyPort, Scenario, wait_until_open
 
     try:
         course = _load_course(args)
@@ -106,15 +107,21 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
         for event in result.events:
             print(f"{event.t_ms:>8} ms  {event.kind}  {event.cell}  {event.detail}")
         if args.picture:
-            world = emulator.world
-            with open(f"{args.picture}.svg", "w", encoding="utf-8") as fh:
-                fh.write(render_svg(world.geometry, world.trail, world.events))
-            with open(f"{args.picture}.png", "wb") as fh:
-                fh.write(render_png(world.geometry, world.trail, world.events))
-            print(f"wrote {args.picture}.svg and {args.picture}.png")
+            _write_pictures(emulator.world, args.picture, sys.stdout)
 
     asyncio.run(main())
     return 0
+
+
+def _write_pictures(world: Any, stem: str, note: Any) -> None:
+    """The run's trajectory as ``stem``.svg and ``stem``.png, and a line saying so."""
+    from .emulator import render_png, render_svg
+
+    with open(f"{stem}.svg", "w", encoding="utf-8") as text:
+        text.write(render_svg(world.geometry, world.trail, world.events))
+    with open(f"{stem}.png", "wb") as binary:
+        binary.write(render_png(world.geometry, world.trail, world.events))
+    print(f"wrote {stem}.svg and {stem}.png", file=note)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -122,7 +129,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     from .config import ConfigError, load_config
     from .courses import CourseError
-    from .job import run_on_board, run_on_emulator
+    from .emulator import Emulator
+    from .job import JobResult, StopRequest, run_on_board, run_on_emulator
     from .link import LinkError
     from .transport import TransportClosed
 
@@ -134,52 +142,44 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except (CourseError, ConfigError) as exc:
         raise UsageError(" ".join(str(exc).split())) from exc
     profile = args.profile or config.pilot.profile.value
-    emulator = None
-    try:
+    stop = StopRequest()
+
+    async def job() -> tuple[JobResult, Emulator | None]:
+        # SIGINT, SIGTERM and SIGHUP stop the motors first (the drive e-stops the robot and
+        # waits for the confirmation), then the partial result is printed as usual.
+        loop = asyncio.get_running_loop()
+        task = asyncio.current_task()
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            loop.add_signal_handler(sig, stop.request, signal.Signals(sig).name, task)
         if args.port:
             start = args.start.upper() if args.start.upper() in ("A", "B") else None
-            result = asyncio.run(
-                run_on_board(
-                    args.port,
-                    course,
-                    config=config,
-                    profile=profile,
-                    strategy=args.strategy,
-                    start=start,
-                    progress=not args.quiet,
-                )
-            )
-        else:
-            result, emulator = asyncio.run(
-                run_on_emulator(
-                    course,
-                    config=config,
-                    profile=profile,
-                    strategy=args.strategy,
-                    seed=args.seed or 0,
-                    lockstep=args.lockstep,
-                    record=args.record,
-                    progress=not args.quiet,
-                )
-            )
+            board_result = await run_on_board(
+                args.port, course, config=config, profile=profile, strategy=args.strategy,
+                start=start, progress=not args.quiet, stop=stop,
+            )  # fmt: skip
+            return board_result, None
+        return await run_on_emulator(
+            course, config=config, profile=profile, strategy=args.strategy,
+            seed=args.seed or 0, lockstep=args.lockstep, record=args.record,
+            progress=not args.quiet, stop=stop,
+        )  # fmt: skip
+
+    try:
+        result, emulator = asyncio.run(job())
     except TransportClosed as exc:
         raise UsageError(str(exc)) from exc
     except LinkError as exc:
+        # Only the opening can fail this way (no board, wrong version): nothing has moved.
         print(f"aksen-bridge run: error: {exc}", file=sys.stderr)
         return 1
     if args.picture and emulator is not None:
-        from .emulator import render_png, render_svg
-
-        world = emulator.world
-        with open(f"{args.picture}.svg", "w", encoding="utf-8") as fh:
-            fh.write(render_svg(world.geometry, world.trail, world.events))
-        with open(f"{args.picture}.png", "wb") as fh:
-            fh.write(render_png(world.geometry, world.trail, world.events))
-        print(f"wrote {args.picture}.svg and {args.picture}.png", file=sys.stderr)
+        _write_pictures(emulator.world, args.picture, sys.stderr)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:
         print(result.summary())
+    if stop.reason is not None:
+        return 128 + int(signal.Signals[stop.reason])
     return 0 if result.success else 1
 
 

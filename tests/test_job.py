@@ -98,14 +98,23 @@ def test_noise_on_the_wire_is_retransmitted_and_the_job_still_succeeds() -> None
     assert result.link["retransmits"] > 0 or result.link["board_rx_errors"] > 0
 
 
-def test_a_board_reset_mid_run_is_survived() -> None:
+def test_a_board_reset_mid_run_fails_the_mission_and_claims_nothing_after_it() -> None:
+    # After a reset the robot's position is unknown to the host: the mission must end, say
+    # where, and count only what the world saw delivered before the reset.
     faults = FaultPlan(resets=(BoardReset(at_ms=8_000),))
-    result, _ = asyncio.run(
+    result, emulator = asyncio.run(
         run_on_emulator(catalogue.course("seed-job", "A"), seed=1, faults=faults)
     )
     assert result.link["resets"] == 1
-    assert result.link["handshakes"] >= 2
-    assert result.success, result.failure
+    assert not result.success
+    assert result.failure is not None
+    assert result.failure.startswith("board reset at command ")
+    assert result.failure.endswith("; position unknown")
+    done, total = result.failure.split("command ")[1].split(";")[0].split(" of ")
+    assert int(total) == result.commands_total and int(done) == result.commands_done + 1
+    before = [e.cell for e in emulator.world.deliveries if e.t_ms < 8_000]
+    assert result.delivered == before
+    assert emulator.world.collisions == []
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess[str]:
@@ -255,3 +264,24 @@ async def test_the_real_robot_path_over_a_pty_against_the_emulator_in_lockstep()
     assert result.board == path
     assert result.delivered == [3] == [e.cell for e in emu.result.deliveries]
     assert result.link["reports"] > 1000
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGINT", "SIGHUP"])
+def test_a_signal_stops_the_robot_first_then_prints_the_partial_result(sig: str) -> None:
+    import signal
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "aksen_bridge.cli", "run", "--course", "seed", "--start", "A",
+         "--json", "--quiet"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    time.sleep(4.0)  # real time over the pty: the robot is driving by now
+    proc.send_signal(getattr(signal, sig))
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + getattr(signal, sig), err
+    result = json.loads(out)
+    assert result["success"] is False
+    assert result["failure"] == f"stopped by {sig}"
+    assert result["collisions"] == []
+    assert 0 < result["sim_time_s"] < 30

@@ -3,12 +3,13 @@
 from .job import plans_for, run_on_board, run_on_emulator
 from .progress import ProgressPrinter
 from .result import JobResult
-from .runner import DriveResult, drive_plan
+from .runner import DriveResult, StopRequest, drive_plan
 
 __all__ = [
     "DriveResult",
     "JobResult",
     "ProgressPrinter",
+    "StopRequest",
     "drive_plan",
     "plans_for",
     "run_on_board",

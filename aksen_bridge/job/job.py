@@ -29,7 +29,7 @@ from ..pilot import Pilot, PilotConfig, Profile
 from ..planner import Plan, plan
 from .progress import ProgressPrinter, deliveries_done
 from .result import JobResult
-from .runner import DriveResult, ProgressListener, drive_plan
+from .runner import DriveResult, ProgressListener, StopRequest, drive_plan
 
 __all__ = ["plans_for", "run_on_board", "run_on_emulator"]
 
@@ -75,12 +75,13 @@ async def _drive(
     config: RobotConfig,
     time_limit_ms: int,
     on_progress: ProgressListener | None,
+    stop: StopRequest | None = None,
 ) -> tuple[DriveResult, dict[str, Any]]:
     """Open the board, drive the plan, and keep the link's statistics of the drive."""
     async with opening as board:
         drive = await drive_plan(
             board, pilot, config.wiring, period_ms=config.report_period_ms,
-            time_limit_ms=time_limit_ms, on_progress=on_progress,
+            time_limit_ms=time_limit_ms, on_progress=on_progress, stop=stop,
         )  # fmt: skip
         return drive, board.stats.snapshot()
 
@@ -110,6 +111,7 @@ def _result(
     strategy: str,
     board_name: str,
     link: dict[str, Any],
+    audit: dict[str, Any] | None = None,
 ) -> JobResult:
     any_plan = chosen or next(iter(plans.values()), None)
     wanted = list(any_plan.stations) if any_plan else []
@@ -130,6 +132,7 @@ def _result(
         commands_total=drive.commands_total, commands=chosen.commands if chosen else "",
         start=drive.start, profile=profile, strategy=strategy, board=board_name,
         failure=failure, events=events, link=link, cycle_cpu_us=_cycle_figures(drive),
+        audit=audit or {},
     )  # fmt: skip
 
 
@@ -148,6 +151,7 @@ async def run_on_emulator(
     time_limit_ms: int = 15 * 60_000,
     on_progress: ProgressListener | None = None,
     progress: bool = False,
+    stop: StopRequest | None = None,
 ) -> tuple[JobResult, Emulator]:
     """One job on the emulator; returns the result and the emulator (its world, for pictures).
 
@@ -184,7 +188,7 @@ async def run_on_emulator(
         run = asyncio.create_task(emulator.run(max_ms=limit))
         drive, link = await _drive(
             Board.open(opener=opener, settings=config.link), pilot, config, time_limit_ms,
-            on_progress,
+            on_progress, stop,
         )  # fmt: skip
         world = await run
         name = "emulator (lockstep)"
@@ -194,7 +198,7 @@ async def run_on_emulator(
             path = emu.port.path
             drive, link = await _drive(
                 Board.open(path, settings=config.link), pilot, config, time_limit_ms,
-                on_progress,
+                on_progress, stop,
             )  # fmt: skip
         emulator = emu
         assert emulator.result is not None
@@ -207,7 +211,7 @@ async def run_on_emulator(
         collisions=[e.to_json() for e in world.collisions],
         events=[e.to_json() for e in world.events], sim_time_s=world.world_ms / 1000,
         wall_time_s=time.monotonic() - started, profile=profile, strategy=strategy,
-        board_name=name, link=link,
+        board_name=name, link=link, audit=dict(getattr(world, "audit", None) or {}),
     )  # fmt: skip
     return result, emulator
 
@@ -223,6 +227,7 @@ async def run_on_board(
     time_limit_ms: int = 15 * 60_000,
     on_progress: ProgressListener | None = None,
     progress: bool = True,
+    stop: StopRequest | None = None,
 ) -> JobResult:
     """One job on a real robot at ``port``. ``start`` fixes A or B; None lets DIP 0 decide."""
     config = config or RobotConfig()
@@ -232,7 +237,7 @@ async def run_on_board(
         on_progress = ProgressPrinter(plans)
     started = time.monotonic()
     drive, link = await _drive(
-        Board.open(port, settings=config.link), pilot, config, time_limit_ms, on_progress
+        Board.open(port, settings=config.link), pilot, config, time_limit_ms, on_progress, stop
     )
     chosen = plans.get(drive.start or "")
     # No world to ask: a station counts as delivered once its drop G has run.

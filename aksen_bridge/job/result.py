@@ -35,6 +35,10 @@ class JobResult:
     events: list[dict[str, Any]] = field(default_factory=list)
     link: dict[str, Any] = field(default_factory=dict)
     cycle_cpu_us: dict[str, float] = field(default_factory=dict)
+    # The emulated board's own account of the link (docs/reliability.md): frames it accepted
+    # that the host never sent, frames applied twice, the oldest motor command it applied, the
+    # e-stop latency and the faults injected. Empty on a real robot.
+    audit: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
