@@ -23,6 +23,7 @@ BENCHMARKS: dict[str, str] = {
     "emulator": "emulator:run",
     "pilot": "pilot:run",
     "link": "link:run",
+    "faults": "faults:run",
 }
 
 
