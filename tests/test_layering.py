@@ -60,6 +60,29 @@ def _targets(
     return rooms
 
 
+def _private_of_another_room(
+    node: ast.Import | ast.ImportFrom, module: tuple[str, ...], is_package: bool, room: str
+) -> str | None:
+    """A private ``_x`` module of another room that the statement imports, if any: rooms use
+    each other's package exports only."""
+    if isinstance(node, ast.Import):
+        names = [alias.name.split(".") for alias in node.names]
+    else:
+        if node.level:
+            here = list(module if is_package else module[:-1])
+            head = here[: len(here) - (node.level - 1)] + (
+                node.module.split(".") if node.module else []
+            )
+        else:
+            head = (node.module or "").split(".")
+        names = [head] + [[*head, alias.name] for alias in node.names]
+    for parts in names:
+        inner = parts[2:] if len(parts) > 2 and parts[0] == "aksen_bridge" else []
+        if parts[1:2] != [room] and any(p.startswith("_") and p != "__init__" for p in inner):
+            return ".".join(parts)
+    return None
+
+
 def violations(package: Path) -> list[str]:
     """Every backward or sideways import and every module without a rank, as messages."""
     found: list[str] = []
@@ -76,6 +99,9 @@ def violations(package: Path) -> list[str]:
         for node in ast.walk(tree):
             if not isinstance(node, ast.Import | ast.ImportFrom):
                 continue
+            private = _private_of_another_room(node, module, is_package, room)
+            if private:
+                found.append(f"{path.relative_to(package.parent)}:{node.lineno}: imports {private}")
             for target in _targets(node, module, is_package):
                 if target == room:
                     continue
@@ -113,6 +139,7 @@ PLANTED = [
     ("wiring.py", "from .emulator import Scenario\n"),
     ("emulator/machine.py", "def late():\n    from ..board import Board\n    return Board\n"),
     ("link/link.py", "from ..pilot import Pilot\n"),  # a peer of the same rank
+    ("job/runner.py", "from ..pilot._steps import Step\n"),  # a private module of another room
 ]
 
 

@@ -8,8 +8,7 @@ import time
 from typing import Any
 
 from ..courses.model import Course
-from ..planner import plan
-from ..planner._grid import Grid, flood
+from ..planner import Grid, flood, plan
 
 __all__ = ["big_course", "run"]
 

@@ -5,7 +5,8 @@
 in :mod:`aksen_bridge.planner.checker` runs a command string independently of this code.
 """
 
+from ._grid import Grid, flood
 from ._plan import STRATEGIES, plan
 from ._types import Plan, PlanError, Step, Unreachable
 
-__all__ = ["STRATEGIES", "Plan", "PlanError", "Step", "Unreachable", "plan"]
+__all__ = ["STRATEGIES", "Grid", "Plan", "PlanError", "Step", "Unreachable", "flood", "plan"]
