@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 # Debian packages the test suite needs (SDCC and uCsim for the firmware, Chromium for the page).
 DEB_PACKAGES := sdcc sdcc-ucsim chromium
 
-.PHONY: run test check venv deb-deps firmware bench clean
+.PHONY: run test test-fast check venv deb-deps firmware bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +38,11 @@ test: deb-deps venv
 	$(MAKE) check
 	@$(BIN)/python -m pytest -q; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; exit 1; fi; exit $$rc
+
+# The edit-test loop: everything but the tests marked slow (real-time deliveries, sweeps, the
+# million-frame campaigns); well under a minute. CI runs `make test`, which runs them all.
+test-fast: venv
+	$(BIN)/python -m pytest -q -m "not slow"
 
 firmware:
 	$(MAKE) -C firmware_stub
