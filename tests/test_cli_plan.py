@@ -7,11 +7,11 @@ import xml.dom.minidom
 from pathlib import Path
 
 import pytest
+from conftest import SEED_CELLS
 
 from aksen_bridge.cli import main
 from aksen_bridge.courses import Course
 from aksen_bridge.planner.checker import check_plan
-from tests.conftest import SEED_CELLS
 
 KEYS = {"commands", "path", "stations", "unreachable", "expected_time_s", "strategy"}
 

@@ -4,6 +4,7 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import SEED_CELLS
 
 from aksen_bridge.courses import (
     Course,
@@ -13,7 +14,6 @@ from aksen_bridge.courses import (
     parse_course_text,
     start_cell,
 )
-from tests.conftest import SEED_CELLS
 
 
 @pytest.mark.parametrize("end", ["", "\0", "\n", "\r\n"])

@@ -1,11 +1,11 @@
 from __future__ import annotations
 
 import pytest
+from conftest import SEED_CELLS
 
 from aksen_bridge.courses import Course, catalogue
 from aksen_bridge.planner import plan
 from aksen_bridge.planner.checker import check_plan
-from tests.conftest import SEED_CELLS
 
 CASES = [(n, s, st) for n in catalogue.names() for s in "AB" for st in ("seed", "fast")]
 

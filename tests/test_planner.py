@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import pytest
+from conftest import SEED_CELLS, courses
 from hypothesis import given, settings
 
 from aksen_bridge.config import CostModel
@@ -8,7 +9,6 @@ from aksen_bridge.courses import Course, catalogue
 from aksen_bridge.planner import PlanError, plan
 from aksen_bridge.planner._cost import command_time
 from aksen_bridge.planner.checker import check_plan
-from tests.conftest import SEED_CELLS, courses
 
 CUT_OFF = "cut off from the start by blocked crossings"
 

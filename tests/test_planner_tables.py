@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from itertools import pairwise
 
+from conftest import courses
 from hypothesis import given, settings
 
 from aksen_bridge.config import CostModel
@@ -12,7 +13,6 @@ from aksen_bridge.courses import Course
 from aksen_bridge.planner._cost import command_time
 from aksen_bridge.planner._fast import _Tables
 from aksen_bridge.planner._grid import Grid, flood
-from tests.conftest import courses
 
 _LETTER = "FRWL"
 
