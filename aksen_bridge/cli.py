@@ -69,6 +69,18 @@ def _cmd_courses(args: argparse.Namespace) -> int:
     return 0
 
 
+def _faults(spec: str | None) -> Any:
+    """``--faults SPEC`` as a FaultPlan (None without the option); a bad spec is one line."""
+    if spec is None:
+        return None
+    from .emulator.faultspec import FaultSpecError, parse_faults
+
+    try:
+        return parse_faults(spec)
+    except FaultSpecError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def _cmd_emulate(args: argparse.Namespace) -> int:
     import asyncio
     import signal
@@ -76,12 +88,21 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
     from .courses import CourseError
-    from .emulator import Emulator, PtyPort, Scenario, render_png, render_svg, wait_until_open
+    from .emulator import (
+        Emulator,
+        FaultPlan,
+        PtyPort,
+        Scenario,
+        render_png,
+        render_svg,
+        wait_until_open,
+    )
 
     try:
         course = _load_course(args)
         scenario = Scenario(course=course, seed=args.seed, baud=args.baud, board=args.board,
-                            clock="realtime", lamp_on_ms=args.lamp_ms)  # fmt: skip
+                            clock="realtime", lamp_on_ms=args.lamp_ms,
+                            faults=_faults(args.faults) or FaultPlan())  # fmt: skip
     except ValidationError as exc:
         raise UsageError(exc.errors()[0]["msg"]) from None
     except (CourseError, ValueError) as exc:
@@ -126,8 +147,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .link import LinkError
     from .transport import TransportClosed
 
-    if args.port and (args.lockstep or args.record or args.seed is not None or args.picture):
-        raise UsageError("--lockstep, --seed, --record and --picture need the emulator, not --port")
+    if args.port and (
+        args.lockstep or args.record or args.seed is not None or args.picture or args.faults
+    ):
+        raise UsageError(
+            "--lockstep, --seed, --record, --picture and --faults need the emulator, not --port"
+        )
+    faults = _faults(args.faults)
     try:
         config = load_config(args.config)
         course = _load_course(args)
@@ -159,6 +185,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                     seed=args.seed or 0,
                     lockstep=args.lockstep,
                     record=args.record,
+                    faults=faults,
                     progress=not args.quiet,
                 )
             )
@@ -243,6 +270,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--record", metavar="FILE", help="write the emulator's run record (JSONL)")
     run.add_argument("--picture", metavar="PREFIX", help="write the trajectory as PREFIX.svg/.png")
     run.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    run.add_argument(
+        "--faults",
+        metavar="SPEC",
+        help="byte faults both ways and timed events, e.g. "
+        "drop=0.01,corrupt=0.01,duplicate=0.001,delay=0.001,pull=30s:2s,reset=60s",
+    )
     run.set_defaults(func=_cmd_run)
 
     emulate = sub.add_parser("emulate", help="run the emulated robot on a pty, in real time")
@@ -252,6 +285,12 @@ def build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--seed", type=int, default=0)
     emulate.add_argument("--lamp-ms", type=int, default=1000, help="start lamp on after (ms)")
     emulate.add_argument("--record", metavar="FILE", help="write the run record (JSON lines)")
+    emulate.add_argument(
+        "--faults",
+        metavar="SPEC",
+        help="byte faults both ways and timed events, e.g. "
+        "drop=0.01,corrupt=0.01,duplicate=0.001,delay=0.001,pull=30s:2s,reset=60s",
+    )
     emulate.add_argument("--picture", metavar="PREFIX", help="at the end, write PREFIX.svg/.png")
     emulate.add_argument("--board", choices=("python", "c-host", "ucsim"), default="python",
                          help="the board in the world: the Python board, the C stub's host "
