@@ -8,7 +8,15 @@ import math
 from pathlib import Path
 from typing import Any
 
-from aksen_bridge.emulator import Emulator, NoiseLevels, RobotSpec, RunResult, Scenario, World
+from aksen_bridge.emulator import (
+    Emulator,
+    NoiseLevels,
+    RobotSpec,
+    RunResult,
+    Scenario,
+    World,
+    run_virtual,
+)
 from aksen_bridge.emulator.scripted import Policy, ScriptedHost
 
 __all__ = ["Background", "drive", "place", "quiet", "read_messages"]
@@ -40,12 +48,14 @@ def drive(
     emulator = Emulator(scenario, board_end, record=record)
     host = ScriptedHost(host_end, policy, wiring=scenario.wiring, period_ms=period_ms)
 
-    async def both() -> RunResult:
+    async def both() -> RunResult:  # the pipe's queues bind to the loop they are first used on
         result, _ = await asyncio.gather(emulator.run(max_ms=until_ms + 5000),
                                          host.run(until_ms=until_ms))  # fmt: skip
         return result
 
-    return asyncio.run(both()), host, emulator
+    # Lockstep runs host and emulator on one virtual-clock loop; real time on an ordinary one.
+    result = run_virtual(both) if scenario.clock == "lockstep" else asyncio.run(both())
+    return result, host, emulator
 
 
 class Background:

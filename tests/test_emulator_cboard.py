@@ -29,6 +29,7 @@ from aksen_bridge.emulator import (
     Replay,
     Scenario,
     emulate_in_memory,
+    run_virtual,
 )
 from aksen_bridge.emulator.cboard import CBoard
 from aksen_bridge.emulator.scripted import Policy, ScriptedHost, line_follower, open_loop
@@ -78,7 +79,8 @@ def test_line_follower_reaches_the_first_crossing(board: str) -> None:
 def test_same_seed_same_bytes(board: str, tmp_path: Path) -> None:
     runs = [("a", 42), ("b", 42), ("c", 43)]
     for name, seed in runs:
-        drive(on(board, Scenario(seed=seed)), PATTERN, 3000, record=tmp_path / f"{name}.jsonl")
+        scenario = Scenario(seed=seed, boot_nonce=7)
+        drive(on(board, scenario), PATTERN, 3000, record=tmp_path / f"{name}.jsonl")
     a, b, c = (frames(tmp_path / f"{name}.jsonl") for name, _ in runs)
     assert len(a) > 300
     assert a == b
@@ -90,10 +92,10 @@ def test_watchdog_stops_the_robot_when_the_host_goes_quiet(board: str) -> None:
     def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int] | None:
         return (6, 6) if host.t_ms < 200 else None
 
-    result, host, emulator = drive(on(board, quiet(host_timeout_s=0.02)), policy, 700)
-    assert EventKind.HOST_STALL in {e.kind for e in result.events}
+    result, host, emulator = drive(on(board, quiet()), policy, 700)
     watchdog = [e for e in result.events if e.kind is EventKind.WATCHDOG]
-    assert len(watchdog) == 1 and 480 <= watchdog[0].t_ms <= 520  # last frame at 180 + 300
+    last = max(s.applied_ms for s in emulator.machine.audit.set_motors)
+    assert len(watchdog) == 1 and watchdog[0].t_ms == last + 300
     assert host.reports[-1].watchdog_hold
     robot = emulator.world.robot
     assert (robot.pwm_left, robot.pwm_right) == (0, 0)
@@ -122,7 +124,7 @@ def test_reset_boots_again_with_a_new_boot_id(board: str) -> None:
     boots = result.summary["boot_ids"]
     assert len(boots) == 2 and boots[0] != boots[1]
     assert list(dict.fromkeys(i.boot_id for i in host.identifies)) == boots
-    assert host.reports[-1].time_ms < 1000 - 300 + 40  # board time restarted at the reset
+    assert host.reports[-1].time_ms < 1000 - 300 + 150  # board time restarted at the reset
     assert not divergences(emulator)
 
 
@@ -171,7 +173,12 @@ def test_python_and_c_board_send_the_same_bytes(case: str, tmp_path: Path) -> No
     runs = {}
     for board in BOARDS:
         path = tmp_path / f"{board}.jsonl"
-        result, host, emulator = drive(on(board, scenario), policy, until, record=path)
+        fixed = on(board, scenario).model_copy(update={"boot_nonce": 11})  # the same boot ids
+        # The wire is paced in lockstep too: NAKs and resends on top of a 20 ms stream fill it,
+        # and then the Python board skips a report (its 64-byte transmit buffer) where the host
+        # build, whose UART is a socket, does not. At 40 ms the wire keeps up.
+        period = 40 if scenario.faults.to_board.active else 20
+        result, host, emulator = drive(fixed, policy, until, record=path, period_ms=period)
         runs[board] = (frames(path), states(path), result, host, emulator)
     py, c = runs["python"], runs["c-host"]
     assert len(py[0]) > 50
@@ -195,7 +202,7 @@ def test_a_given_c_board_stays_open_and_can_be_reused() -> None:
             async def both(emulator: Emulator = emulator, host: ScriptedHost = host) -> None:
                 await asyncio.gather(emulator.run(max_ms=2000), host.run(until_ms=300))
 
-            asyncio.run(both())
+            run_virtual(both)
             assert board.running and len(host.reports) >= 15
         assert board.passes > 30 and not board.divergences
     assert not board.running

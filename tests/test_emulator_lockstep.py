@@ -1,5 +1,5 @@
-"""Lockstep runs through the full byte path: deterministic, a followed line, a delivery, the
-protocol behaviours the board must show (identify, watchdog, e-stop, reset)."""
+"""Lockstep runs through the full byte path on the virtual clock: deterministic, a followed line,
+a delivery, the protocol behaviours the board must show (identify, watchdog, e-stop, reset)."""
 
 from __future__ import annotations
 
@@ -20,10 +20,10 @@ def frames(path: Path) -> list[tuple[int, str, str]]:
 
 
 def test_same_seed_same_bytes(tmp_path: Path) -> None:
-    scenario = Scenario(seed=42)
+    scenario = Scenario(seed=42, boot_nonce=7)
     drive(scenario, PATTERN, 3000, record=tmp_path / "a.jsonl")
     drive(scenario, PATTERN, 3000, record=tmp_path / "b.jsonl")
-    drive(Scenario(seed=43), PATTERN, 3000, record=tmp_path / "c.jsonl")
+    drive(Scenario(seed=43, boot_nonce=7), PATTERN, 3000, record=tmp_path / "c.jsonl")
     a, b, c = (frames(tmp_path / n) for n in ("a.jsonl", "b.jsonl", "c.jsonl"))
     assert len(a) > 300
     assert a == b
@@ -41,11 +41,20 @@ def test_line_follower_reaches_the_first_crossing() -> None:
     assert 1000 < host.t_ms < 5000
 
 
-def test_time_stands_still_until_reports_are_configured() -> None:
+def test_a_new_boot_id_at_every_start_unless_the_nonce_is_fixed() -> None:
+    boots = [drive(quiet(seed=5), PATTERN, 100)[0].summary["boot_ids"][0] for _ in range(3)]
+    assert len(set(boots)) == 3  # the same seed, three starts: three boards to the host
+    fixed = [drive(quiet(seed=5, boot_nonce=1), PATTERN, 100)[0] for _ in range(2)]
+    assert fixed[0].summary["boot_ids"] == fixed[1].summary["boot_ids"]
+
+
+def test_the_handshake_takes_wire_time() -> None:
+    # IdentifyRequest (8 bytes) and the Identify (24) cross a 9600-baud wire: 1.04 ms a byte.
     result, host, _ = drive(quiet(), open_loop([(100, 0, 0)]), 200)
     assert host.identifies[0].boot_id == result.summary["boot_ids"][0]
-    assert host.reports[0].time_ms == 0  # the handshake took no board time
-    assert [r.time_ms for r in host.reports[:3]] == [0, 20, 40]
+    first = host.reports[0].time_ms
+    assert 20 <= first <= 60  # the ConfigureReports arrived after the handshake's round trip
+    assert [r.time_ms - first for r in host.reports[:3]] == [0, 20, 40]
 
 
 def test_delivery_at_a_station() -> None:
@@ -71,10 +80,12 @@ def test_delivery_at_a_station() -> None:
 
     import asyncio
 
+    from aksen_bridge.emulator import run_virtual
+
     async def both() -> None:
         await asyncio.gather(emulator.run(max_ms=8000), host.run(until_ms=5000))
 
-    asyncio.run(both())
+    run_virtual(both)
     deliveries = emulator.world.deliveries
     assert [d.cell for d in deliveries] == [56]
     assert not emulator.world.holding
@@ -94,16 +105,15 @@ def test_pickup_at_the_depot() -> None:
 
 
 def test_watchdog_stops_the_motors_when_the_host_goes_quiet() -> None:
-    # The host stops answering at 200 ms; lockstep waits host_timeout_s per report, then moves
-    # on, and the board's 300 ms watchdog stops the motors.
+    # The host stops answering at 200 ms of board time; time runs on, and the board's 300 ms
+    # watchdog stops the motors 300 ms after the last SetMotors arrived.
     def policy(host: ScriptedHost, report: SensorReport) -> tuple[int, int] | None:
         return (6, 6) if host.t_ms < 200 else None
 
-    result, host, _emulator = drive(quiet(host_timeout_s=0.02), policy, 700)
-    kinds = [e.kind for e in result.events]
-    assert EventKind.HOST_STALL in kinds
+    result, host, _emulator = drive(quiet(), policy, 700)
     watchdog = [e for e in result.events if e.kind is EventKind.WATCHDOG]
-    assert len(watchdog) == 1 and 480 <= watchdog[0].t_ms <= 520  # last frame at 180 + 300
+    last = max(s.applied_ms for s in _emulator.machine.audit.set_motors)
+    assert len(watchdog) == 1 and watchdog[0].t_ms == last + 300
     assert host.reports[-1].watchdog_hold
 
 
@@ -127,7 +137,7 @@ def test_reset_gives_a_new_boot_id_and_an_identify() -> None:
     assert list(dict.fromkeys(i.boot_id for i in host.identifies)) == boots  # boot, then answers
     assert any(e.kind is EventKind.BOARD_RESET and e.t_ms == 300 for e in result.events)
     # Board time restarts at the reset, world time runs on; the host re-synced and streams.
-    assert host.reports[-1].time_ms < 1000 - 300 + 40
+    assert host.reports[-1].time_ms < 1000 - 300 + 150  # the re-handshake takes wire time
     assert result.world_ms >= 1000
     assert math.isfinite(emulator.world.robot.x)
 

@@ -242,14 +242,19 @@ def test_progress_lines_name_commands_and_deliveries() -> None:
 async def test_the_real_robot_path_over_a_pty_against_the_emulator_in_lockstep() -> None:
     # run_on_board is what `run --port` does with a robot; the emulator, in lockstep behind a
     # pty, stands in for it so the whole job takes a second instead of the robot's 41.
-    from aksen_bridge.emulator import Scenario, emulate_on_pty
-    from aksen_bridge.job import run_on_board
+    from aksen_bridge.emulator import Emulator, Scenario, emulate_on_pty, run_virtual_in_thread
+    from aksen_bridge.job import JobResult, run_on_board
 
     course = catalogue.course("single", "A")
-    async with emulate_on_pty(Scenario(course=course, clock="lockstep"), max_ms=120_000) as emu:
-        assert emu.port is not None
-        path = emu.port.path
-        result = await run_on_board(path, course, start="A", progress=False)
+
+    async def job() -> tuple[JobResult, Emulator, str]:  # lockstep: on the virtual clock
+        scenario = Scenario(course=course, clock="lockstep")
+        async with emulate_on_pty(scenario, max_ms=120_000) as emu:
+            assert emu.port is not None
+            path = emu.port.path
+            return await run_on_board(path, course, start="A", progress=False), emu, path
+
+    result, emu, path = await run_virtual_in_thread(job)
     assert emu.result is not None
     assert result.success, result.failure
     assert result.board == path

@@ -1,5 +1,7 @@
-"""Lockstep speed of the emulator: world, board and the full byte path (encode, pipe, decode on
-both ends) against real time, on the seed course, driven by a scripted host in the same process.
+"""Lockstep speed of the emulator on the virtual clock: world, board and the full byte path
+(encode, paced pipe, decode on both ends) against real time, on the seed course, driven by a
+scripted host in the same process; and a whole seed-course delivery job (planner, pilot, link,
+board, world).
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..emulator import Scenario, emulate_in_memory, seed_course
+from ..emulator import Scenario, emulate_in_memory, run_virtual, seed_course
 from ..emulator.scripted import ScriptedHost, open_loop
 
 __all__ = ["PATTERN", "run"]
@@ -48,8 +50,27 @@ def _best(
     period_ms: int, world_ms: int, repeats: int, record: Path | None = None
 ) -> dict[str, Any]:
     # The best of a few runs: the machine is shared, and the figure is what the code can do.
-    runs = [asyncio.run(_drive(period_ms, world_ms, record)) for _ in range(repeats)]
+    runs = [run_virtual(lambda: _drive(period_ms, world_ms, record)) for _ in range(repeats)]
     return max(runs, key=lambda r: r["speedup"])
+
+
+def _job(repeats: int) -> dict[str, Any]:
+    """A whole delivery on the seed course from A, everything in the process counted."""
+    from ..courses import catalogue
+    from ..job import run_on_emulator
+
+    best: dict[str, Any] = {}
+    for _ in range(repeats):
+        result, _ = asyncio.run(run_on_emulator(catalogue.course("seed", "A"), seed=1))
+        speedup = result.sim_time_s / result.wall_time_s if result.wall_time_s else 0.0
+        if speedup > best.get("speedup", -1.0):
+            best = {
+                "success": result.success,
+                "sim_s": result.sim_time_s,
+                "wall_s": result.wall_time_s,
+                "speedup": round(speedup, 1),
+            }
+    return best
 
 
 def run(quick: bool) -> dict[str, Any]:
@@ -65,5 +86,6 @@ def run(quick: bool) -> dict[str, Any]:
         "period_20ms": _best(20, world_ms, repeats),
         "period_40ms": _best(40, world_ms, repeats),
         "period_20ms_recorded": recorded,
+        "job_seed_course": _job(1 if quick else 3),
         "target_speedup": 200,
     }

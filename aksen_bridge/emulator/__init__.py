@@ -1,22 +1,36 @@
-"""The emulator: a Python board that speaks protocol v1, and a world that moves the robot over the
-course. See docs/emulator.md.
+"""The emulator: a Python board that speaks the protocol, and a world that moves the robot over
+the course. See docs/emulator.md.
 
-Typical use (lockstep, in-process)::
+Typical use (lockstep, in-process, on the virtual clock)::
 
-    host, emu = emulate_in_memory(Scenario(course=..., seed=1))
-    result, _ = await asyncio.gather(emu.run(max_ms=60_000), my_host(host))
-    result.deliveries, result.collisions, result.events
+    async def both():
+        host, emu = emulate_in_memory(Scenario(course=..., seed=1))
+        result, _ = await asyncio.gather(emu.run(max_ms=60_000), my_host(host))
+        return result
+
+    result = run_virtual(both)
+    result.deliveries, result.collisions, result.events, result.audit
 """
 
+from .audit import AppliedSetMotors, Audit
 from .board import Actuators, Board, PythonBoard, Tick
 from .cboard import CBoard, Divergence, UcsimCBoard
 from .events import Event, EventKind
+from .faultspec import FaultSpecError, parse_faults
 from .geometry import CourseGeometry
 from .machine import Machine, make_board
+from .memport import MemoryPort, Port
 from .pictures import render_png, render_svg
 from .pty import PtyPort, PtyTransport
 from .record import Replay, RunRecorder
-from .runner import Emulator, RunResult, emulate_in_memory, emulate_on_pty, wait_until_open
+from .runner import (
+    Emulator,
+    RunResult,
+    emulate_in_memory,
+    emulate_on,
+    emulate_on_pty,
+    wait_until_open,
+)
 from .scenario import (
     SEED_CELLS,
     BoardReset,
@@ -31,11 +45,14 @@ from .scenario import (
     seed_course,
     start_cell,
 )
+from .vclock import VirtualEventLoop, run_virtual, run_virtual_in_thread
 from .world import World
 
 __all__ = [
     "SEED_CELLS",
     "Actuators",
+    "AppliedSetMotors",
+    "Audit",
     "Board",
     "BoardReset",
     "ByteFaults",
@@ -48,9 +65,12 @@ __all__ = [
     "Event",
     "EventKind",
     "FaultPlan",
+    "FaultSpecError",
     "Layout",
     "Machine",
+    "MemoryPort",
     "NoiseLevels",
+    "Port",
     "PtyPort",
     "PtyTransport",
     "PythonBoard",
@@ -61,12 +81,17 @@ __all__ = [
     "Scenario",
     "Tick",
     "UcsimCBoard",
+    "VirtualEventLoop",
     "World",
     "emulate_in_memory",
+    "emulate_on",
     "emulate_on_pty",
     "make_board",
+    "parse_faults",
     "render_png",
     "render_svg",
+    "run_virtual",
+    "run_virtual_in_thread",
     "seed_course",
     "start_cell",
     "wait_until_open",

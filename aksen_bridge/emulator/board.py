@@ -10,7 +10,7 @@ implement the same Protocol and be dropped in.
 from __future__ import annotations
 
 import random
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -29,7 +29,16 @@ from ..protocol import (
     SetServo,
 )
 
-__all__ = ["TX_BUFFER", "Actuators", "Board", "PythonBoard", "Tick"]
+__all__ = [
+    "TX_BUFFER",
+    "Actuators",
+    "Board",
+    "FrameListener",
+    "PythonBoard",
+    "Tick",
+    "feed_frames",
+    "new_boot_id",
+]
 
 # The stub's transmit buffer: two wire frames. A report that would not fit behind what is still
 # waiting for the UART is skipped, as the stub does, so a slow wire cannot build a backlog.
@@ -58,6 +67,53 @@ class Tick:
 
 
 _IDLE = Tick()
+
+# (the frame's raw bytes without the delimiter, world ms, board ms): the board accepted it.
+FrameListener = Callable[[bytes, int, int], None]
+_MAX_RAW = 64  # a run this long without a delimiter is no frame (the limit is 32)
+
+
+def new_boot_id(rng: random.Random, previous: int) -> int:
+    """A boot id from ``rng`` that differs from the one before, so every reset is visible."""
+    while True:
+        boot_id = rng.randrange(1, 0x10000)
+        if boot_id != previous:
+            return boot_id
+
+
+def feed_frames(
+    end: BoardEnd,
+    partial: bytearray,
+    data: bytes,
+    board_ms: int,
+    world_ms: int,
+    listener: FrameListener | None,
+) -> list[Command]:
+    """``end.receive_data`` one frame at a time, telling ``listener`` which frames the board
+    accepted: those that gave a command to apply or moved the sequence state. ``partial``
+    carries a frame's first bytes from one call to the next."""
+    if listener is None:
+        return end.receive_data(data, board_ms)
+    out: list[Command] = []
+    start = 0
+    while True:
+        zero = data.find(0, start)
+        if zero < 0:
+            tail = data[start:]
+            if tail:
+                out += end.receive_data(tail, board_ms)
+                partial += tail
+                if len(partial) > _MAX_RAW:
+                    partial.clear()
+            return out
+        before = (end.last_seq, end.synced)
+        applied = end.receive_data(data[start : zero + 1], board_ms)
+        raw = bytes(partial) + data[start:zero]
+        partial.clear()
+        start = zero + 1
+        if raw and (applied or (end.last_seq, end.synced) != before):
+            listener(raw, world_ms, board_ms)
+        out += applied
 
 
 class Board(Protocol):
@@ -128,7 +184,9 @@ class PythonBoard:
         self._analog: list[int] = [0] * self._info.analog_channels
         self._digital = 0
         self._dips = 0
+        self._partial = bytearray()
         self.skipped_reports = 0
+        self.on_frame: FrameListener | None = None  # the machine's audit
 
     @property
     def boot_id(self) -> int:
@@ -151,13 +209,17 @@ class PythonBoard:
         return None if due is None else max(0, due - self._ms(now_ms))
 
     def next_tick_in(self, now_ms: int) -> int:
-        end, ms = self._end, self._ms(now_ms)
-        deadlines = [d for d in (end.next_report_ms, end.watchdog_deadline_ms) if d is not None]
-        return max(min(deadlines, default=ms + (1 << 30)) - ms, 0)
+        end, ms = self._end, now_ms - self._t0
+        due = end.next_report_ms  # the clock asks at every wake-up: no lists here
+        watchdog = end.watchdog_deadline_ms
+        if due is None or (watchdog is not None and watchdog < due):
+            due = watchdog
+        return max(due - ms, 0) if due is not None else 1 << 30
 
     def power_on(self, now_ms: int) -> None:
-        # A fresh boot id from the seeded RNG, so a reset is visible and runs repeat exactly.
-        self._end = BoardEnd(self._info, self._rng.randrange(1, 0x10000))
+        # A fresh boot id from the board's RNG (seed and start nonce), so a reset is visible.
+        self._end = BoardEnd(self._info, new_boot_id(self._rng, self._end.boot_id))
+        self._partial.clear()
         self._t0 = now_ms
         self._act = Actuators(
             motors=[0] * self._info.motors,
@@ -169,7 +231,8 @@ class PythonBoard:
         return now_ms - self._t0
 
     def receive(self, data: bytes, now_ms: int) -> None:
-        for command in self._end.receive_data(data, self._ms(now_ms)):
+        ms = self._ms(now_ms)
+        for command in feed_frames(self._end, self._partial, data, ms, now_ms, self.on_frame):
             self._apply(command)
 
     def _apply(self, command: Command) -> None:

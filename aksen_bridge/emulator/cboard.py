@@ -45,7 +45,7 @@ from ..protocol import (
     FrameDecoder,
     SensorReport,
 )
-from .board import Actuators, Tick
+from .board import Actuators, FrameListener, Tick, feed_frames, new_boot_id
 
 __all__ = ["CBoard", "Divergence", "UcsimCBoard"]
 
@@ -139,8 +139,12 @@ class CBoard(_Owned):
         self._sent: tuple[tuple[int, ...], int, int] | None = None  # inputs the C board holds
         self._rx = bytearray()  # host bytes received since the last pass
         self._out = bytearray()
+        self._partial = bytearray()
         self.divergences: list[Divergence] = []
         self.passes = 0
+        # The machine's audit. What the C board accepts is judged by the reference, which
+        # takes the same bytes at the same board times (a difference would be a divergence).
+        self.on_frame: FrameListener | None = None
 
     # --- Board ---------------------------------------------------------------------------
 
@@ -171,13 +175,14 @@ class CBoard(_Owned):
         self.close()
         if self._exe is None:
             self._exe = build("host") / "aksen-host"  # once: make is not free on every reset
-        boot_id = self._rng.randrange(1, 0x10000)
+        boot_id = new_boot_id(self._rng, self._ref.boot_id)
         host = HostBoard(lockstep=True, boot_id=boot_id, uart="socket", executable=self._exe)
         self._host = host.start()
         self._t0 = now_ms
         self._ref = BoardEnd(self._info, boot_id)
         self._ref.boot()
         self._rx.clear()
+        self._partial.clear()
         self._sent = None
         state = host.state(self._timeout)  # a barrier: the boot output has been written
         self._act = Actuators(motors=list(state.motors), servos=[state.servo], leds=state.leds,
@@ -190,7 +195,7 @@ class CBoard(_Owned):
         # this same instant (tick); the reference takes them now, so wants_inputs sees a
         # ConfigureReports that makes a report due at this tick.
         self._rx += data
-        self._ref.receive_data(data, now_ms - self._t0)
+        feed_frames(self._ref, self._partial, data, now_ms - self._t0, now_ms, self.on_frame)
 
     def wants_inputs(self, now_ms: int) -> bool:
         return self._ref.report_due(now_ms - self._t0)
@@ -322,7 +327,7 @@ class UcsimCBoard(_Owned):
         self.close()
         if self._image is None:
             self._image = build("ucsim") / "ucsim.ihx"
-        self._boot_id = self._rng.randrange(1, 0x10000)
+        self._boot_id = new_boot_id(self._rng, self._boot_id)
         self._sim = UcsimBoard(boot_id=self._boot_id, image=self._image).start()
         self._act = Actuators(servos=[10])  # POWERUP_SERVO_ANGLE: the claw closed
         self._sent = []

@@ -1,14 +1,16 @@
-"""The machine: a board, the world, both wire directions, the faults and the record, advanced
-together in world milliseconds. The clocks (runner.py) decide when time moves and when the
-host's bytes come in; everything else happens here, the same way under either clock.
+"""The machine: a board, the world, both wire directions, the faults, the audit and the record,
+advanced together in world milliseconds. The clock (runner.py) decides when time moves and when
+the host's bytes come in; everything else happens here, the same way under either clock.
 """
 
 from __future__ import annotations
 
+import math
+import os
 import random
 from collections.abc import Callable
 
-from ..protocol import Direction, FrameDecoder, SensorReport
+from .audit import Audit
 from .board import Board, PythonBoard
 from .events import EventKind
 from .faults import ByteFaultInjector
@@ -21,9 +23,13 @@ __all__ = ["Machine", "make_board"]
 
 
 def make_board(scenario: Scenario) -> Board:
-    """The board ``scenario.board`` names, with its boot ids from the scenario's seed (the same
-    RNG for every board, so the Python and the C board boot with the same ids)."""
-    rng = random.Random(f"{scenario.seed}:board")
+    """The board ``scenario.board`` names, with its boot ids from the scenario's seed and boot
+    nonce (the same RNG for every board, so the Python and the C board boot with the same ids).
+    Without a fixed nonce every start draws one: a restarted emulator is a new board."""
+    nonce = scenario.boot_nonce
+    if nonce is None:
+        nonce = int.from_bytes(os.urandom(8), "big")
+    rng = random.Random(f"{scenario.seed}:board:{nonce}")
     if scenario.board == "c-host":
         from .cboard import CBoard  # imported here: the firmware launchers only when asked
 
@@ -42,7 +48,8 @@ class Machine:
         self,
         scenario: Scenario,
         *,
-        paced: bool,
+        paced: bool = True,
+        whole_frames: bool = True,
         board: Board | None = None,
         recorder: RunRecorder | None = None,
     ) -> None:
@@ -58,6 +65,9 @@ class Machine:
         baud = scenario.baud if paced and not getattr(self.board, "paces_uart", False) else None
         self.to_board = PacedLine(baud)
         self.to_host = PacedLine(baud)
+        # The clock sleeps until a whole frame has arrived (virtual time), or until each byte
+        # (real time behind a pty, where the host sees bytes as a UART delivers them).
+        self.whole_frames = whole_frames
         plan = scenario.faults
         self.faults_to_board = ByteFaultInjector(plan.to_board, random.Random(f"{seed}:to_board"))
         self.faults_to_host = ByteFaultInjector(plan.to_host, random.Random(f"{seed}:to_host"))
@@ -73,13 +83,16 @@ class Machine:
         self._resets = sorted(r.at_ms for r in plan.resets)
         self._pulls = sorted((p.at_ms, p.at_ms + p.duration_ms) for p in plan.cable_pulls)
         self._pull_end: int | None = None
-        # With faults on the way to the host, only decoding tells whether a report got through.
-        self._sniff = (
-            FrameDecoder(Direction.BOARD_TO_HOST)
-            if plan.to_host.active or plan.cable_pulls
-            else None
-        )
         self._recorded_events = 0
+        self._serviced_at = -1
+        self._due: int | None = None  # next_due, until something changes
+        self._world_at = 0  # physics has run up to here (world ms)
+        self._applied = (0, 0, 0)  # what the world last took of the actuators
+        self.audit = Audit()
+        self.pulls_done = 0
+        self.resets_done = 0
+        if hasattr(self.board, "on_frame"):
+            self.board.on_frame = self.audit.board_accepted
 
     # --- set-up ----------------------------------------------------------------------------
 
@@ -90,28 +103,47 @@ class Machine:
         self.board.power_on(self.now)
         self._board_t0 = self.now
         self.boot_ids.append(self.board.boot_id)
+        self.sync_world()
         self.world.apply(self.board.actuators, self.now)
+        self._applied = self._actuator_key()
+
+    def _actuator_key(self) -> tuple[int, int, int]:
+        act, w = self.board.actuators, self.scenario.wiring
+        return act.motors[w.motor_left], act.motors[w.motor_right], act.servos[w.claw_servo]
+
+    def _actuate(self) -> None:
+        """The world takes the board's actuators if what it sees of them (the motors, the
+        claw) changed; only then must physics catch up first, with the old values."""
+        key = self._actuator_key()
+        if key != self._applied:
+            self.sync_world()
+            self.world.apply(self.board.actuators, self.now)
+            self._applied = key
 
     # --- host side -------------------------------------------------------------------------
 
-    def from_host(self, data: bytes) -> None:
-        """Bytes the host wrote, entering the wire now."""
+    def from_host(self, data: bytes, at_ms: float | None = None) -> None:
+        """Bytes the host wrote, entering the wire at ``at_ms`` (default: now; the clock
+        gives the exact time, which may lie between two milliseconds)."""
+        at = float(self.now) if at_ms is None else max(at_ms, float(self.now))
+        self.audit.host_sent(data, at)  # as the host sent them, before any fault
+        self._due = None
         if not self.cable_in:
             self.lost_to_cable += len(data)
             return
         if self._faulty(self.faults_to_board):
             for stall, piece in self.faults_to_board.apply(data):
-                self.to_board.push(piece, self.now, stall)
+                self.to_board.push(piece, at, stall)
         elif self.to_board.byte_ms == 0.0 and self.to_board.idle:
-            self._to_board(data)  # lockstep, nothing held back: the board has it now
+            self._to_board(data)  # an unpaced wire, nothing held back: the board has it now
         else:
-            self.to_board.push(data, self.now)
+            self.to_board.push(data, at)
 
     def _to_board(self, data: bytes) -> None:
         if self.recorder:
             self.recorder.bytes("to_board", self.now, data)
         self.board.receive(data, self.now)
-        self.world.apply(self.board.actuators, self.now)
+        self._actuate()
 
     def take_host_bytes(self) -> bytes:
         out = bytes(self.host_out)
@@ -126,10 +158,52 @@ class Machine:
 
     # --- time ------------------------------------------------------------------------------
 
-    def service(self) -> bool:
-        """Everything due at ``now`` except physics. True when a sensor report reached the
-        host intact at this instant (under lockstep the world then waits for the answer)."""
+    def run_until(self, target_ms: int) -> None:
+        """Advance to ``target_ms``: everything due on the way at its millisecond. Physics is
+        lazy: the world catches up (in substeps) only when something touches it (a sensor
+        read, an actuator change, an event), so a wake-up that only moves bytes costs none."""
+        while True:
+            if self._serviced_at != self.now:
+                self.service()
+            if self.now >= target_ms:
+                return
+            self.now = min(self.next_due(), target_ms)
+
+    def sync_world(self) -> None:
+        """Physics up to now."""
+        if self._world_at < self.now:
+            self.world.run(self._world_at, self.now, self.scenario.substep_ms)
+            self._world_at = self.now
+
+    def next_due(self) -> int:
+        """The next world millisecond at which something other than physics happens: the
+        board's next tick (report, watchdog), a frame (or byte) arriving either way, a timed
+        fault. Always later than now. Kept until the next service or host bytes."""
+        if self._due is not None:
+            return self._due
+        self._due = due = self._next_due()
+        return due
+
+    def _next_due(self) -> int:
         now = self.now
+        due = now + max(1, self.board.next_tick_in(now))
+        for line in (self.to_board, self.to_host):
+            arrives = line.next_due(self.whole_frames)
+            if arrives is not None:
+                due = min(due, max(now + 1, math.ceil(arrives - 1e-9)))
+        if self._resets:
+            due = min(due, max(now + 1, self._resets[0]))
+        if self._pull_end is not None:
+            due = min(due, max(now + 1, self._pull_end))
+        elif self._pulls:
+            due = min(due, max(now + 1, self._pulls[0][0]))
+        return due
+
+    def service(self) -> None:
+        """Everything due at ``now`` except physics."""
+        now = self.now
+        self._serviced_at = now
+        self._due = None
         if self._resets and now >= self._resets[0]:
             self._resets.pop(0)
             self._reset()
@@ -138,20 +212,23 @@ class Machine:
         board, world = self.board, self.world
         to_board, to_host = self.to_board, self.to_host
         if not to_board.idle:
-            rx = to_board.pop(now)
+            rx = to_board.pop(now, self.whole_frames)
             if rx:
                 self._to_board(rx)
         if board.wants_inputs(now):
+            self.sync_world()
             inputs = world.inputs(now)
             board.set_inputs(inputs.analog, inputs.digital, inputs.dips)
         tick = board.tick(now, to_host.backlog() if not to_host.idle else 0)
         if tick.watchdog and (world.robot.pwm_left or world.robot.pwm_right):  # at rest: no news
+            self.sync_world()
             world.note(EventKind.WATCHDOG, now, -1, "motors stopped by the watchdog")
         if tick.watchdog or tick.actuated:
-            world.apply(board.actuators, now)
+            self._actuate()
         if tick.reported:
             self.reports += 1
             if self.recorder:
+                self.sync_world()
                 self.recorder.state(now, now - self._board_t0, world.state(), board.actuators)
         out = board.take_output()
         arrived = b""
@@ -162,69 +239,36 @@ class Machine:
                 for stall, piece in self.faults_to_host.apply(out):
                     to_host.push(piece, now, stall)
             elif to_host.byte_ms == 0.0 and to_host.idle:
-                arrived = out  # lockstep, nothing held back: the host has it now
+                arrived = out  # an unpaced wire, nothing held back: the host has it now
             else:
                 to_host.push(out, now)
         if not to_host.idle:
-            arrived += to_host.pop(now)
-        intact = False
+            arrived += to_host.pop(now, self.whole_frames)
         if arrived:
             self.host_out += arrived
             if self.recorder:
                 self.recorder.bytes("to_host", now, arrived)
-            if self._sniff is None:
-                intact = tick.reported
-            else:
-                intact = any(isinstance(e, SensorReport) for e in self._sniff.feed(arrived))
         if self.recorder and len(world.events) > self._recorded_events:
             for event in world.events[self._recorded_events :]:
                 self.recorder.event(event)
             self._recorded_events = len(world.events)
-        return intact
-
-    def step(self, dt_ms: int) -> None:
-        """Physics from ``now`` to ``now + dt_ms``."""
-        self.world.step(self.now, dt_ms)
-        self.now += dt_ms
-
-    def step_size(self) -> int:
-        """The next physics step: a substep, cut short so the board reports on time."""
-        dt = self.scenario.substep_ms
-        due = self.board.next_report_in(self.now)
-        if due is not None and 0 < due < dt:
-            return due
-        return dt
-
-    def advance(self, limit_ms: int | None = None) -> None:
-        """Physics up to the next instant something other than physics is due: the board's
-        next tick, a timed fault, a byte arriving (every ms while the wire is busy)."""
-        due = max(1, self.board.next_tick_in(self.now))
-        if self.wire_busy:
-            due = 1
-        if self._resets:
-            due = min(due, max(1, self._resets[0] - self.now))
-        if self._pull_end is not None:
-            due = min(due, max(1, self._pull_end - self.now))
-        elif self._pulls:
-            due = min(due, max(1, self._pulls[0][0] - self.now))
-        if limit_ms is not None:
-            due = min(due, max(1, limit_ms - self.now))
-        end = self.now + due
-        self.world.run(self.now, end, self.scenario.substep_ms)
-        self.now = end
 
     @property
     def wire_busy(self) -> bool:
         return not (self.to_board.idle and self.to_host.idle)
 
     def _reset(self) -> None:
+        self.sync_world()
+        self.resets_done += 1
         self.to_board.clear()  # bytes arriving at a rebooting board are lost
         self.world.note(EventKind.BOARD_RESET, self.now, -1, "board reset")
         self._power_on()
 
     def _cable(self, now: int) -> None:
         if self._pull_end is None and self._pulls and now >= self._pulls[0][0]:
+            self.sync_world()
             self._pull_end = self._pulls.pop(0)[1]
+            self.pulls_done += 1
             self.cable_in = False
             self.to_board.clear()
             self.to_host.clear()
@@ -232,6 +276,7 @@ class Machine:
             if self.on_cable:
                 self.on_cable(False)
         elif self._pull_end is not None and now >= self._pull_end:
+            self.sync_world()
             self._pull_end = None
             self.cable_in = True
             self.world.note(EventKind.CABLE_RESTORED, now, -1, "cable back in")
@@ -260,3 +305,19 @@ class Machine:
             "board": type(board).__name__,
             "divergences": len(getattr(board, "divergences", ())),
         }
+
+    def audit_summary(self) -> dict[str, object]:
+        """The audit's figures and the faults injected (``RunResult.audit``)."""
+        audited = hasattr(self.board, "on_frame")
+        figures = self.audit.summary(
+            {
+                "to_board": dict(self.faults_to_board.counts),
+                "to_host": dict(self.faults_to_host.counts),
+                "pulls": self.pulls_done,
+                "resets": self.resets_done,
+                "lost_to_cable": self.lost_to_cable,
+            }
+        )
+        if not audited:  # a board that cannot say what it accepted (the uCsim build)
+            figures["forged_accepted"] = figures["applied_twice"] = None
+        return figures

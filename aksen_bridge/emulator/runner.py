@@ -1,19 +1,18 @@
-"""The two clocks that drive a Machine over a Transport.
+"""The clock that drives a Machine over a Transport, real or virtual.
 
-Real time: world time follows the wall clock; bytes are paced at the baud rate both ways.
+One machinery for both clocks: world time is the event loop's time since the run began; the
+runner sleeps until the next thing is due (a board tick, a frame's last byte arriving either
+way, a timed fault) and wakes at once when the host writes. Both wire directions are paced at
+the baud rate under either clock.
 
-Lockstep (deterministic, as fast as the machine allows), THE LOCKSTEP RULE:
-1. Before the report stream is configured, time stands still: every host frame is applied at
-   the same instant and answered at once (time moves only while a delay fault holds bytes).
-2. Once it streams, after each sensor report the world does not advance until the host has
-   answered: every frame up to and including the next SetMotors or Ping frame with a new
-   sequence number (a retransmission does not end the turn). Those frames are
-   applied at that same board instant; then the world advances by one report period, physics
-   in substeps.
-3. A report that did not reach the host intact (fault hooks, cable out) is not waited for.
-   A host silent for ``Scenario.host_timeout_s`` of wall time is a host_stall event, and the
-   world moves on.
-Under lockstep the wire takes no time: frames are applied at report instants.
+Real time (``clock="realtime"``): an ordinary loop; world time follows the wall clock, and the
+wire hands bytes over one at a time, as a UART does.
+
+Lockstep (``clock="lockstep"``): the same, on the virtual-clock loop (vclock.py) that the host
+shares, so the host's timers, the watchdog and the wire's byte times all run in simulated time,
+deterministically and as fast as the machine allows; frames are delivered whole at the instant
+their last byte arrives. A fault case ends the same way as in real time. Run host and emulator
+with ``run_virtual`` (or ``run_virtual_in_thread`` from async code).
 """
 
 from __future__ import annotations
@@ -26,20 +25,25 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..protocol import CobsError, HostType, cobs_decode
 from ..transport import Transport, TransportClosed, memory_pipe
 from .board import Board
-from .events import Event, EventKind, EventLog
+from .events import Event, EventLog
 from .machine import Machine
+from .memport import MemoryPort, Port
 from .pty import PtyPort
 from .record import RunRecorder
 from .scenario import Scenario
+from .vclock import VirtualEventLoop
 from .world import World
 
-__all__ = ["Emulator", "RunResult", "emulate_in_memory", "emulate_on_pty"]
-
-_ANSWER_TYPES = frozenset((HostType.SET_MOTORS.value, HostType.PING.value))
-_REALTIME_TICK_S = 0.001
+__all__ = [
+    "Emulator",
+    "RunResult",
+    "emulate_in_memory",
+    "emulate_on",
+    "emulate_on_pty",
+    "wait_until_open",
+]
 
 
 @dataclass
@@ -48,6 +52,9 @@ class RunResult(EventLog):
     wall_s: float
     events: list[Event]
     summary: dict[str, Any] = field(default_factory=dict)
+    # The board side's audit (audit.py): forged_accepted, applied_twice, max_command_age_ms,
+    # max_wire_age_ms, set_motors_applied, estop_latency_ms, faults.
+    audit: dict[str, Any] = field(default_factory=dict)
 
     @property
     def speedup(self) -> float:
@@ -55,37 +62,41 @@ class RunResult(EventLog):
 
 
 class Emulator:
-    """One emulated robot on one transport. ``await run()`` until the host closes its end,
-    ``stop()`` is called, or world time reaches ``max_ms``."""
+    """One emulated robot on one transport. ``await run()`` until the host closes its end (an
+    in-process pipe given as ``transport``), ``stop()`` is called, or world time reaches
+    ``max_ms``. With a ``port`` (PtyPort, MemoryPort) the run outlives the host's connections
+    and a pulled cable closes the port."""
 
     def __init__(
         self,
         scenario: Scenario,
         transport: Transport | None = None,
         *,
-        port: PtyPort | None = None,
+        port: Port | None = None,
         board: Board | None = None,
         record: str | Path | None = None,
     ) -> None:
         if transport is None and port is None:
-            raise ValueError("give a transport or a PtyPort")
+            raise ValueError("give a transport or a port (PtyPort, MemoryPort)")
         self.scenario = scenario
         self.port = port
         self.transport: Transport | None = transport
         self.recorder = RunRecorder(record, scenario) if record is not None else None
-        realtime = scenario.clock == "realtime"
-        self.machine = Machine(scenario, paced=realtime, board=board, recorder=self.recorder)
+        # Byte by byte only where a host in another process reads a real device in real time.
+        whole_frames = scenario.clock == "lockstep" or not isinstance(port, PtyPort)
+        self.machine = Machine(
+            scenario, whole_frames=whole_frames, board=board, recorder=self.recorder
+        )
         self.machine.on_cable = self._on_cable
+        if isinstance(port, MemoryPort):
+            port.on_reopen = self._attach
+        self.origin_s = 0.0  # the loop's time at world 0 (the host shares it in process)
+        self._loop: asyncio.AbstractEventLoop | None = None
         self._stopped = False
-        self._pending = bytearray()  # host bytes read but not yet applied (lockstep)
-        self._scanned = 0
-        self._answer_seq: int | None = None  # sequence number of the host's last answer
-        self._main_task: asyncio.Task[Any] | None = None
-        self._reading = False  # a lockstep read is pending (stop() may wake it)
-        self._stop_cancel = False
+        self._limit = 1 << 62
+        self._done: asyncio.Future[None] | None = None
+        self._timer: asyncio.TimerHandle | None = None
         self._reader: asyncio.Task[None] | None = None
-        self._waiting_since: float | None = None  # lockstep: when the answer wait began
-        self._stall_fired = False
         self.result: RunResult | None = None
 
     @property
@@ -96,41 +107,102 @@ class Emulator:
     def events(self) -> list[Event]:
         return self.machine.world.events
 
+    def world_ms(self, loop_time: float) -> float:
+        """World time (ms) of a loop time: for a host in process stamping its decisions."""
+        return (loop_time - self.origin_s) * 1000.0
+
     def stop(self) -> None:
-        """End the run. A lockstep run blocked on a read of a pty (whose host may never
-        close its end) is woken: its read is cancelled and ends the run."""
+        """End the run (at once: the clock is woken)."""
         self._stopped = True
-        task = self._main_task
-        if self._reading and task is not None and not task.done():
-            self._stop_cancel = True
-            task.cancel()
+        self._wake_up()
 
     async def run(self, max_ms: int | None = None) -> RunResult:
-        self._main_task = asyncio.current_task()
-        opened = self.transport is None and self.port is not None
-        if self.port is not None and opened:
+        loop = asyncio.get_running_loop()
+        if self.scenario.clock == "lockstep" and not isinstance(loop, VirtualEventLoop):
+            raise RuntimeError(
+                "lockstep runs on the virtual clock: run the host and the emulator on one "
+                "VirtualEventLoop (emulator.run_virtual / run_virtual_in_thread)"
+            )
+        self._loop = loop
+        if self.transport is None and self.port is not None:
             self.transport = self.port.open()
         started = time.perf_counter()
         try:
-            if self.scenario.clock == "realtime":
-                await self._run_realtime(max_ms)
-            else:
-                await self._run_lockstep(max_ms)
+            await self._run(loop, max_ms)
         finally:
             if self._reader is not None:
                 self._reader.cancel()
-            if opened and self.port is not None:
+            if self.port is not None:
                 self.port.close()  # the host's reads now fail, as when the board goes away
+            elif self.transport is not None:
+                self.transport.close()  # likewise: a host waiting for a report must not hang
             wall = time.perf_counter() - started
             self.machine.close()
             summary = self.machine.summary()
             summary["wall_s"] = round(wall, 4)
             if self.recorder:
                 self.recorder.close(self.machine.now, summary)
-        self.result = RunResult(self.machine.now, wall, list(self.events), summary)
+        m = self.machine
+        self.result = RunResult(m.now, wall, list(self.events), summary, m.audit_summary())
         return self.result
 
-    # --- output ----------------------------------------------------------------------------
+    async def _run(self, loop: asyncio.AbstractEventLoop, max_ms: int | None) -> None:
+        m = self.machine
+        self.origin_s = loop.time()
+        self._limit = max_ms if max_ms is not None else 1 << 62
+        self._done = loop.create_future()
+        m.start()
+        if self.transport is not None:
+            self._start_reader(self.transport)
+        self._tick()
+        try:
+            await self._done
+        finally:
+            if self._timer is not None:
+                self._timer.cancel()
+            m.sync_world()
+
+    # --- time ------------------------------------------------------------------------------
+    # The clock is a timer callback, not a task: one loop iteration per wake-up.
+
+    def _loop_ms(self) -> float:
+        assert self._loop is not None
+        return (self._loop.time() - self.origin_s) * 1000.0
+
+    def _tick(self) -> None:
+        """Catch the machine up with the loop's present, hand the host what arrived, and sleep
+        until the next thing is due."""
+        self._timer = None
+        m = self.machine
+        done = self._done
+        if done is None or done.done():
+            return
+        if not self._stopped:
+            m.run_until(min(int(self._loop_ms() + 1e-6), self._limit))
+            self._flush()
+        if self._stopped or m.now >= self._limit:
+            done.set_result(None)
+            return
+        self._schedule()
+
+    def _schedule(self) -> None:
+        loop = self._loop
+        assert loop is not None
+        when = self.origin_s + min(self.machine.next_due(), self._limit) / 1000.0
+        timer = self._timer
+        if timer is not None:
+            if timer.when() == when:
+                return
+            timer.cancel()
+        self._timer = loop.call_at(when, self._tick)
+
+    def _wake_up(self) -> None:
+        """Run the clock now (safe from another thread: stop() may come from one)."""
+        loop = self._loop
+        if loop is not None and not loop.is_closed():
+            loop.call_soon_threadsafe(self._tick)
+
+    # --- bytes -----------------------------------------------------------------------------
 
     def _flush(self) -> None:
         m = self.machine
@@ -141,181 +213,44 @@ class Emulator:
             with contextlib.suppress(TransportClosed):  # the host went away mid-run
                 self.transport.write(data)
 
+    def _start_reader(self, transport: Transport) -> None:
+        assert self._loop is not None
+        if self._reader is not None:
+            self._reader.cancel()
+        self._reader = self._loop.create_task(self._read_loop(transport))
+
+    def _attach(self, transport: Transport) -> None:
+        """A new transport on the same cable (the host reopened a MemoryPort)."""
+        self.transport = transport
+        if self._loop is not None:
+            self._start_reader(transport)
+
+    async def _read_loop(self, transport: Transport) -> None:
+        m = self.machine
+        while True:
+            try:
+                data = await transport.read()
+            except TransportClosed:
+                if m.cable_in and self.port is None:
+                    self.stop()  # the host closed an in-process pipe: the run ends
+                return
+            loop_ms = self._loop_ms()
+            m.run_until(min(int(loop_ms + 1e-6), self._limit))
+            m.from_host(data, loop_ms)
+            if self._done is not None and not self._done.done():
+                self._schedule()  # the next frame to the board may be due before the timer
+
     def _on_cable(self, plugged: bool) -> None:
         if self.port is None:
             return  # an in-process pipe has no cable to pull: the machine drops the bytes
         if plugged:
-            self.transport = self.port.open()
-            if self.scenario.clock == "realtime":
-                self._reader = asyncio.get_running_loop().create_task(self._read_loop())
+            self._attach(self.port.open())
         else:
+            if self._reader is not None:
+                self._reader.cancel()
+                self._reader = None
             self.port.close()
-
-    # --- lockstep --------------------------------------------------------------------------
-
-    async def _run_lockstep(self, max_ms: int | None) -> None:
-        main = asyncio.current_task()
-        assert main is not None
-        monitor = asyncio.get_running_loop().create_task(self._stall_monitor(main))
-        try:
-            await self._lockstep(max_ms)
-        finally:
-            monitor.cancel()
-
-    async def _stall_monitor(self, main: asyncio.Task[Any]) -> None:
-        """Ends an answer wait that has lasted host_timeout_s. One task for the whole run,
-        because asyncio.timeout around every wait costs more than a period's physics."""
-        limit = self.scenario.host_timeout_s
-        while True:
-            await asyncio.sleep(limit / 4)
-            since = self._waiting_since
-            if since is not None and time.monotonic() - since >= limit:
-                self._stall_fired = True
-                main.cancel()  # caught in _wait_answer_bytes, which un-cancels the task
-
-    async def _lockstep(self, max_ms: int | None) -> None:
-        m = self.machine
-        m.start()
-        while not self._stopped and (max_ms is None or m.now < max_ms):
-            if m.service():
-                self._flush()
-                answer = await self._answer()
-                if answer is None:
-                    return
-                m.from_host(answer)
-                m.service()
-            self._flush()
-            if m.board.next_report_in(m.now) is not None or m.wire_busy:
-                m.advance(max_ms)
-                continue
-            # Not streaming: time stands still until the host writes.
-            if not self._pending:
-                chunk = await self._read()
-                if chunk is None:
-                    return
-                self._pending += chunk
-            m.from_host(self._take_pending())
-
-    def _take_pending(self) -> bytes:
-        data = bytes(self._pending)
-        self._pending.clear()
-        self._scanned = 0
-        return data
-
-    async def _read(self) -> bytes | None:
-        transport = self.transport
-        if transport is None:
-            return None
-        self._reading = True
-        try:
-            return await transport.read()
-        except TransportClosed:
-            return None
-        except asyncio.CancelledError:
-            task = asyncio.current_task()
-            if self._stop_cancel and task is not None and task.uncancel() == 0:
-                self._stop_cancel = False
-                return None  # stop() woke us: the run ends
-            raise
-        finally:
-            self._reading = False
-
-    async def _wait_answer_bytes(self) -> bytes | None:
-        """A read that the stall monitor may end with TimeoutError."""
-        self._waiting_since = time.monotonic()
-        try:
-            return await self._read()
-        except asyncio.CancelledError:
-            task = asyncio.current_task()
-            if self._stall_fired and task is not None and task.uncancel() == 0:
-                raise TimeoutError from None
-            raise
-        finally:
-            self._waiting_since = None
-            self._stall_fired = False
-
-    def _split_answer(self) -> bytes | None:
-        """The pending bytes up to the end of the host's answer, if it is complete.
-
-        The answer is the next SetMotors or Ping frame with a sequence number the host has not
-        used for an answer before. A retransmission repeats an old number: it is applied with
-        the answer but does not end the turn, or every resend would push the host's real
-        answers one report later each. The host's bytes are read as it sent them, before any
-        fault touches them, so every frame decodes."""
-        buf = self._pending
-        start = self._scanned
-        while True:
-            end = buf.find(0, start)
-            if end < 0:
-                self._scanned = start
-                return None
-            if (
-                end - start >= 2
-                and buf[start + 1] in _ANSWER_TYPES
-                and self._is_new(bytes(buf[start:end]))
-            ):
-                out = bytes(buf[: end + 1])
-                del buf[: end + 1]
-                self._scanned = 0
-                return out
-            start = end + 1
-
-    def _is_new(self, encoded: bytes) -> bool:
-        try:
-            seq = cobs_decode(encoded)[1]
-        except (CobsError, IndexError):
-            return True  # not a frame we can read: let it end the turn rather than hang
-        last = self._answer_seq
-        if last is not None and not 0 < (seq - last) % 256 < 128:
-            return False
-        self._answer_seq = seq
-        return True
-
-    async def _answer(self) -> bytes | None:
-        """Wait for the host's answer to a report; None when the host has gone."""
-        while True:
-            got = self._split_answer()
-            if got is not None:
-                return got
-            try:
-                chunk = await self._wait_answer_bytes()
-            except TimeoutError:
-                m = self.machine
-                m.world.note(EventKind.HOST_STALL, m.now, -1, "no answer to a report")
-                return self._take_pending()
-            if chunk is None:
-                return None
-            self._pending += chunk
-
-    # --- real time -------------------------------------------------------------------------
-
-    async def _read_loop(self) -> None:
-        transport = self.transport
-        while transport is not None:
-            try:
-                data = await transport.read()
-            except TransportClosed:
-                if self.machine.cable_in and self.port is None:
-                    self._stopped = True  # the host closed an in-process pipe: the run ends
-                return
-            self.machine.from_host(data)
-
-    async def _run_realtime(self, max_ms: int | None) -> None:
-        m = self.machine
-        loop = asyncio.get_running_loop()
-        t0 = loop.time()
-        m.start()
-        self._reader = loop.create_task(self._read_loop())
-        while not self._stopped and (max_ms is None or m.now < max_ms):
-            target = int((loop.time() - t0) * 1000.0)
-            if max_ms is not None:
-                target = min(target, max_ms)
-            while m.now < target:
-                m.service()
-                m.step(min(m.step_size(), target - m.now))
-            m.service()
-            self._flush()
-            await asyncio.sleep(_REALTIME_TICK_S)
+            self.transport = None
 
 
 def emulate_in_memory(
@@ -326,27 +261,25 @@ def emulate_in_memory(
     return host, Emulator(scenario, board_end, board=board, record=record)
 
 
-async def wait_until_open(port: PtyPort, run: asyncio.Task[RunResult]) -> None:
+async def wait_until_open(port: Port, run: asyncio.Task[RunResult]) -> None:
     """Return once ``run`` has opened ``port``; raise what stopped the run if it ended first."""
     while not port.is_open:
         if run.done():
             await run
-            raise RuntimeError("the emulator ended before it opened its pty")
+            raise RuntimeError("the emulator ended before it opened its port")
         await asyncio.sleep(0.005)
 
 
 @contextlib.asynccontextmanager
-async def emulate_on_pty(
+async def emulate_on(
+    port: Port,
     scenario: Scenario,
     *,
-    link: str | Path | None = None,
     record: str | Path | None = None,
     max_ms: int | None = None,
 ) -> AsyncIterator[Emulator]:
-    """An emulator running behind a pty for the block: open ``emulator.port.path`` with
-    pyserial as a real port. On exit it is stopped, the pty closed and the link removed;
-    ``emulator.result`` then holds the run."""
-    port = PtyPort(link)
+    """An emulator running behind ``port`` for the block. On exit it is stopped, the port
+    closed and its link removed; ``emulator.result`` then holds the run."""
     emulator = Emulator(scenario, port=port, record=record)
     run = asyncio.create_task(emulator.run(max_ms=max_ms))
     await wait_until_open(port, run)
@@ -357,3 +290,15 @@ async def emulate_on_pty(
         await run
         port.close()
         port.remove_link()
+
+
+def emulate_on_pty(
+    scenario: Scenario,
+    *,
+    link: str | Path | None = None,
+    record: str | Path | None = None,
+    max_ms: int | None = None,
+) -> contextlib.AbstractAsyncContextManager[Emulator]:
+    """An emulator behind a pty for the block: open ``emulator.port.path`` with pyserial as a
+    real port (``link``: a stable symlink to it)."""
+    return emulate_on(PtyPort(link), scenario, record=record, max_ms=max_ms)

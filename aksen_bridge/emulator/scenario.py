@@ -176,9 +176,10 @@ class Scenario(BaseModel):
     substep_ms: int = Field(default=2, ge=1, le=10)  # physics step
     pizzas: int | None = Field(default=None, ge=0)  # at the depot; None: one per target, less one
     faults: FaultPlan = FaultPlan()
-    # Lockstep only: when the host has not answered a report for this long (wall time), the
-    # world moves on anyway and records a host_stall event, so a dead host cannot hang a run.
-    host_timeout_s: float = Field(default=10.0, gt=0.0)
+    # Mixed with the seed into the board's boot ids. None: a fresh nonce (os.urandom) at every
+    # start, so a restarted emulator is a new board to the host, not a reconnect; fix it for
+    # tests that compare bytes across runs.
+    boot_nonce: int | None = None
 
     @model_validator(mode="after")
     def _check_start(self) -> Scenario:

@@ -27,8 +27,9 @@ class PacedLine:
         self._chunks.append((begin, data))
         self._free_at = begin + len(data) * self.byte_ms
 
-    def pop(self, now_ms: float) -> bytes:
-        """Every byte that has fully arrived by ``now_ms``."""
+    def pop(self, now_ms: float, whole_frames: bool = False) -> bytes:
+        """Every byte that has fully arrived by ``now_ms``; with ``whole_frames``, only up to
+        the last delimiter among them (the rest comes with its frame's end)."""
         out: list[bytes] = []
         chunks = self._chunks
         while chunks:
@@ -39,6 +40,8 @@ class PacedLine:
                 done = min(len(data), int((now_ms - begin) / self.byte_ms + 1e-9))
             else:
                 done = len(data)
+            if whole_frames and done < len(data):
+                done = data.rfind(0, self._sent, done) + 1 or self._sent
             if done > self._sent:
                 out.append(data[self._sent : done])
                 self._sent = done
@@ -47,6 +50,22 @@ class PacedLine:
             chunks.popleft()
             self._sent = 0
         return b"".join(out)
+
+    def next_due(self, whole_frames: bool) -> float | None:
+        """When ``pop`` next has something: the next byte's arrival, or with ``whole_frames``
+        the arrival of the next frame's delimiter (or of the head chunk's last byte), so a
+        clock that sleeps until then wakes once a frame, not once a byte. None when idle."""
+        if not self._chunks:
+            return None
+        begin, data = self._chunks[0]
+        if not whole_frames:
+            return begin + (self._sent + 1) * self.byte_ms
+        first = self._sent
+        while first < len(data) and data[first] == 0:
+            first += 1  # a leading delimiter travels with the frame behind it
+        zero = data.find(0, first)
+        last = zero if zero >= 0 else len(data) - 1
+        return begin + (last + 1) * self.byte_ms
 
     def backlog(self) -> int:
         """Bytes written but not yet arrived."""

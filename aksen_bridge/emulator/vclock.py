@@ -31,7 +31,7 @@ class _VirtualSelector(selectors.BaseSelector):
         self._loop = loop
         self._real = selectors.DefaultSelector()
         self._grace = grace_s
-        self._own: frozenset[int] = frozenset()  # the loop's self-pipe: not a real source
+        self._own: frozenset[object] = frozenset()  # the loop's self-pipe: not a real source
 
     def settle(self) -> None:
         """Everything registered so far is the loop's own plumbing."""
@@ -54,6 +54,10 @@ class _VirtualSelector(selectors.BaseSelector):
 
     def select(self, timeout: float | None = None) -> list[tuple[selectors.SelectorKey, int]]:
         real = self._real
+        if timeout == 0 and len(real.get_map()) == len(self._own):
+            # Callbacks are ready and only the self-pipe is watched: a thread's wake-up byte
+            # can wait (its callback is queued already), the syscall is not worth it.
+            return []
         ready = real.select(0)
         if ready or timeout == 0:
             return ready

@@ -6,7 +6,6 @@ behind a pty opened with pyserial, as a real port is); ``run_on_board`` drives a
 
 from __future__ import annotations
 
-import asyncio
 import statistics
 import time
 from contextlib import AbstractAsyncContextManager
@@ -20,10 +19,12 @@ from ..courses.model import start_cell
 from ..emulator import (
     Emulator,
     FaultPlan,
+    MemoryPort,
     NoiseLevels,
     Scenario,
-    emulate_in_memory,
+    emulate_on,
     emulate_on_pty,
+    run_virtual_in_thread,
 )
 from ..pilot import Pilot, PilotConfig, Profile
 from ..planner import Plan, plan
@@ -176,17 +177,21 @@ async def run_on_emulator(
     started = time.monotonic()
     limit = time_limit_ms + 120_000
     if lockstep:
-        host_end, emulator = emulate_in_memory(scenario, record=record)
+        # Host and emulator on one virtual-clock loop (its own thread): every timer of the link
+        # and the board, and the wire's byte times, run in simulated time. A MemoryPort has a
+        # cable, so a pulled one fails the link's reads and the link reconnects.
+        async def virtual() -> tuple[DriveResult, dict[str, Any], Emulator]:
+            port = MemoryPort()
+            async with emulate_on(port, scenario, record=record, max_ms=limit) as emu:
+                drive, link = await _drive(
+                    Board.open(opener=port.connect, settings=config.link), pilot, config,
+                    time_limit_ms, on_progress,
+                )  # fmt: skip
+            return drive, link, emu
 
-        async def opener() -> Any:
-            return host_end
-
-        run = asyncio.create_task(emulator.run(max_ms=limit))
-        drive, link = await _drive(
-            Board.open(opener=opener, settings=config.link), pilot, config, time_limit_ms,
-            on_progress,
-        )  # fmt: skip
-        world = await run
+        drive, link, emulator = await run_virtual_in_thread(virtual)
+        assert emulator.result is not None
+        world = emulator.result
         name = "emulator (lockstep)"
     else:
         async with emulate_on_pty(scenario, link=pty_link, record=record, max_ms=limit) as emu:
@@ -209,6 +214,7 @@ async def run_on_emulator(
         wall_time_s=time.monotonic() - started, profile=profile, strategy=strategy,
         board_name=name, link=link,
     )  # fmt: skip
+    result.audit = world.audit
     return result, emulator
 
 

@@ -35,6 +35,7 @@ class JobResult:
     events: list[dict[str, Any]] = field(default_factory=list)
     link: dict[str, Any] = field(default_factory=dict)
     cycle_cpu_us: dict[str, float] = field(default_factory=dict)
+    audit: dict[str, Any] = field(default_factory=dict)  # the emulator's board-side audit
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
