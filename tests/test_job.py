@@ -243,7 +243,7 @@ async def test_the_real_robot_path_over_a_pty_against_the_emulator_in_lockstep()
     # run_on_board is what `run --port` does with a robot; the emulator, in lockstep behind a
     # pty, stands in for it so the whole job takes a second instead of the robot's 41.
     from aksen_bridge.emulator import Emulator, Scenario, emulate_on_pty, run_virtual_in_thread
-    from aksen_bridge.job import JobResult, run_on_board
+    from aksen_bridge.job import run_on_board
 
     course = catalogue.course("single", "A")
 
