@@ -74,7 +74,8 @@ def test_corrupted_commands_are_seen_by_the_board_and_runs_repeat() -> None:
 
 
 def test_lost_reports_do_not_stall_lockstep() -> None:
-    plan = FaultPlan(to_host=ByteFaults(drop=0.02, duplicate=0.01))
+    # From 500 ms on: the scripted host does not retry a damaged handshake, the link does.
+    plan = FaultPlan(to_host=ByteFaults(drop=0.02, duplicate=0.01), from_ms=500)
     result, host, _ = drive(quiet(faults=plan), PATTERN, 3000)
     assert result.summary["faults_to_host"]["dropped"] > 5
     assert len(host.reports) < result.summary["reports"]  # some never arrived whole

@@ -6,11 +6,13 @@ behind a pty opened with pyserial, as a real port is); ``run_on_board`` drives a
 
 from __future__ import annotations
 
+import asyncio
 import statistics
 import time
+from collections.abc import Awaitable
 from contextlib import AbstractAsyncContextManager
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from ..board import Board
 from ..config import RobotConfig
@@ -30,9 +32,11 @@ from ..pilot import Pilot, PilotConfig, Profile
 from ..planner import Plan, plan
 from .progress import ProgressPrinter, deliveries_done
 from .result import JobResult
-from .runner import DriveResult, ProgressListener, drive_plan
+from .runner import DriveResult, ProgressListener, StopRequest, drive_plan
 
 __all__ = ["plans_for", "run_on_board", "run_on_emulator"]
+
+T = TypeVar("T")
 
 
 def plans_for(course: Course, strategy: str, config: RobotConfig) -> dict[str, Plan]:
@@ -76,12 +80,13 @@ async def _drive(
     config: RobotConfig,
     time_limit_ms: int,
     on_progress: ProgressListener | None,
+    stop: StopRequest | None = None,
 ) -> tuple[DriveResult, dict[str, Any]]:
     """Open the board, drive the plan, and keep the link's statistics of the drive."""
     async with opening as board:
         drive = await drive_plan(
             board, pilot, config.wiring, period_ms=config.report_period_ms,
-            time_limit_ms=time_limit_ms, on_progress=on_progress,
+            time_limit_ms=time_limit_ms, on_progress=on_progress, stop=stop,
         )  # fmt: skip
         return drive, board.stats.snapshot()
 
@@ -111,6 +116,7 @@ def _result(
     strategy: str,
     board_name: str,
     link: dict[str, Any],
+    audit: dict[str, Any] | None = None,
 ) -> JobResult:
     any_plan = chosen or next(iter(plans.values()), None)
     wanted = list(any_plan.stations) if any_plan else []
@@ -131,7 +137,30 @@ def _result(
         commands_total=drive.commands_total, commands=chosen.commands if chosen else "",
         start=drive.start, profile=profile, strategy=strategy, board=board_name,
         failure=failure, events=events, link=link, cycle_cpu_us=_cycle_figures(drive),
+        audit=audit or {},
     )  # fmt: skip
+
+
+async def _forward_stop(
+    work: Awaitable[T],
+    inner: list[tuple[asyncio.AbstractEventLoop, asyncio.Task[Any] | None]],
+    stop: StopRequest | None,
+) -> T:
+    """Await ``work`` (a virtual loop on its thread); a stop request, which cancels this task,
+    is passed on to the drive's task over there, which then stops the robot and returns."""
+    future = asyncio.ensure_future(work)
+    while True:
+        try:
+            return await asyncio.shield(future)
+        except asyncio.CancelledError:
+            task = asyncio.current_task()
+            if future.done() or stop is None or stop.reason is None or not inner:
+                raise
+            if task is not None:
+                task.uncancel()
+            loop, drive = inner[0]
+            if drive is not None:
+                loop.call_soon_threadsafe(drive.cancel)
 
 
 async def run_on_emulator(
@@ -149,6 +178,7 @@ async def run_on_emulator(
     time_limit_ms: int = 15 * 60_000,
     on_progress: ProgressListener | None = None,
     progress: bool = False,
+    stop: StopRequest | None = None,
 ) -> tuple[JobResult, Emulator]:
     """One job on the emulator; returns the result and the emulator (its world, for pictures).
 
@@ -180,16 +210,19 @@ async def run_on_emulator(
         # Host and emulator on one virtual-clock loop (its own thread): every timer of the link
         # and the board, and the wire's byte times, run in simulated time. A MemoryPort has a
         # cable, so a pulled one fails the link's reads and the link reconnects.
+        inner: list[tuple[asyncio.AbstractEventLoop, asyncio.Task[Any] | None]] = []
+
         async def virtual() -> tuple[DriveResult, dict[str, Any], Emulator]:
+            inner.append((asyncio.get_running_loop(), asyncio.current_task()))
             port = MemoryPort()
             async with emulate_on(port, scenario, record=record, max_ms=limit) as emu:
                 drive, link = await _drive(
                     Board.open(opener=port.connect, settings=config.link), pilot, config,
-                    time_limit_ms, on_progress,
+                    time_limit_ms, on_progress, stop,
                 )  # fmt: skip
             return drive, link, emu
 
-        drive, link, emulator = await run_virtual_in_thread(virtual)
+        drive, link, emulator = await _forward_stop(run_virtual_in_thread(virtual), inner, stop)
         assert emulator.result is not None
         world = emulator.result
         name = "emulator (lockstep)"
@@ -199,7 +232,7 @@ async def run_on_emulator(
             path = emu.port.path
             drive, link = await _drive(
                 Board.open(path, settings=config.link), pilot, config, time_limit_ms,
-                on_progress,
+                on_progress, stop,
             )  # fmt: skip
         emulator = emu
         assert emulator.result is not None
@@ -212,9 +245,8 @@ async def run_on_emulator(
         collisions=[e.to_json() for e in world.collisions],
         events=[e.to_json() for e in world.events], sim_time_s=world.world_ms / 1000,
         wall_time_s=time.monotonic() - started, profile=profile, strategy=strategy,
-        board_name=name, link=link,
+        board_name=name, link=link, audit=dict(getattr(world, "audit", None) or {}),
     )  # fmt: skip
-    result.audit = world.audit
     return result, emulator
 
 
@@ -229,6 +261,7 @@ async def run_on_board(
     time_limit_ms: int = 15 * 60_000,
     on_progress: ProgressListener | None = None,
     progress: bool = True,
+    stop: StopRequest | None = None,
 ) -> JobResult:
     """One job on a real robot at ``port``. ``start`` fixes A or B; None lets DIP 0 decide."""
     config = config or RobotConfig()
@@ -238,7 +271,7 @@ async def run_on_board(
         on_progress = ProgressPrinter(plans)
     started = time.monotonic()
     drive, link = await _drive(
-        Board.open(port, settings=config.link), pilot, config, time_limit_ms, on_progress
+        Board.open(port, settings=config.link), pilot, config, time_limit_ms, on_progress, stop
     )
     chosen = plans.get(drive.start or "")
     # No world to ask: a station counts as delivered once its drop G has run.
