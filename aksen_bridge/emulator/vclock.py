@@ -21,7 +21,7 @@ __all__ = ["VirtualEventLoop", "run_virtual", "run_virtual_in_thread"]
 
 T = TypeVar("T")
 
-_GRACE_S = 0.0005
+_GRACE_S = 0.002
 
 
 class _VirtualSelector(selectors.BaseSelector):
