@@ -61,7 +61,9 @@ def _job(repeats: int) -> dict[str, Any]:
 
     best: dict[str, Any] = {}
     for _ in range(repeats):
+        cpu = time.process_time()
         result, _ = asyncio.run(run_on_emulator(catalogue.course("seed", "A"), seed=1))
+        cpu_s = time.process_time() - cpu  # every thread's: the job's loop runs on its own
         speedup = result.sim_time_s / result.wall_time_s if result.wall_time_s else 0.0
         if speedup > best.get("speedup", -1.0):
             best = {
@@ -69,6 +71,8 @@ def _job(repeats: int) -> dict[str, Any]:
                 "sim_s": result.sim_time_s,
                 "wall_s": result.wall_time_s,
                 "speedup": round(speedup, 1),
+                "cpu_s": round(cpu_s, 3),
+                "speedup_per_cpu_s": round(result.sim_time_s / cpu_s, 1) if cpu_s else None,
             }
     return best
 

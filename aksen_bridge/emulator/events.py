@@ -22,7 +22,7 @@ class EventKind(StrEnum):
     BOARD_RESET = "board_reset"
     CABLE_PULLED = "cable_pulled"
     CABLE_RESTORED = "cable_restored"
-    HOST_STALL = "host_stall"  # lockstep: the host did not answer a report in time
+    HOST_STALL = "host_stall"  # no longer emitted (the old lockstep rule); kept for old records
 
 
 @dataclass(frozen=True, slots=True)
