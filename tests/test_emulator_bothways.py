@@ -54,9 +54,11 @@ def lockstep(faults: FaultPlan) -> dict[str, Any]:
     async def main() -> dict[str, Any]:
         port = MemoryPort()
         scenario = Scenario(faults=faults, clock="lockstep")
-        async with emulate_on(port, scenario, max_ms=60_000) as emu:
-            async with Board.open(opener=port.connect, settings=SETTINGS) as board:
-                done = await asyncio.wait_for(_session(board), 60.0)  # virtual seconds
+        async with (
+            emulate_on(port, scenario, max_ms=60_000) as emu,
+            Board.open(opener=port.connect, settings=SETTINGS) as board,
+        ):
+            done = await asyncio.wait_for(_session(board), 60.0)  # virtual seconds
         assert emu.result is not None
         return await _outcome(board, emu.result.audit, done)
 
@@ -66,9 +68,11 @@ def lockstep(faults: FaultPlan) -> dict[str, Any]:
 def realtime(faults: FaultPlan, link: Path) -> dict[str, Any]:
     async def main() -> dict[str, Any]:
         scenario = Scenario(faults=faults, clock="realtime")
-        async with emulate_on_pty(scenario, link=link, max_ms=60_000) as emu:
-            async with Board.open(str(link), settings=SETTINGS) as board:
-                done = await asyncio.wait_for(_session(board), 20.0)
+        async with (
+            emulate_on_pty(scenario, link=link, max_ms=60_000) as emu,
+            Board.open(str(link), settings=SETTINGS) as board,
+        ):
+            done = await asyncio.wait_for(_session(board), 20.0)
         assert emu.result is not None
         return await _outcome(board, emu.result.audit, done)
 
