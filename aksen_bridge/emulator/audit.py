@@ -27,6 +27,8 @@ __all__ = ["DEFAULT_MAX_AGE_MS", "AppliedSetMotors", "Audit"]
 DEFAULT_MAX_AGE_MS = 100  # the host's default: deadline = its board-time estimate + 100 ms
 _SAME_FRAME = 128  # new host frames within which equal bytes are a retransmission
 _MAX_FRAME = 64  # longer runs without a delimiter are no frame (the limit is 32)
+_FORGET_MS = 600_000
+_KEEP_FRAMES = 50_000
 
 
 @dataclass(slots=True)
@@ -36,6 +38,7 @@ class _Sent:
     sent_ms: float  # world ms when the host first wrote it
     ordinal: int
     applied: int = 0
+    last_ms: float = 0.0  # its latest write (a retransmission may still be on the wire)
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,15 +89,21 @@ class Audit:
     def _register(self, raw: bytes, now_ms: float) -> None:
         known = self._sent.get(raw)
         if known is not None and self._ordinal - known.ordinal < _SAME_FRAME:
+            known.last_ms = now_ms
             return  # a retransmission: the same frame
         event = self._decoder.decode(raw)
         if not isinstance(event, Received):
             return  # the host sent something undecodable: nothing the board may apply
-        self._sent[raw] = _Sent(event.seq, event.command, now_ms, self._ordinal)
+        self._sent[raw] = _Sent(event.seq, event.command, now_ms, self._ordinal, 0, now_ms)
         self._ordinal += 1
-        if self._ordinal % 4096 == 0:  # forget frames a whole wrap behind: bounded memory
-            old = self._ordinal - 2 * _SAME_FRAME
-            self._sent = {k: v for k, v in self._sent.items() if v.ordinal >= old}
+        if len(self._sent) > _KEEP_FRAMES and self._ordinal % 4096 == 0:
+            # Bounded memory: forget frames a whole wrap behind that the host has not written
+            # for ten minutes. Not sooner: a host that floods a 9600-baud wire with resends
+            # builds a backlog of minutes, and its frames must still be known when they land.
+            old, stale = self._ordinal - 2 * _SAME_FRAME, now_ms - _FORGET_MS
+            self._sent = {
+                k: v for k, v in self._sent.items() if v.ordinal >= old or v.last_ms >= stale
+            }
 
     # --- the board's side ------------------------------------------------------------------
 
