@@ -9,9 +9,10 @@ from __future__ import annotations
 import asyncio
 import statistics
 import time
+from collections.abc import Awaitable
 from contextlib import AbstractAsyncContextManager
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from ..board import Board
 from ..config import RobotConfig
@@ -20,10 +21,12 @@ from ..courses.model import start_cell
 from ..emulator import (
     Emulator,
     FaultPlan,
+    MemoryPort,
     NoiseLevels,
     Scenario,
-    emulate_in_memory,
+    emulate_on,
     emulate_on_pty,
+    run_virtual_in_thread,
 )
 from ..pilot import Pilot, PilotConfig, Profile
 from ..planner import Plan, plan
@@ -32,6 +35,8 @@ from .result import JobResult
 from .runner import DriveResult, ProgressListener, StopRequest, drive_plan
 
 __all__ = ["plans_for", "run_on_board", "run_on_emulator"]
+
+T = TypeVar("T")
 
 
 def plans_for(course: Course, strategy: str, config: RobotConfig) -> dict[str, Plan]:
@@ -136,6 +141,28 @@ def _result(
     )  # fmt: skip
 
 
+async def _forward_stop(
+    work: Awaitable[T],
+    inner: list[tuple[asyncio.AbstractEventLoop, asyncio.Task[Any] | None]],
+    stop: StopRequest | None,
+) -> T:
+    """Await ``work`` (a virtual loop on its thread); a stop request, which cancels this task,
+    is passed on to the drive's task over there, which then stops the robot and returns."""
+    future = asyncio.ensure_future(work)
+    while True:
+        try:
+            return await asyncio.shield(future)
+        except asyncio.CancelledError:
+            task = asyncio.current_task()
+            if future.done() or stop is None or stop.reason is None or not inner:
+                raise
+            if task is not None:
+                task.uncancel()
+            loop, drive = inner[0]
+            if drive is not None:
+                loop.call_soon_threadsafe(drive.cancel)
+
+
 async def run_on_emulator(
     course: Course,
     *,
@@ -180,17 +207,24 @@ async def run_on_emulator(
     started = time.monotonic()
     limit = time_limit_ms + 120_000
     if lockstep:
-        host_end, emulator = emulate_in_memory(scenario, record=record)
+        # Host and emulator on one virtual-clock loop (its own thread): every timer of the link
+        # and the board, and the wire's byte times, run in simulated time. A MemoryPort has a
+        # cable, so a pulled one fails the link's reads and the link reconnects.
+        inner: list[tuple[asyncio.AbstractEventLoop, asyncio.Task[Any] | None]] = []
 
-        async def opener() -> Any:
-            return host_end
+        async def virtual() -> tuple[DriveResult, dict[str, Any], Emulator]:
+            inner.append((asyncio.get_running_loop(), asyncio.current_task()))
+            port = MemoryPort()
+            async with emulate_on(port, scenario, record=record, max_ms=limit) as emu:
+                drive, link = await _drive(
+                    Board.open(opener=port.connect, settings=config.link), pilot, config,
+                    time_limit_ms, on_progress, stop,
+                )  # fmt: skip
+            return drive, link, emu
 
-        run = asyncio.create_task(emulator.run(max_ms=limit))
-        drive, link = await _drive(
-            Board.open(opener=opener, settings=config.link), pilot, config, time_limit_ms,
-            on_progress, stop,
-        )  # fmt: skip
-        world = await run
+        drive, link, emulator = await _forward_stop(run_virtual_in_thread(virtual), inner, stop)
+        assert emulator.result is not None
+        world = emulator.result
         name = "emulator (lockstep)"
     else:
         async with emulate_on_pty(scenario, link=pty_link, record=record, max_ms=limit) as emu:
