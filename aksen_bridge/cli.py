@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -69,6 +70,18 @@ def _cmd_courses(args: argparse.Namespace) -> int:
     return 0
 
 
+def _faults(spec: str | None) -> Any:
+    """``--faults SPEC`` as a FaultPlan (None without the option); a bad spec is one line."""
+    if spec is None:
+        return None
+    from .emulator.faultspec import FaultSpecError, parse_faults
+
+    try:
+        return parse_faults(spec)
+    except FaultSpecError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def _cmd_emulate(args: argparse.Namespace) -> int:
     import asyncio
     import signal
@@ -76,12 +89,13 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
     from .courses import CourseError
-    from .emulator import Emulator, PtyPort, Scenario, render_png, render_svg, wait_until_open
+    from .emulator import Emulator, FaultPlan, PtyPort, Scenario, wait_until_open
 
     try:
         course = _load_course(args)
         scenario = Scenario(course=course, seed=args.seed, baud=args.baud, board=args.board,
-                            clock="realtime", lamp_on_ms=args.lamp_ms)  # fmt: skip
+                            clock="realtime", lamp_on_ms=args.lamp_ms,
+                            faults=_faults(args.faults) or FaultPlan())  # fmt: skip
     except ValidationError as exc:
         raise UsageError(exc.errors()[0]["msg"]) from None
     except (CourseError, ValueError) as exc:
@@ -106,15 +120,21 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
         for event in result.events:
             print(f"{event.t_ms:>8} ms  {event.kind}  {event.cell}  {event.detail}")
         if args.picture:
-            world = emulator.world
-            with open(f"{args.picture}.svg", "w", encoding="utf-8") as fh:
-                fh.write(render_svg(world.geometry, world.trail, world.events))
-            with open(f"{args.picture}.png", "wb") as fh:
-                fh.write(render_png(world.geometry, world.trail, world.events))
-            print(f"wrote {args.picture}.svg and {args.picture}.png")
+            _write_pictures(emulator.world, args.picture, sys.stdout)
 
     asyncio.run(main())
     return 0
+
+
+def _write_pictures(world: Any, stem: str, note: Any) -> None:
+    """The run's trajectory as ``stem``.svg and ``stem``.png, and a line saying so."""
+    from .emulator import render_png, render_svg
+
+    with open(f"{stem}.svg", "w", encoding="utf-8") as text:
+        text.write(render_svg(world.geometry, world.trail, world.events))
+    with open(f"{stem}.png", "wb") as binary:
+        binary.write(render_png(world.geometry, world.trail, world.events))
+    print(f"wrote {stem}.svg and {stem}.png", file=note)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -122,64 +142,62 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     from .config import ConfigError, load_config
     from .courses import CourseError
-    from .job import run_on_board, run_on_emulator
+    from .emulator import Emulator
+    from .job import JobResult, StopRequest, run_on_board, run_on_emulator
     from .link import LinkError
     from .transport import TransportClosed
 
-    if args.port and (args.lockstep or args.record or args.seed is not None or args.picture):
-        raise UsageError("--lockstep, --seed, --record and --picture need the emulator, not --port")
+    if args.port and (
+        args.lockstep or args.record or args.seed is not None or args.picture or args.faults
+    ):
+        raise UsageError(
+            "--lockstep, --seed, --record, --picture and --faults need the emulator, not --port"
+        )
+    faults = _faults(args.faults)
     try:
         config = load_config(args.config)
         course = _load_course(args)
     except (CourseError, ConfigError) as exc:
         raise UsageError(" ".join(str(exc).split())) from exc
     profile = args.profile or config.pilot.profile.value
-    emulator = None
-    try:
+    stop = StopRequest()
+
+    async def job() -> tuple[JobResult, Emulator | None]:
+        # SIGINT, SIGTERM and SIGHUP stop the motors first (the drive e-stops the robot and
+        # waits for the confirmation), then the partial result is printed as usual.
+        loop = asyncio.get_running_loop()
+        task = asyncio.current_task()
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            loop.add_signal_handler(sig, stop.request, signal.Signals(sig).name, task)
         if args.port:
             start = args.start.upper() if args.start.upper() in ("A", "B") else None
-            result = asyncio.run(
-                run_on_board(
-                    args.port,
-                    course,
-                    config=config,
-                    profile=profile,
-                    strategy=args.strategy,
-                    start=start,
-                    progress=not args.quiet,
-                )
-            )
-        else:
-            result, emulator = asyncio.run(
-                run_on_emulator(
-                    course,
-                    config=config,
-                    profile=profile,
-                    strategy=args.strategy,
-                    seed=args.seed or 0,
-                    lockstep=args.lockstep,
-                    record=args.record,
-                    progress=not args.quiet,
-                )
-            )
+            board_result = await run_on_board(
+                args.port, course, config=config, profile=profile, strategy=args.strategy,
+                start=start, progress=not args.quiet, stop=stop,
+            )  # fmt: skip
+            return board_result, None
+        return await run_on_emulator(
+            course, config=config, profile=profile, strategy=args.strategy,
+            seed=args.seed or 0, lockstep=args.lockstep, record=args.record,
+            progress=not args.quiet, stop=stop, faults=faults,
+        )  # fmt: skip
+
+    try:
+        result, emulator = asyncio.run(job())
     except TransportClosed as exc:
         raise UsageError(str(exc)) from exc
     except LinkError as exc:
+        # Only the opening can fail this way (no board, wrong version): nothing has moved.
         print(f"aksen-bridge run: error: {exc}", file=sys.stderr)
         return 1
     if args.picture and emulator is not None:
-        from .emulator import render_png, render_svg
-
-        world = emulator.world
-        with open(f"{args.picture}.svg", "w", encoding="utf-8") as fh:
-            fh.write(render_svg(world.geometry, world.trail, world.events))
-        with open(f"{args.picture}.png", "wb") as fh:
-            fh.write(render_png(world.geometry, world.trail, world.events))
-        print(f"wrote {args.picture}.svg and {args.picture}.png", file=sys.stderr)
+        _write_pictures(emulator.world, args.picture, sys.stderr)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:
         print(result.summary())
+    if stop.reason is not None:
+        return 128 + int(signal.Signals[stop.reason])
     return 0 if result.success else 1
 
 
@@ -243,6 +261,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--record", metavar="FILE", help="write the emulator's run record (JSONL)")
     run.add_argument("--picture", metavar="PREFIX", help="write the trajectory as PREFIX.svg/.png")
     run.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    run.add_argument(
+        "--faults",
+        metavar="SPEC",
+        help="byte faults both ways and timed events, e.g. "
+        "drop=0.01,corrupt=0.01,duplicate=0.001,delay=0.001,pull=30s:2s,reset=60s",
+    )
     run.set_defaults(func=_cmd_run)
 
     emulate = sub.add_parser("emulate", help="run the emulated robot on a pty, in real time")
@@ -252,6 +276,12 @@ def build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--seed", type=int, default=0)
     emulate.add_argument("--lamp-ms", type=int, default=1000, help="start lamp on after (ms)")
     emulate.add_argument("--record", metavar="FILE", help="write the run record (JSON lines)")
+    emulate.add_argument(
+        "--faults",
+        metavar="SPEC",
+        help="byte faults both ways and timed events, e.g. "
+        "drop=0.01,corrupt=0.01,duplicate=0.001,delay=0.001,pull=30s:2s,reset=60s",
+    )
     emulate.add_argument("--picture", metavar="PREFIX", help="at the end, write PREFIX.svg/.png")
     emulate.add_argument("--board", choices=("python", "c-host", "ucsim"), default="python",
                          help="the board in the world: the Python board, the C stub's host "

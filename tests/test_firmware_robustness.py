@@ -1,59 +1,97 @@
 """Bad input to the host build: garbage, overlong frames, unknown types and out-of-range values
 are answered as the Python reference answers them, and the parser never crashes or sticks. The
-fuzz test feeds 100,000 random chunks in lockstep and compares every step with BoardEnd."""
+fuzz test feeds 100,000 random chunks in lockstep and compares every step with BoardEnd; the
+damage campaign feeds 1,000,000 damaged frames per damage class to the C decoder and counts the
+ones it wrongly accepts."""
 
 from __future__ import annotations
 
 import random
+import subprocess
+from pathlib import Path
 
 import pytest
-from firmware_support import c_steps, host_build, lockstep_board, python_steps
+from firmware_support import (
+    BOOT_ID,
+    c_steps,
+    drain,
+    fuzz_build,
+    host_build,
+    host_frame,
+    lockstep_board,
+    python_steps,
+    wire_crc,
+)
 
 from aksen_bridge.firmware import HostBoard
 from aksen_bridge.protocol import (
     Ack,
+    Command,
+    ConfigureReports,
+    Direction,
+    EmergencyStop,
+    FrameDecoder,
+    FrameError,
+    Identify,
     IdentifyRequest,
+    LcdText,
     Nak,
     NakCode,
     Ping,
+    SensorReport,
+    SetLeds,
     SetMotors,
+    SetServo,
+    SetWatchdog,
+    cobs_decode,
     cobs_encode,
+    crc16,
     crc16_ccitt,
     encode_board_frame,
     encode_host_frame,
 )
 
-__all__ = ["host_build", "lockstep_board"]
+__all__ = ["fuzz_build", "host_build", "lockstep_board"]
 
 SYNC = "00" + encode_host_frame(IdentifyRequest(1, 1), 0).hex()
 
 
-def _seal(body: bytes) -> str:
-    crc = crc16_ccitt(body)
+def _sealed(body: bytes, crc: int) -> str:
     return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
 
+
+_PING = bytes((0x02, 1, 0))
+_GOOD_PING = _sealed(_PING, crc16(_PING))
 
 # (name, rx after the handshake, the NAK code expected for seq 1, or None for a silent drop)
 BAD = [
     ("garbage", "deadbeef1234", None),
     ("overlong frame", "41" * 80, None),
-    ("unknown type", _seal(bytes((0x7E, 1))), NakCode.UNKNOWN_TYPE),
-    ("motor speed 11", _seal(bytes((0x03, 1, 11, 0))), NakCode.OUT_OF_RANGE),
-    ("motor backward 15", _seal(bytes((0x03, 1, 0, 0x8F))), NakCode.OUT_OF_RANGE),
-    ("motor reserved bits", _seal(bytes((0x03, 1, 0x20, 0))), NakCode.OUT_OF_RANGE),
-    ("servo angle 181", _seal(bytes((0x04, 1, 0, 181))), NakCode.OUT_OF_RANGE),
-    ("servo port 1 (one servo)", _seal(bytes((0x04, 1, 1, 90))), NakCode.OUT_OF_RANGE),
-    ("lcd row 2", _seal(bytes((0x06, 1, 2, 0)) + b"hi"), NakCode.OUT_OF_RANGE),
-    ("lcd column 16", _seal(bytes((0x06, 1, 0, 16)) + b"h"), NakCode.OUT_OF_RANGE),
-    ("lcd past the row end", _seal(bytes((0x06, 1, 1, 12)) + b"12345"), NakCode.OUT_OF_RANGE),
-    ("lcd control char", _seal(bytes((0x06, 1, 0, 0)) + b"\x07"), NakCode.OUT_OF_RANGE),
-    ("lcd 17 chars", _seal(bytes((0x06, 1, 0, 0)) + b"x" * 17), NakCode.BAD_LENGTH),
-    ("led 4 (four LEDs)", _seal(bytes((0x05, 1, 0x10, 0x10))), NakCode.OUT_OF_RANGE),
-    ("report channel list fine, period 60001", _seal(bytes((0x08, 1, 0x61, 0xEA, 1, 0))),
+    ("unknown type", host_frame(0x7E, 1, b""), NakCode.UNKNOWN_TYPE),
+    ("motor speed 11", host_frame(0x03, 1, bytes((11, 0, 0, 0))), NakCode.OUT_OF_RANGE),
+    ("motor backward 15", host_frame(0x03, 1, bytes((0, 0x8F, 0, 0))), NakCode.OUT_OF_RANGE),
+    ("motor reserved bits", host_frame(0x03, 1, bytes((0x20, 0, 0, 0))), NakCode.OUT_OF_RANGE),
+    ("motors without deadline (v1 size)", host_frame(0x03, 1, bytes((1, 1))), NakCode.BAD_LENGTH),
+    ("servo angle 181", host_frame(0x04, 1, bytes((0, 181))), NakCode.OUT_OF_RANGE),
+    ("servo port 1 (one servo)", host_frame(0x04, 1, bytes((1, 90))), NakCode.OUT_OF_RANGE),
+    ("lcd row 2", host_frame(0x06, 1, bytes((2, 0)) + b"hi"), NakCode.OUT_OF_RANGE),
+    ("lcd column 16", host_frame(0x06, 1, bytes((0, 16)) + b"h"), NakCode.OUT_OF_RANGE),
+    ("lcd past the row end", host_frame(0x06, 1, bytes((1, 12)) + b"12345"), NakCode.OUT_OF_RANGE),
+    ("lcd control char", host_frame(0x06, 1, bytes((0, 0)) + b"\x07"), NakCode.OUT_OF_RANGE),
+    ("lcd 17 chars", host_frame(0x06, 1, bytes((0, 0)) + b"x" * 17), NakCode.BAD_LENGTH),
+    ("led 4 (four LEDs)", host_frame(0x05, 1, bytes((0x10, 0x10))), NakCode.OUT_OF_RANGE),
+    ("report channel list fine, period 60001", host_frame(0x08, 1, bytes((0x61, 0xEA, 1, 0))),
      NakCode.OUT_OF_RANGE),
-    ("watchdog 49 ms", _seal(bytes((0x09, 1, 49, 0))), NakCode.OUT_OF_RANGE),
-    ("ping with payload", _seal(bytes((0x02, 1, 0))), NakCode.BAD_LENGTH),
-    ("too short", _seal(bytes((0x02,))), None),
+    ("watchdog 49 ms", host_frame(0x09, 1, bytes((49, 0))), NakCode.OUT_OF_RANGE),
+    ("ping with payload", host_frame(0x02, 1, b"\x00"), NakCode.BAD_LENGTH),
+    ("estop with payload (unsequenced)", host_frame(0x0A, 1, b"\x00"), NakCode.BAD_LENGTH),
+    ("too short", _sealed(bytes((0x02, 1)), crc16(bytes((0x02, 1)))), None),
+    # Structural in v2: dropped after the CRC, never NAKed, never feeding the watchdog.
+    ("length byte says 1, payload 0", host_frame(0x02, 1, b"", length=1), None),
+    ("length byte says 0, payload 2", host_frame(0x04, 1, bytes((0, 90)), length=0), None),
+    ("v1 CRC (no final xor)", _sealed(_PING, crc16_ccitt(_PING)), None),
+    ("0x01 inserted before the delimiter", _GOOD_PING[:-2] + "0100", None),
+    ("trailing zero in the body", _sealed(_PING + b"\x00", crc16(_PING + b"\x00")), None),
 ]  # fmt: skip
 
 
@@ -61,7 +99,7 @@ BAD = [
 def test_bad_input_answered_as_reference(
     lockstep_board: HostBoard, name: str, rx: str, code: int | None
 ) -> None:
-    ping = encode_host_frame(Ping(), 2).hex()
+    ping = encode_host_frame(Ping(), 1).hex()
     steps = [
         {"boot": True},
         {"t": 0, "rx": SYNC},
@@ -70,11 +108,11 @@ def test_bad_input_answered_as_reference(
     ]
     got = c_steps(lockstep_board, steps)
     assert got == python_steps(steps), name
-    expected = "" if code is None else encode_board_frame(Nak(1, code)).hex()
+    expected = "" if code is None else encode_board_frame(Nak(1, code, wire_crc(rx))).hex()
     assert got[2]["tx"] == expected
     assert got[2]["events"] == []  # a refused command changes nothing
-    if code is not None:  # seq 1 was consumed, so the ping (seq 2) is next and acked
-        assert got[3]["tx"] == encode_board_frame(Ack(2)).hex()
+    # Nothing consumed seq 1, neither a refusal nor a drop: the ping with seq 1 is the next.
+    assert got[3]["tx"] == encode_board_frame(Ack(1)).hex()
 
 
 def _chunk(rng: random.Random, seq: int) -> bytes:
@@ -84,11 +122,13 @@ def _chunk(rng: random.Random, seq: int) -> bytes:
         if rng.random() < 0.3:
             data[rng.randrange(len(data))] = 0
         return bytes(data)
-    if roll < 0.75:  # a well-formed frame of any type and payload
-        body = bytes((rng.randrange(0x0D), seq)) + rng.randbytes(rng.randint(0, 20))
-        return bytes.fromhex(_seal(body))
-    if roll < 0.9:  # a valid command, maybe damaged
-        frame = bytearray(encode_host_frame(SetMotors(rng.randint(-10, 10), 0), seq))
+    if roll < 0.75:  # a well-formed frame of any type and payload (sometimes a lying length)
+        payload = rng.randbytes(rng.randint(0, 20))
+        length = None if rng.random() < 0.9 else rng.randrange(26)
+        return bytes.fromhex(host_frame(rng.randrange(0x0D), seq, payload, length))
+    if roll < 0.9:  # a valid command, maybe damaged, maybe stale
+        command = SetMotors(rng.randint(-10, 10), 0, rng.randrange(65536))
+        frame = bytearray(encode_host_frame(command, seq))
         if rng.random() < 0.5:
             frame[rng.randrange(len(frame))] ^= 1 << rng.randrange(8)
         return bytes(frame)
@@ -121,3 +161,177 @@ def test_fuzz_100k_chunks_then_ping(lockstep_board: HostBoard) -> None:
     answer = c_steps(lockstep_board, tail)
     assert answer[1]["tx"] == encode_board_frame(Ack(9)).hex()
     assert lockstep_board.running
+
+
+# --- the damage-class campaign -----------------------------------------------------------
+
+DAMAGE_CLASSES = ("insert", "delete", "truncate", "bit flips", "shifted delimiter", "overwrite")
+FRAMES_PER_CLASS = 1_000_000
+
+
+def _base_frames(rng: random.Random, count: int = 2000) -> list[tuple[bytes, bytes]]:
+    """Valid host frames of every kind: (wire with its delimiter, body with its CRC)."""
+    out = []
+    for _ in range(count):
+        kind = rng.randrange(8)
+        seq = rng.randrange(256)
+        command: Command
+        if kind == 0:
+            command = Ping()
+        elif kind == 1:
+            command = SetMotors(rng.randint(-10, 10), rng.randint(-10, 10), rng.randrange(65536))
+        elif kind == 2:
+            command = SetServo(0, rng.randrange(181))
+        elif kind == 3:
+            text = "".join(chr(rng.randint(32, 126)) for _ in range(rng.randint(1, 16)))
+            command = LcdText(rng.randrange(2), 0, text)
+        elif kind == 4:
+            channels = tuple(sorted(rng.sample(range(16), rng.randint(0, 16))))
+            command = ConfigureReports(rng.choice((0, 20, 100)), channels)
+        elif kind == 5:
+            command = SetWatchdog(rng.randint(50, 10_000))
+        elif kind == 6:
+            command = SetLeds(rng.randrange(16), rng.randrange(16))
+        else:
+            command, seq = IdentifyRequest(2, rng.randrange(256)), 0
+        wire = encode_host_frame(command, seq)
+        out.append((wire, cobs_decode(wire[:-1])))
+    return out
+
+
+def _damaged(cls: int, rng: random.Random, frames: list[tuple[bytes, bytes]]) -> bytes:
+    """One record for aksen-fuzz: a frame damaged the way class ``cls`` damages (the C side
+    appends one 0x00 after it, the next frame's leading delimiter)."""
+    wire, body = frames[rng.randrange(len(frames))]
+    n = len(wire)  # the last byte is the delimiter
+    if cls == 0:  # a byte inserted anywhere before the delimiter
+        pos = rng.randrange(n)
+        damaged = wire[:pos] + bytes((rng.randrange(256),)) + wire[pos:]
+    elif cls == 1:  # a byte lost
+        pos = rng.randrange(n - 1)
+        damaged = wire[:pos] + wire[pos + 1 :]
+    elif cls == 2:  # the frame cut short, then a delimiter
+        damaged = wire[: rng.randrange(1, n - 1)] + b"\x00"
+    elif cls == 3:  # 1..3 bits flipped
+        flipped = bytearray(wire)
+        for bit in rng.sample(range((n - 1) * 8), rng.randint(1, 3)):
+            flipped[bit >> 3] ^= 1 << (bit & 7)
+        damaged = bytes(flipped)
+    elif cls == 4:  # the delimiter early (the frame split) or late (run into the next one)
+        if rng.random() < 0.5:
+            k = rng.randrange(1, n - 1)
+            damaged = wire[:k] + b"\x00" + wire[k:-1]
+        else:
+            other = frames[rng.randrange(len(frames))][0]
+            damaged = wire[:-1] + other[: rng.randrange(1, len(other) - 1)] + b"\x00"
+    else:  # one byte overwritten with another value (0x00 included)
+        pos = rng.randrange(n - 1)
+        overwritten = bytearray(wire)
+        overwritten[pos] = (overwritten[pos] + rng.randrange(1, 256)) & 0xFF
+        damaged = bytes(overwritten)
+    return bytes((cls, len(damaged))) + damaged + bytes((len(body),)) + body
+
+
+@pytest.mark.slow
+def test_damage_classes_on_the_c_decoder(fuzz_build: Path) -> None:
+    """1,000,000 damaged frames per class through the C decoder (aksen-fuzz, frame.c itself):
+    at most 2^-16 of the frames that reach the CRC check are accepted as a frame that was not
+    sent. About 15 s: Python makes the damage, C decodes it."""
+    rng = random.Random(20261216)
+    frames = _base_frames(rng)
+    process = subprocess.Popen([str(fuzz_build)], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+    assert process.stdin is not None
+    for cls in range(len(DAMAGE_CLASSES)):
+        for _ in range(FRAMES_PER_CLASS // 100_000):
+            chunk = [_damaged(cls, rng, frames) for _ in range(100_000)]
+            process.stdin.write(b"".join(chunk))
+    out, _ = process.communicate(timeout=120)
+    assert process.returncode == 0
+    rows = {}
+    for line in out.decode().splitlines():
+        f = line.split()
+        rows[int(f[1])] = {f[i]: int(f[i + 1]) for i in range(2, len(f), 2)}
+    assert sorted(rows) == list(range(len(DAMAGE_CLASSES)))
+    for cls, name in enumerate(DAMAGE_CLASSES):
+        row = rows[cls]
+        assert row["records"] == FRAMES_PER_CLASS
+        assert row["reached"] > 0, name
+        rate = row["accepted"] / row["reached"]
+        print(f"{name}: {row['accepted']} of {row['reached']} frames that reached the CRC check "
+              f"accepted (rate {rate:.2e}; {row['candidates']} frames judged)")  # fmt: skip
+        assert rate <= 2**-16, f"{name}: {row}"
+
+
+# --- sending: a frame starts only when it fits ---------------------------------------------
+
+
+def test_a_frame_starts_only_when_the_ring_has_room(host_build: Path) -> None:
+    """The HAL plays the 8051's 32-byte transmit ring (one byte out per board ms) and drops what
+    is put into it when full: the core must never do that. Bursts whose answers (Identify 23,
+    Nak 10, Ack 7, the e-stop's report, the 1 ms stream of 27-byte reports) far outgrow the
+    line wait in the receive buffer instead, and every answer comes, whole and in order; the
+    stream's reports find the gaps between bursts, and each e-stop's report comes at once."""
+    with HostBoard(
+        lockstep=True, boot_id=BOOT_ID, uart="socket", executable=host_build, tx_ring=32
+    ) as board:
+        assert board.uart is not None
+        board.set_analog([10 * i for i in range(16)])
+        sent: list[str] = []  # the answer expected for each frame, in order
+        estops: list[int] = []  # board times at which an e-stop was sent
+        out = bytearray()
+
+        def step(t: int, frames: bytes = b"") -> None:
+            assert board.uart is not None
+            board.uart.sendall(frames)
+            board.step(t)
+            out.extend(drain(board.uart))
+
+        step(0, bytes.fromhex(SYNC))
+        sent.append("identify")
+        step(1, encode_host_frame(ConfigureReports(1, tuple(range(16))), 1))
+        seq = 1
+        t = 2
+        for burst in range(60):
+            frames = encode_host_frame(Ping(), (seq + 1) % 256)  # the next: an Ack at once
+            frames += encode_host_frame(Ping(), (seq + 9) % 256)  # a gap: Nak SEQ_GAP
+            sent += ["ack", "gap"]
+            seq = (seq + 1) % 256
+            frames += encode_host_frame(IdentifyRequest(2, (seq + 1) % 256), 0)
+            sent.append("identify")
+            if burst % 10 == 5:
+                frames += encode_host_frame(EmergencyStop(), 0)  # answered by a report
+                estops.append(t)
+            step(t, frames)
+            for _ in range(99):  # a host keeps to the receive window: a burst every 100 ms
+                t += 1
+                step(t)
+            t += 1
+        step(t, encode_host_frame(ConfigureReports(0, ()), (seq + 1) % 256))
+        sent.append("ack")  # the stream is off: an Ack frame
+        for _ in range(200):  # let the line drain: one byte a millisecond
+            t += 1
+            step(t)
+        state = board.state()
+
+    assert state.tx_dropped == 0, "the core put bytes into a full transmit ring"
+    events = FrameDecoder(Direction.BOARD_TO_HOST).feed(bytes(out))
+    assert not [e for e in events if isinstance(e, FrameError)]
+    answers = []
+    for m in events:
+        if isinstance(m, Identify):
+            answers.append("identify")
+        elif isinstance(m, Ack):
+            answers.append("ack")
+        elif isinstance(m, Nak):
+            assert m.code == NakCode.SEQ_GAP
+            answers.append("gap")
+    assert answers[0] == "identify"  # the boot's, unasked
+    assert answers[1:] == sent
+    reports = [m for m in events if isinstance(m, SensorReport)]
+    assert len(reports) > 60 and all(len(r.analog) == 16 for r in reports)
+    # Each e-stop's report goes out right behind the report on the line when its burst came
+    # (27 bytes) and the burst's 40 bytes of answers ahead of it: no scheduled report between.
+    first_hold = [next(r.time_ms for r in reports if r.time_ms >= t) for t in estops]
+    delays = [r - t for r, t in zip(first_hold, estops, strict=True)]
+    assert all(40 - 5 - 1 <= d <= 27 + 40 for d in delays), delays  # it fits at 5 left
+    assert all(r.estop_hold for r in reports if r.time_ms >= estops[0])

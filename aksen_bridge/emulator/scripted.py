@@ -18,6 +18,7 @@ from ..protocol import (
     Nak,
     SensorReport,
     SetMotors,
+    encode_host_frame,
 )
 from ..transport import Transport, TransportClosed
 from ..wiring import Wiring
@@ -56,6 +57,9 @@ class ScriptedHost:
         self._done = True
 
     def _send(self, command: Command) -> None:
+        if not command.SEQUENCED:  # protocol v2: EmergencyStop goes out with seq 0, unacked
+            self.transport.write(encode_host_frame(command, 0))
+            return
         self.transport.write(self.end.send(command).frame)
 
     def _clock(self, raw: int) -> None:
