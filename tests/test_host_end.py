@@ -113,7 +113,7 @@ def test_pacing_keeps_the_wire_backlog_within_one_frame() -> None:
     assert pacer.fits(32, 0.0)  # any one frame on an idle line
     pacer.put(20, 0.0)
     assert not pacer.fits(8, 0.0)
-    assert pacer.ready_at(8, 0.0) == pytest.approx(4 * 10 / 9600)
+    assert pacer.ready_at(8, 0.0) == pytest.approx(4 * 10 / 9600, abs=1e-5)
     assert WirePacer(None).fits(10_000, 0.0)
 
 

@@ -721,7 +721,8 @@ class HostEnd:
             self._send_due(now, out)
 
     def _nudge_at(self) -> float | None:
-        if not self._inflight or not self._reports_flow():
+        window_open = len(self._inflight) < self.settings.window
+        if not self._inflight or not window_open or not self._reports_flow():
             return None
         assert self._stream is not None
         ttl_ms = self.state.watchdog.ttl_ms if self.state.watchdog else None

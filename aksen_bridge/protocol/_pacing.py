@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 __all__ = ["WirePacer"]
 
+_EPSILON = 1e-6  # bytes: rounding in the drain must not hold a frame back
+
 
 @dataclass(slots=True)
 class WirePacer:
@@ -32,14 +34,16 @@ class WirePacer:
         if not self.baudrate:
             return True
         self._drain(now)
-        return self.level <= 1e-9 or self.level + size <= self.limit
+        return self.level <= _EPSILON or self.level + size <= self.limit + _EPSILON
 
     def ready_at(self, size: int, now: float) -> float:
         """When ``size`` more bytes will fit (``now`` when they fit already)."""
         if self.fits(size, now) or not self.baudrate:
             return now
         excess = min(self.level, self.level + size - self.limit)
-        return now + excess * 10 / self.baudrate
+        # A hair late rather than early: a timer that fires before the bytes fit would fire
+        # again at once, and on a virtual clock the same instant would come round for ever.
+        return now + excess * 10 / self.baudrate + 1e-6
 
     def put(self, size: int, now: float) -> None:
         if self.baudrate:
