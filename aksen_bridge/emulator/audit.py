@@ -136,28 +136,41 @@ class Audit:
 
     # --- figures ---------------------------------------------------------------------------
 
+    def _late(self, s: AppliedSetMotors) -> bool:
+        """The board took it after its deadline: consumed, but it did not move the robot."""
+        if s.deadline_ms is None:
+            return False
+        return 0 < (s.applied_board_ms - s.deadline_ms) % 0x10000 < 0x8000
+
     def command_ages_ms(self) -> list[float]:
-        """Per applied SetMotors: application board time - (deadline - max age), i.e. from the
-        host's decision (as the host estimated board time) to application; without a deadline
-        (protocol v1), from the host's write to application."""
+        """Per SetMotors that moved the robot: application board time - (deadline - max age),
+        i.e. from the host's decision (as the host estimated board time) to application;
+        without a deadline (protocol v1), from the host's write to application.
+
+        Late SetMotors are left out: the board consumed them without applying them (a late
+        stop it does apply, since stopping is never a hazard; those are counted apart)."""
         ages: list[float] = []
         for s in self.set_motors:
             if s.deadline_ms is None:
                 ages.append(s.applied_ms - s.sent_ms)
-            else:
+            elif not self._late(s):
                 decided = (s.deadline_ms - self.max_age_ms) & 0xFFFF
                 ages.append(((s.applied_board_ms - decided + 0x8000) & 0xFFFF) - 0x8000)
         return ages
 
     def summary(self, faults: dict[str, Any]) -> dict[str, Any]:
         ages = self.command_ages_ms()
-        wire = [s.applied_ms - s.sent_ms for s in self.set_motors]
+        late = [s for s in self.set_motors if self._late(s)]
+        moved = [s for s in self.set_motors if not self._late(s)]
+        wire = [s.applied_ms - s.sent_ms for s in moved]
         return {
             "forged_accepted": self.forged_accepted,
             "applied_twice": self.applied_twice,
             "max_command_age_ms": round(max(ages), 3) if ages else None,
             "max_wire_age_ms": round(max(wire), 3) if wire else None,
-            "set_motors_applied": len(self.set_motors),
+            "set_motors_applied": len(moved),
+            "late_set_motors_dropped": sum(1 for s in late if s.left or s.right),
+            "late_stops_applied": sum(1 for s in late if not (s.left or s.right)),
             "estop_latency_ms": [round(x, 3) for x in self.estop_latency_ms],
             "faults": faults,
         }
