@@ -39,7 +39,7 @@ from ._messages import (
 
 __all__ = ["BoardEnd", "BoardInfo", "WatchdogTrip"]
 
-_UNSEQUENCED = frozenset(c.TYPE for c in (IdentifyRequest, EmergencyStop))
+_UNSEQUENCED = frozenset(c.TYPE for c in (IdentifyRequest, EmergencyStop, SetMotors))
 _NAK_FOR_ERROR = {
     FrameErrorKind.UNKNOWN_TYPE: NakCode.UNKNOWN_TYPE,
     FrameErrorKind.BAD_LENGTH: NakCode.BAD_LENGTH,
@@ -88,6 +88,7 @@ class BoardEnd:
     channels: tuple[int, ...] = ()
     rx_error: bool = False
     stale: bool = False  # a SetMotors arrived after its deadline since the last report
+    motor_deadline_ms: int | None = None  # the deadline of the last SetMotors taken
     _report_asap: bool = False
     _last_rx_ms: int = 0
     _next_report_ms: int = 0
@@ -170,6 +171,7 @@ class BoardEnd:
             self._refresh(now_ms)
             self.last_seq = (command.next_seq - 1) % SEQ_MODULO
             self.synced = True
+            self.motor_deadline_ms = None  # a new host session: its own clock estimate
             self._out += encode_board_frame(self.identify())
             return
         if isinstance(command, EmergencyStop):
@@ -177,6 +179,9 @@ class BoardEnd:
             self.estop = True
             self._report_asap = True  # the report's e-stop bit is the host's confirmation
             apply.append(command)
+            return
+        if isinstance(command, SetMotors):
+            self._on_motors(command, now_ms, apply)
             return
         verdict = self._judge(frame.seq, frame.crc)
         if verdict is None:
@@ -191,12 +196,6 @@ class BoardEnd:
             self._nak(frame.seq, refusal, frame.crc)
             return
         self.last_seq = frame.seq
-        if isinstance(command, SetMotors) and self._stale(command, now_ms):
-            self.stale = True
-            if command.stops:
-                apply.append(command)  # a late stop is never harmful
-            self._ack(frame.seq, immediate=False)
-            return
         self._refresh(now_ms)
         if isinstance(command, ConfigureReports):
             self.period_ms = command.period_ms
@@ -211,6 +210,23 @@ class BoardEnd:
             apply.append(command)
         self._ack(frame.seq, immediate=isinstance(command, Ping))
 
+    def _on_motors(self, command: SetMotors, now_ms: int, apply: list[Command]) -> None:
+        """A setpoint: taken only when fresh and newer than the last one taken; never answered
+        (the reports show what the motors do)."""
+        if not self.synced or (self.estop and not command.stops):
+            return
+        if self._stale(command, now_ms):
+            self.stale = True
+            if command.stops:
+                apply.append(command)  # a late stop is never harmful
+            return
+        last = self.motor_deadline_ms
+        if last is not None and not 0 < (command.deadline_ms - last) % 65536 < 32768:
+            return  # a repeat, or older than one already taken
+        self.motor_deadline_ms = command.deadline_ms
+        self._refresh(now_ms)
+        apply.append(command)
+
     @staticmethod
     def _stale(command: SetMotors, now_ms: int) -> bool:
         """Past its deadline: now is 1..32767 ms after it (mod 65536)."""
@@ -219,10 +235,7 @@ class BoardEnd:
     def _refusal(self, command: Command) -> NakCode | None:
         """Board-specific limits that the codec alone cannot know."""
         i = self.info
-        if isinstance(command, SetMotors):
-            if self.estop and not command.stops:
-                return NakCode.ESTOP_ACTIVE
-        elif isinstance(command, SetServo):
+        if isinstance(command, SetServo):
             if command.port >= i.servos:
                 return NakCode.OUT_OF_RANGE
         elif isinstance(command, SetLeds):

@@ -149,12 +149,17 @@ class SetMotors(Command):
     does not apply a SetMotors that arrives late (a late stop still stops), so a command queued
     behind noise never moves the robot on old sensor data.
 
+    Not sequenced: a setpoint, the newest wins. The board takes one only if its deadline is
+    newer than the last one taken, so a lost SetMotors never holds back the next (in order
+    delivery would make every one behind a lost frame late) and a repeat is never applied twice.
+
     Wire: one byte per motor, bit 7 = backward, bits 0..3 = speed 0..10, bits 4..6 zero; then
     the deadline u16.
     """
 
     TYPE: ClassVar[int] = HostType.SET_MOTORS
     SIZE: ClassVar[int | None] = 4
+    SEQUENCED: ClassVar[bool] = False
     left: int
     right: int
     deadline_ms: int

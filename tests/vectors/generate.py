@@ -51,9 +51,9 @@ from aksen_bridge.protocol import (  # noqa: E402
 HOST_CASES: list[tuple[str, Command, int]] = [
     ("identify request", IdentifyRequest(2, 1), 0),
     ("ping", Ping(), 7),
-    ("motors forward full", SetMotors(10, 10, 1234), 1),
-    ("motors spin left", SetMotors(-5, 5, 65535), 2),
-    ("motors stop", SetMotors(0, 0, 100), 255),
+    ("motors forward full", SetMotors(10, 10, 1234), 0),
+    ("motors spin left", SetMotors(-5, 5, 65535), 0),
+    ("motors stop", SetMotors(0, 0, 100), 0),
     ("servo claw open", SetServo(0, 40), 3),
     ("leds 0 and 2 on", SetLeds(0b0101, 0b0101), 4),
     ("lcd text", LcdText(1, 3, "Start A"), 5),
@@ -193,54 +193,62 @@ def conversations() -> dict[str, Any]:
     def step(t: int, rx: str = "") -> dict[str, Any]:
         return {"t": t, "rx": rx, "sensors": SENSORS}
 
-    def motors(left: int, right: int, seq: int, t: int) -> str:
-        return _h(SetMotors(left, right, t + 100), seq)
+    def motors(left: int, right: int, t: int, deadline: int | None = None) -> str:
+        # A setpoint, not sequenced: seq 0, taken when fresh and newer than the last one.
+        return _h(SetMotors(left, right, t + 100 if deadline is None else deadline), 0)
 
     talks: dict[str, list[dict[str, Any]]] = {
         "boot and handshake": [{"boot": True}, step(0, sync)],
-        "command before handshake is refused": [{"boot": True}, step(0, motors(5, 5, 1, 0))],
+        "command before handshake is refused": [
+            {"boot": True}, step(0, _h(SetServo(0, 10), 1)), step(1, motors(5, 5, 1)),
+        ],
         "stream with ack riding on reports": [
-            {"boot": True}, step(0, sync), step(0, stream), step(5, motors(4, 4, 2, 5)),
-            step(20), step(30, motors(4, -4, 3, 30)), step(40),
+            {"boot": True}, step(0, sync), step(0, stream), step(5, _h(SetServo(0, 40), 2)),
+            step(6, motors(4, 4, 6)), step(20), step(30, motors(4, -4, 30)), step(40),
         ],
         "duplicate applied once": [
-            {"boot": True}, step(0, sync), step(1, motors(6, 6, 1, 1)),
-            step(2, motors(6, 6, 1, 1)), step(3, _h(Ping(), 2)), step(4, _h(Ping(), 2)),
+            {"boot": True}, step(0, sync), step(1, _h(SetServo(0, 40), 1)),
+            step(2, _h(SetServo(0, 40), 1)), step(3, _h(Ping(), 2)), step(4, _h(Ping(), 2)),
+        ],
+        "motor setpoints: the newest wins, repeats and older ones are ignored": [
+            {"boot": True}, step(0, sync), step(1, motors(6, 6, 1)), step(2, motors(6, 6, 1)),
+            step(3, motors(5, 5, 0)), step(4, motors(4, 4, 4)),
+            step(5, motors(3, 3, 0, deadline=65500) + motors(2, 2, 5)),
         ],
         "gap is refused, then filled": [
             {"boot": True}, step(0, sync), step(1, _h(SetServo(0, 10), 2)),
             step(2, _h(SetServo(0, 40), 1)), step(3, _h(SetServo(0, 10), 2)),
         ],
         "watchdog stops the motors": [
-            {"boot": True}, step(0, sync), step(10, motors(7, 7, 1, 10)), step(200),
-            step(309), step(310), step(400), step(401, _h(Ping(), 2)),
+            {"boot": True}, step(0, sync), step(10, motors(7, 7, 10)), step(200),
+            step(309), step(310), step(400), step(401, _h(Ping(), 1)),
         ],
         "duplicates do not feed the watchdog": [
-            {"boot": True}, step(0, sync), step(10, motors(7, 7, 1, 10)),
-            step(200, motors(7, 7, 1, 10)), step(309, _h(Ping(), 1)), step(310),
+            {"boot": True}, step(0, sync), step(10, motors(7, 7, 10) + _h(Ping(), 1)),
+            step(200, motors(7, 7, 10) + _h(Ping(), 1)), step(309), step(310),
         ],
         "emergency stop holds until release": [
-            {"boot": True}, step(0, sync), step(1, motors(5, 5, 1, 1)),
-            step(2, stop), step(3, motors(5, 5, 2, 3)),
-            step(4, motors(5, 5, 2, 4)), step(5, motors(0, 0, 2, 5)),
-            step(6, _h(Release(), 3)), step(7, motors(5, 5, 4, 7)),
+            {"boot": True}, step(0, sync), step(1, motors(5, 5, 1)),
+            step(2, stop), step(3, motors(5, 5, 3)),
+            step(4, motors(5, 5, 4)), step(5, motors(0, 0, 5)),
+            step(6, _h(Release(), 1)), step(7, motors(5, 5, 7)),
         ],
         "emergency stop before the handshake and behind a gap": [
-            {"boot": True}, step(0, stop), step(1, sync), step(2, motors(5, 5, 1, 2)),
-            step(3, _h(Ping(), 3) + stop), step(4, motors(5, 5, 2, 4)),
+            {"boot": True}, step(0, stop), step(1, sync), step(2, motors(5, 5, 2)),
+            step(3, _h(Ping(), 3) + stop), step(4, _h(Ping(), 1)),
         ],
         "emergency stop answered while streaming": [
-            {"boot": True}, step(0, sync), step(0, stream), step(5, motors(4, 4, 2, 5)),
+            {"boot": True}, step(0, sync), step(0, stream), step(5, motors(4, 4, 5)),
             step(8, stop), step(20), step(21, stop),
         ],
         "late motor command is not applied": [
-            {"boot": True}, step(0, sync), step(0, stream), step(50, _h(SetMotors(6, 6, 49), 2)),
-            step(60), step(61, _h(SetMotors(0, 0, 10), 3)), step(62, _h(SetMotors(3, 3, 62), 4)),
+            {"boot": True}, step(0, sync), step(0, stream), step(50, motors(6, 6, 0, deadline=49)),
+            step(60), step(61, motors(0, 0, 0, deadline=10)), step(62, motors(3, 3, 0, deadline=62)),
             step(80),
         ],
         "late commands do not feed the watchdog": [
-            {"boot": True}, step(0, sync), step(10, motors(7, 7, 1, 10)),
-            step(200, _h(SetMotors(7, 7, 150), 2)), step(310),
+            {"boot": True}, step(0, sync), step(10, motors(7, 7, 10)),
+            step(200, motors(7, 7, 0, deadline=150)), step(310),
         ],
         "refused command consumes nothing": [
             {"boot": True}, step(0, sync), step(1, _h(SetServo(3, 10), 1)),
@@ -250,9 +258,9 @@ def conversations() -> dict[str, Any]:
         ],
         "bad frames are dropped or refused": [
             {"boot": True}, step(0, sync), step(1, "deadbeef00"),
-            step(2, _host(0x03, 1, bytes((11, 0, 0, 0)))), step(3, _host(0x7E, 1, b"")),
+            step(2, _host(0x04, 1, bytes((0, 181)))), step(3, _host(0x7E, 1, b"")),
             step(4, "01" * 40 + "00" + _h(Ping(), 1)),
-            step(5, _host(0x03, 2, bytes((1, 1, 0, 0)), length=3)),
+            step(5, _host(0x03, 0, bytes((1, 1, 0, 0)), length=3)),
             step(6, _h(ConfigureReports(20, (0,)), 2)), step(20),
         ],
         "garbage then resync": [
