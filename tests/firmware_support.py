@@ -39,7 +39,7 @@ from aksen_bridge.protocol import (
     LcdClear,
     LcdText,
     Nak,
-    NakCode,
+    Ping,
     Received,
     Release,
     SensorReport,
@@ -204,6 +204,24 @@ class Talk:
         """EmergencyStop is unsequenced (seq 0); the board answers with a report."""
         self._write(encode_host_frame(EmergencyStop(), 0))
 
+    def setpoint(self, command: SetMotors) -> None:
+        """SetMotors is unsequenced (seq 0) and never answered: the board takes it only when it
+        is in time and its deadline is newer than the last one taken."""
+        self._write(encode_host_frame(command, 0))
+
+    def barrier(self, timeout: float) -> list[BoardMessage]:
+        """A Ping acked: every byte written before it has been through the board's core.
+        Returns the messages that came before the Ping's ack."""
+        seq = self.send(Ping())
+        seen: list[BoardMessage] = []
+
+        def acked(message: BoardMessage) -> bool:
+            seen.append(message)
+            return is_ack(seq)(message)
+
+        self.expect(acked, timeout)
+        return seen[:-1]
+
     def _pull(self, timeout: float) -> None:
         for event in self.decoder.feed(self._read(timeout)):
             assert not isinstance(event, FrameError), f"the board sent a bad frame: {event}"
@@ -304,41 +322,45 @@ def conversation(
     talk.send(ConfigureReports(0, ()))
     talk.collect(0.1 * slack)
 
-    # A motor command, applied and acked (the stream is off: an Ack frame). Its deadline is far
-    # ahead of the board time of the last report, so it is in time.
+    # A motor setpoint (unsequenced, never answered), taken. Its deadline is far ahead of the
+    # board time of the last report, so it is in time; each next one's is 1 ms later (newer).
     now = last.time_ms
     board.events()
-    seq = talk.send(motors(5, -3, now))
-    talk.expect(is_ack(seq), 1.0 * slack)
+    talk.setpoint(motors(5, -3, now))
     wait_event(board, MotorsEvent(5, -3), 1.0 * slack)
+    # A repeat (the same deadline) and an older setpoint are ignored, and nothing answers them.
+    talk.setpoint(motors(5, -3, now))
+    talk.setpoint(motors(2, 2, now, FAR_DEADLINE - 1))
+    answers = talk.barrier(1.0 * slack)
+    assert not any(isinstance(m, Ack | Nak) for m in answers), answers
+    ignored = board.events(timeout=0.1 * slack)  # (a watchdog stop may be among them)
+    assert not {MotorsEvent(5, -3), MotorsEvent(2, 2)} & set(ignored), ignored
 
     # The watchdog stops the motors once the host goes quiet for its TTL.
     seq = talk.send(SetWatchdog(100))
     talk.expect(is_ack(seq), 1.0 * slack)
-    seq = talk.send(motors(4, 4, now))
-    talk.expect(is_ack(seq), 1.0 * slack)
+    talk.setpoint(motors(4, 4, now + 1))
     started = time.monotonic()
     wait_event(board, MotorsEvent(4, 4), 1.0 * slack)
     wait_event(board, MotorsEvent(0, 0), 1.0 * slack)
     if real_clock:
         assert time.monotonic() - started >= 0.08
 
-    # E-stop (unsequenced, confirmed by a report) holds the motors until Release.
+    # E-stop (unsequenced, confirmed by a report) holds the motors until Release: a nonzero
+    # setpoint meanwhile is ignored (no NAK: the reports' e-stop bit says why), a stop is taken.
     seq = talk.send(SetWatchdog(2000))
     talk.expect(is_ack(seq), 1.0 * slack)
-    seq = talk.send(motors(6, 6, now))
-    talk.expect(is_ack(seq), 1.0 * slack)
+    talk.setpoint(motors(6, 6, now + 2))
     wait_event(board, MotorsEvent(6, 6), 1.0 * slack)
     talk.emergency_stop()
     talk.expect(lambda m: isinstance(m, SensorReport) and m.estop_hold, 1.0 * slack)
     wait_event(board, MotorsEvent(0, 0), 1.0 * slack)
-    seq = talk.send(motors(6, 6, now))
-    talk.expect(is_nak(seq, NakCode.ESTOP_ACTIVE), 1.0 * slack)
-    talk.refused(seq)
-    seq = talk.send(motors(0, 0, now))
-    talk.expect(is_ack(seq), 1.0 * slack)
+    talk.setpoint(motors(6, 6, now + 3))
+    talk.setpoint(motors(0, 0, now + 4))
+    wait_event(board, MotorsEvent(0, 0), 1.0 * slack)
+    talk.barrier(1.0 * slack)
+    assert MotorsEvent(6, 6) not in board.events(timeout=0.1 * slack)
     seq = talk.send(Release())
     talk.expect(is_ack(seq), 1.0 * slack)
-    seq = talk.send(motors(6, 6, now))
-    talk.expect(is_ack(seq), 1.0 * slack)
+    talk.setpoint(motors(6, 6, now + 5))
     wait_event(board, MotorsEvent(6, 6), 1.0 * slack)

@@ -98,7 +98,7 @@ def test_the_c_numbers_are_the_python_numbers() -> None:
         ("config.h", "#define PROTOCOL_VERSION 2", "#define PROTOCOL_VERSION 9"),
         ("config.h", "#define BOARD_RX_WINDOW 32", "#define BOARD_RX_WINDOW 64"),
         ("core.h", "#define NAK_SEQ_GAP 4", "#define NAK_SEQ_GAP 7"),
-        ("commands.def", "set_motors, 4, 4, 0,", "set_motors, 2, 2, 0,"),
+        ("commands.def", "set_motors, 4, 4,", "set_motors, 2, 2,"),
         ("commands.def", "emergency_stop, 0, 0, CMD_UNSEQUENCED,", "emergency_stop, 0, 0, 0,"),
     ],
 )

@@ -45,8 +45,7 @@ def test_watchdog_stops_the_motors_while_the_main_loop_stalls(ucsim_board: Ucsim
     talk.expect(lambda m: isinstance(m, Identify), 3.0)
     seq = talk.send(SetWatchdog(300))
     talk.expect(is_ack(seq), 3.0)
-    seq = talk.send(motors(4, 4))  # board time is near 0: the deadline is 30 s ahead
-    talk.expect(is_ack(seq), 3.0)
+    talk.setpoint(motors(4, 4))  # board time is near 0: the deadline is 30 s ahead
     wait_event(ucsim_board, MotorsEvent(4, 4), 3.0)
     ucsim_board.stall(2000)
     seq = talk.send(Ping())  # waits in the receive ring until the main loop runs again

@@ -89,16 +89,31 @@ static u8 check_set_watchdog(const u8 *p, u8 len)
 
 /* --- effects (after sequencing; board limits first) ------------------------------------- */
 
-/* What a run handler returns besides a NAK code: applied (ack, feeds the watchdog), or consumed
-   and acked without feeding it (a stale SetMotors). */
+/* What a sequenced run handler returns besides a NAK code: applied (ack, feeds the watchdog). */
 #define RUN_APPLIED 0
-#define RUN_STALE 0x80
 
+/* Only an applied frame proves the host's control loop is alive (spec v2, "Watchdog feeding"):
+   not a duplicate, a refusal, a damaged or a stale frame, nor a SetMotors that was not taken.
+   The state is shared with the watchdog, which may run in the millisecond interrupt. A
+   SetMotors feeds it before it drives the motors, so a watchdog interrupt in between cannot
+   stop the motors just started and then have its hold cleared. */
+static void feed_watchdog(void)
+{
+    hal_watchdog_lock();
+    core.last_rx_ms = core.now;
+    core.watchdog_hold = 0;
+    hal_watchdog_unlock();
+}
+
+/* Unsequenced: a new host session, with its own estimate of the board clock, so the last motor
+   deadline taken no longer orders its setpoints. */
 static u8 run_identify_request(const u8 *p, u8 len)
 {
     (void)len;
+    feed_watchdog();
     core.last_seq = (u8)(p[1] - 1); /* the host's next command is next_seq */
     core.synced = 1;
+    core.motor_deadline_valid = 0;
     command_send_identify();
     return RUN_APPLIED;
 }
@@ -123,21 +138,33 @@ static u8 stale(u16 deadline)
     return (u8)(late != 0 && late < 0x8000u);
 }
 
-/* The e-stop refusal first, then staleness: a stale command is consumed but not applied,
-   except that a stale stop still stops (a stop is never harmful). */
+/* Unsequenced setpoint (spec v2, Amendment A), never answered: the reports show what the
+   motors do. In order: ignored before the handshake; ignored while the e-stop holds unless it
+   stops; a stale one is not applied and flags the next report, except that a stale stop still
+   stops (a stop is never harmful), and neither feeds the watchdog; ignored unless its deadline
+   is newer than the last one taken (a repeat, or overtaken); else taken. Unsequenced, so what
+   it returns is not used. */
 static u8 run_set_motors(const u8 *p, u8 len)
 {
     s8 left = motor_speed(p[0]);
     s8 right = motor_speed(p[1]);
+    u16 deadline = le16(p + 2);
+    u16 newer;
     (void)len;
-    if (core.estop && (left || right))
-        return NAK_ESTOP_ACTIVE;
-    if (stale(le16(p + 2))) {
+    if (!core.synced || (core.estop && (left || right)))
+        return RUN_APPLIED;
+    if (stale(deadline)) {
         core.stale = 1;
         if (!left && !right)
             hal_motors(0, 0);
-        return RUN_STALE;
+        return RUN_APPLIED;
     }
+    newer = (u16)(deadline - core.motor_deadline);
+    if (core.motor_deadline_valid && (newer == 0 || newer >= 0x8000u))
+        return RUN_APPLIED;
+    core.motor_deadline = deadline;
+    core.motor_deadline_valid = 1;
+    feed_watchdog();
     hal_motors(left, right);
     return RUN_APPLIED;
 }
@@ -220,6 +247,7 @@ static u8 run_emergency_stop(const u8 *p, u8 len)
 {
     (void)p;
     (void)len;
+    feed_watchdog(); /* first: the e-stop's report shows the watchdog flag cleared */
     core.estop = 1;
     hal_motors(0, 0);
     core.report_asap = 1;
@@ -293,17 +321,6 @@ void command_send_identify(void)
 
 /* --- dispatch ----------------------------------------------------------------------------- */
 
-/* Only an applied frame proves the host's control loop is alive (spec v2, "Watchdog feeding"):
-   not a duplicate, a refusal, a damaged or a stale frame. The state is shared with the watchdog,
-   which may run in the millisecond interrupt. */
-static void feed_watchdog(void)
-{
-    hal_watchdog_lock();
-    core.last_rx_ms = core.now;
-    core.watchdog_hold = 0;
-    hal_watchdog_unlock();
-}
-
 /* Judge a sequence number without consuming it: new, a duplicate, or refused with a NAK. */
 static u8 admit(u8 seq, u16 crc)
 {
@@ -322,7 +339,7 @@ static u8 admit(u8 seq, u16 crc)
 }
 
 /* A frame whose CRC and length byte passed. Refusals (codec or board) consume nothing: last_seq
-   advances only for a command that was applied or is a stale SetMotors. */
+   advances only for a sequenced command that was applied. */
 void command_frame(void)
 {
     const struct command *cmd = 0;
@@ -353,8 +370,9 @@ void command_frame(void)
             send_nak(seq, code, crc);
             return;
         }
-        feed_watchdog(); /* first: the e-stop's report shows the watchdog flag cleared */
-        cmd->run(payload, len); /* answers for itself (Identify, or a report due at once) */
+        /* Decides, answers (Identify, a report due at once, or nothing) and feeds the
+           watchdog for itself. */
+        cmd->run(payload, len);
         return;
     }
     switch (admit(seq, crc)) {
@@ -371,12 +389,11 @@ void command_frame(void)
     }
     if (code == 0)
         code = cmd->run(payload, len);
-    if (code != RUN_APPLIED && code != RUN_STALE) {
+    if (code != RUN_APPLIED) {
         send_nak(seq, code, crc);
         return;
     }
     core.last_seq = seq;
     send_ack(seq, (u8)(flags & CMD_IMMEDIATE));
-    if (code == RUN_APPLIED)
-        feed_watchdog();
+    feed_watchdog();
 }

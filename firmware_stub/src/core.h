@@ -28,10 +28,12 @@ struct core_state {
     volatile u16 ttl_ms;     /* watchdog time-to-live */
     u16 period_ms;           /* report period, 0 = no stream */
     u16 channels;            /* analog channels in the report, bit mask */
+    u16 motor_deadline;      /* the deadline of the last SetMotors taken (applied) */
     u8 channel_count;        /* how many bits channels has set */
     u8 synced;               /* an IdentifyRequest has set last_seq */
     u8 last_seq;             /* the last sequence number consumed */
-    u8 estop;                /* e-stop hold: nonzero SetMotors refused */
+    u8 motor_deadline_valid; /* motor_deadline holds one; cleared by an IdentifyRequest */
+    u8 estop;                /* e-stop hold: nonzero SetMotors ignored */
     volatile u8 watchdog_hold; /* the watchdog stopped the motors; cleared by the next feed */
     u8 rx_error;             /* a frame was dropped or refused since the last report */
     u8 stale;                /* a SetMotors came after its deadline since the last report */
