@@ -111,7 +111,9 @@ def test_emergency_stop_holds_the_robot(board: str) -> None:
         return 6, 6
 
     _, host, emulator = drive(on(board, quiet()), policy, 600)
-    assert any(n.code == 5 for n in host.naks)  # ESTOP_ACTIVE for every SetMotors after it
+    # Every SetMotors(6, 6) after it is a setpoint the board ignores under the e-stop, without
+    # a NAK (SetMotors is never answered); the motors stay off.
+    assert not host.naks
     assert host.reports[-1].estop_hold
     assert emulator.world.robot.pwm_left == 0
     assert emulator.machine.board.actuators.motors == [0, 0]

@@ -8,9 +8,12 @@ from host_sim import Sim, acked, connected
 
 from aksen_bridge.protocol import (
     BoardInfo,
+    Direction,
+    FrameDecoder,
     LcdText,
     NakCode,
     Ping,
+    Received,
     SetLeds,
     SetMotors,
     SetServo,
@@ -138,18 +141,28 @@ def test_set_motors_carries_its_deadline_and_a_waiting_one_expires_unsent() -> N
     board_decided = sim.board.ms(decided)
     assert command.deadline_ms == pytest.approx(board_decided + 100, abs=25)  # type: ignore[attr-defined]
     assert command.deadline_ms <= board_decided + 100  # type: ignore[attr-defined]
-    sim.board.mute = False
-    sim.up.cut = True  # the stop waits behind an unacked frame that keeps the window full
+    # A full window never holds the motors back (they are not sequenced); a slow line can: at
+    # 600 baud a 16-character LCD row holds the wire for over 400 ms, past the deadline.
+    slow = Sim(HostSettings(baudrate=600), baudrate=600)
+    connected(slow, period_ms=200)
+    slow.submit(LcdText(0, 0, "x" * 16))
+    handle = slow.submit(SetMotors(5, 5, 0))
+    slow.run(1.0)
+    assert any(isinstance(e, CommandExpired) and e.handle is handle for _, e in slow.events)
+    assert not slow.applied(SetMotors)
+
+
+def test_a_full_window_does_not_hold_the_motors_back() -> None:
     small = Sim(HostSettings(baudrate=9600, window=1))
     connected(small, period_ms=20)
     small.up.cut = True
-    small.submit(SetServo(0, 5))
-    handle = small.submit(SetMotors(5, 5, 0))
-    small.run(0.2)
-    assert any(isinstance(e, CommandExpired) and e.handle is handle for _, e in small.events)
-    small.up.cut = False
-    small.run(0.5)
-    assert not small.applied(SetMotors)
+    small.submit(SetServo(0, 5))  # lost: unacked, the window stays full
+    small.run(0.05)
+    assert small.host.in_flight == 1
+    small.host.submit(SetMotors(5, 5, 0), small.now)
+    sent = FrameDecoder(Direction.HOST_TO_BOARD).feed(small.host.poll(small.now))
+    assert [type(e.command) for e in sent if isinstance(e, Received)] == [SetMotors]
+    assert small.host.in_flight == 1  # sent outside the window, never to be resent
 
 
 def test_refusal_renumbers_the_later_commands_and_a_stale_nak_is_ignored() -> None:

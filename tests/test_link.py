@@ -85,12 +85,30 @@ async def test_lost_command_is_retransmitted_and_applied_once() -> None:
     board = ProtocolBoard()
     bench = Bench(board)
     async with Link(bench.opener, FAST) as link:
-        await link.send(SetMotors(0, 0, 0))  # the host end has read the board's clock
+        await link.send(Ping())
         board.faults.drop_host_frames = 1
-        await asyncio.wait_for(link.send(SetMotors(3, 3, 0)), 2.0)
-        assert board.motors == (3, 3)
+        await asyncio.wait_for(link.send(SetServo(0, 33)), 2.0)
         assert link.stats.retransmits >= 1
-        assert sum(isinstance(c, SetMotors) and c.left == 3 for c in board.applied) == 1
+        assert sum(isinstance(c, SetServo) and c.angle == 33 for c in board.applied) == 1
+    await bench.stop()
+
+
+async def test_a_lost_set_motors_is_not_resent_the_next_setpoint_replaces_it() -> None:
+    # SetMotors is a setpoint: a lost one is never resent (it would arrive late), the next
+    # control cycle's newer one takes its place.
+    board = ProtocolBoard()
+    bench = Bench(board)
+    async with Link(bench.opener, FAST) as link:
+        await link.send(ConfigureReports(10, (0,)))  # the host end reads the board's clock
+        await link.send(SetMotors(1, 1, 0))
+        await _until(lambda: board.motors == (1, 1))
+        board.faults.drop_host_frames = 1
+        await link.send(SetMotors(3, 3, 0))  # lost on the way
+        await asyncio.sleep(0.1)
+        await link.send(SetMotors(4, 4, 0))
+        await _until(lambda: board.motors == (4, 4))
+        assert not any(isinstance(c, SetMotors) and c.left == 3 for c in board.applied)
+        assert link.stats.retransmits == 0
     await bench.stop()
 
 
@@ -107,7 +125,7 @@ async def test_refused_command_raises_and_changes_nothing() -> None:
         assert board.motors == (0, 0)
         await api.release()
         await api.set_motors(5, 5)
-        assert board.motors == (5, 5)
+        await _until(lambda: board.motors == (5, 5))
         assert any(isinstance(c, EmergencyStop) for c in board.applied)
     await bench.stop()
 
@@ -155,7 +173,7 @@ async def test_reconnects_after_the_cable_is_pulled() -> None:
         bench.board_side.close()  # the cable
         await _until(lambda: bench.opens == 2 and link.connected)
         await link.send(SetMotors(1, 1, 0))
-        assert board.motors == (1, 1)
+        await _until(lambda: board.motors == (1, 1))
         assert link.stats.reconnects == 1
     await bench.stop()
 
@@ -171,7 +189,7 @@ async def test_over_a_real_pty_with_pyserial() -> None:
             async for report in api.reports():
                 assert report.analog == {0: 0, 2: 20, 4: 40, 6: 60, 8: 80, 10: 100}
                 break
-            assert pty.board.motors == (-7, 7)
+            await _until(lambda: pty.board.motors == (-7, 7))
             assert api.stats.frames_rx > 0 and api.stats.bytes_tx > 0
     finally:
         await pty.stop()
@@ -285,7 +303,7 @@ async def test_a_healthy_board_with_reports_off_is_never_lost() -> None:
         await api.set_motors(2, 2)
         await asyncio.sleep(2.0)
         await api.set_motors(3, 3)
-        assert bench.board.motors == (3, 3)
+        await _until(lambda: bench.board.motors == (3, 3))
         assert api.stats.reconnects == 0 and api.stats.keepalives >= 10
         assert bench.opens == 1
     await bench.stop()
@@ -336,7 +354,7 @@ async def test_estop_over_a_pty_is_confirmed_and_survives_a_reset() -> None:
             assert api.link.last_reset is not None
             await api.release()
             await api.set_motors(2, 2)
-            assert pty.board.motors == (2, 2)
+            await _until(lambda: pty.board.motors == (2, 2))
     finally:
         await pty.stop()
 

@@ -77,9 +77,6 @@ _ESTOP_FRAME = DELIMITER + encode_host_frame(EmergencyStop(), 0)
 _CLOCK_PROBE = ConfigureReports(250, ())
 _BACKWARDS_MS = 5  # board time stepping back further than this is a restarted clock
 _DRIFT_MS_PER_S = 0.2  # how far two crystals may part: 200 ppm
-# SetMotors frames unacknowledged at once: only the newest matters, and every extra one in
-# flight is one more frame to resend (and one more NAK back) when the line drops a byte.
-_MOTORS_IN_FLIGHT = 2
 _DISPLAY = (LcdText, LcdClear, SetLeds)
 _DISPLAY_PATIENCE_S = 0.2
 # Reports missing for the watchdog's TTL and this long with frames unacked: a new Ping (see
@@ -169,6 +166,7 @@ class HostEnd:
         self._stream: ConfigureReports | None = None  # what the board acked last
         self._clock = BoardClock()
         self._ref: tuple[int, float] | None = None  # (raw board ms, host time) of a report
+        self._last_deadline: int | None = None  # of the last SetMotors sent (board ms, mod 2^16)
         self._last_raw: int | None = None
         self._estop = _Estop()
         self._hs: _Handshake | None = None
@@ -597,7 +595,6 @@ class HostEnd:
         for frame in self._inflight:
             if not frame.resend:
                 continue
-            self._refresh_motors(frame, now)
             data = frame.frame if led else DELIMITER + frame.frame
             if not self._pacer.fits(len(data), now):
                 self._blocked = len(data)
@@ -610,13 +607,27 @@ class HostEnd:
             frame.sends += 1
             if frame.sends == 1:
                 frame.sent_at = now
-        while len(self._inflight) < self.settings.window:
-            handle = self._next_to_send(now)
+        while True:
+            # A full window holds back sequenced frames, never the motors: SetMotors is an
+            # unsequenced setpoint, sent once and never resent (the next cycle brings a newer).
+            if len(self._inflight) < self.settings.window:
+                handle = self._next_to_send(now)
+            else:
+                handle = self._motors if self._ref is not None else None
             if handle is None:
                 return
             command = handle.command
             if isinstance(command, SetMotors):
                 command = self._stamp(command, handle)
+                encoded = encode_host_frame(command, 0)
+                if not self._pacer.fits(len(encoded), now):
+                    self._blocked = len(encoded)
+                    return
+                self._take(handle)
+                self._last_deadline = command.deadline_ms
+                self._write(out, encoded, now)
+                self._resolve(handle, CommandAcked(handle))  # sent: the reports tell the rest
+                continue
             encoded = encode_host_frame(command, self.next_seq)
             if not self._pacer.fits(len(encoded), now):
                 self._blocked = len(encoded)
@@ -629,37 +640,6 @@ class HostEnd:
             if self._timer_at is None:
                 self._timer_at = now
             self._write(out, encoded, now)
-
-    def _refresh_motors(self, frame: Outstanding, now: float) -> None:
-        """A resend of the last SetMotors in flight that would arrive past its deadline carries
-        the newest waiting decision instead, under the same seq.
-
-        Either the board has consumed that seq (then the new content is a duplicate: acked, not
-        applied, as the stale original would have been) or it has not (then the newest decision
-        is applied in its place, and nothing older follows it). Without this, a lossy line
-        spends its resends on commands the board will refuse to apply."""
-        waiting = self._motors
-        if waiting is None or self._ref is None or not isinstance(frame.command, SetMotors):
-            return
-        if frame.handle is None or frame.handle.expires_at is None:
-            return
-        if now + self._send_time(frame.handle) < frame.handle.expires_at:
-            return
-        last = [f for f in self._inflight if isinstance(f.command, SetMotors)][-1]
-        if frame is not last:
-            return
-        self._supersede(frame.handle)
-        self._motors = None
-        assert isinstance(waiting.command, SetMotors)
-        command = self._stamp(waiting.command, waiting)
-        fresh = self._outstanding(command, waiting, frame.seq)
-        frame.command, frame.handle, frame.frame, frame.crc = (
-            command,
-            waiting,
-            fresh.frame,
-            fresh.crc,
-        )
-        frame.sends = max(frame.sends, 1)  # an ack may answer either content: no RTT sample
 
     def _probe_board_clock(self, now: float) -> None:
         """A SetMotors needs the board's clock for its deadline, and no report has told it:
@@ -681,11 +661,7 @@ class HostEnd:
         """
         if self._front:
             return self._front[0]
-        motors = self._motors
-        if motors is not None:
-            flying = sum(isinstance(f.command, SetMotors) for f in self._inflight)
-            if self._ref is None or flying >= _MOTORS_IN_FLIGHT:
-                motors = None
+        motors = self._motors if self._ref is not None else None
         other = self._queue[0] if self._queue else None
         if other is not None and (motors is None or other.order < motors.order):
             return other
@@ -711,6 +687,11 @@ class HostEnd:
         assert self._ref is not None and handle.expires_at is not None
         raw, at = self._ref
         deadline = (raw + int((handle.expires_at - at) * 1000)) % 65536
+        last = self._last_deadline
+        if last is not None and not 0 < (deadline - last) % 65536 < 32768:
+            # The board takes a setpoint only if it is newer than the last: strictly increasing
+            # (a better clock estimate may not move a deadline back).
+            deadline = (last + 1) % 65536
         return SetMotors(command.left, command.right, deadline)
 
     def _keepalive(self, now: float, out: bytearray) -> None:
@@ -780,6 +761,7 @@ class HostEnd:
     def _forget_board_clock(self) -> None:
         self._clock.rebase()
         self._ref = None
+        self._last_deadline = None
         self._last_raw = None
         self._stream = None
         self._set_rto_floor()
