@@ -33,10 +33,10 @@ def run(policy_at: dict[int, str], faults: FaultPlan | None = None) -> tuple[Run
             forged = SetMotors(9, -9, (report.time_ms + 100) & 0xFFFF)
             machine._to_board(encode_host_frame(forged, (board.end.last_seq + 1) % 256)[:-1])
             machine._to_board(b"\x00")
-        elif what == "twice":  # the board forgets it took the last SetMotors, then gets it again
+        elif what == "twice":  # the board forgets the last setpoint it took, then gets it again
             last = machine.audit.set_motors[-1]
-            again = encode_host_frame(SetMotors(last.left, last.right, last.deadline_ms), last.seq)
-            board.end.last_seq = (last.seq - 1) % 256
+            again = encode_host_frame(SetMotors(last.left, last.right, last.deadline_ms), 0)
+            board.end.motor_deadline_ms = None
             machine._to_board(again)
         elif what == "estop":
             host.queue(EmergencyStop())

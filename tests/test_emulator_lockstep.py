@@ -124,7 +124,7 @@ def test_emergency_stop_holds_the_motors() -> None:
         return 6, 6
 
     _result, host, emulator = drive(quiet(), policy, 600)
-    assert any(n.code == 5 for n in host.naks)  # ESTOP_ACTIVE for every SetMotors after it
+    assert not host.naks  # the setpoints after it are ignored, never answered
     assert host.reports[-1].estop_hold
     assert emulator.world.robot.pwm_left == 0
 

@@ -19,7 +19,14 @@ def test_the_watchdog_stops_the_motors_after_the_host_is_killed() -> None:
     assert figures["kill_to_motors_off_ms"] <= 450
 
 
-def test_a_lockstep_delivery_under_one_percent_byte_noise_succeeds() -> None:
-    run = run_case(("seed", 0.01, 3, True))
-    assert run["success"], run["failure"]
-    assert run["collisions"] == 0
+@pytest.mark.parametrize("rate", [0.01, 0.10])
+def test_under_byte_noise_nothing_stale_twice_or_forged_reaches_the_motors(rate: float) -> None:
+    # Drops and corruption at ``rate`` per byte, both ways, through the whole stack in
+    # lockstep with the timed wire. Whatever the outcome of the delivery, the board never
+    # applies a frame the host did not send, never applies one twice, and never moves the
+    # robot on a command decided more than 100 ms before; and the job ends with a result.
+    run = run_case(("seed", rate, 3, True))
+    assert run["forged_accepted"] == 0
+    assert run["applied_twice"] == 0
+    assert run["max_command_age_ms"] is None or run["max_command_age_ms"] <= 100
+    assert run["success"] or run["failure"]

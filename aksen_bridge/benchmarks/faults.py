@@ -26,6 +26,7 @@ from typing import Any
 from ..courses import Course, CourseError, catalogue
 from ..emulator import ByteFaults, EventKind, FaultPlan, Scenario, emulate_on_pty
 from ..job import run_on_emulator
+from ..link import LinkError
 
 __all__ = ["run", "run_case", "watchdog_after_kill"]
 
@@ -49,9 +50,17 @@ def noise(rate: float) -> FaultPlan:
 def run_case(case: tuple[str, float, int, bool]) -> dict[str, Any]:
     """One whole delivery: (course, rate, seed, lockstep) -> its outcome and audit."""
     name, rate, seed, lockstep = case
-    result, _ = asyncio.run(
-        run_on_emulator(_course(name), seed=seed, lockstep=lockstep, faults=noise(rate))
-    )
+    try:
+        result, _ = asyncio.run(
+            run_on_emulator(_course(name), seed=seed, lockstep=lockstep, faults=noise(rate))
+        )
+    except LinkError as exc:  # the opening failed (no handshake got through): nothing moved
+        return {
+            "course": name, "rate": rate, "seed": seed, "lockstep": lockstep, "success": False,
+            "failure": f"link: {exc}", "collisions": 0, "sim_time_s": 0.0, "wall_time_s": 0.0,
+            "retransmits": None, "forged_accepted": 0, "applied_twice": 0,
+            "max_command_age_ms": None,
+        }  # fmt: skip
     audit = result.audit
     return {
         "course": name,

@@ -115,7 +115,8 @@ class Audit:
             self.forged.append((world_ms, raw.hex()))
             return
         command = sent.command
-        if sent.applied and command.SEQUENCED:
+        # An e-stop may be applied any number of times; a command or a setpoint only once.
+        if sent.applied and (command.SEQUENCED or isinstance(command, SetMotors)):
             self.applied_twice += 1
         sent.applied += 1
         if isinstance(command, SetMotors):
