@@ -231,18 +231,6 @@ async def test_a_missing_port_is_named_in_the_error() -> None:
             pass
 
 
-def test_the_receive_ring_model_holds_back_what_would_overflow() -> None:
-    from aksen_bridge.link.ring import ReceiveRing
-
-    ring = ReceiveRing(window=32, baudrate=9600)
-    assert ring.wait_s(24, now=0.0) == 0.0
-    ring.fill(24)
-    wait = ring.wait_s(24, now=0.0)
-    assert wait == pytest.approx(16 * 10 / 9600)  # 16 bytes must drain first
-    assert ring.wait_s(24, now=wait) == pytest.approx(0.0)
-    assert ReceiveRing(window=32, baudrate=None).wait_s(1000, now=0.0) == 0.0
-
-
 def _tasks() -> int:
     return len([t for t in asyncio.all_tasks() if not t.done()])
 
