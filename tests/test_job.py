@@ -216,14 +216,28 @@ def test_job_result_summary_names_what_was_missed() -> None:
 
 
 @pytest.mark.slow
-def test_a_whole_delivery_in_real_time_over_a_pty_at_9600_baud() -> None:
-    # Slow by nature (the robot needs ~105 s of real time), but the one run that puts pyserial,
-    # the pty and the wire pacing under a whole job.
-    result, _ = asyncio.run(run_on_emulator(catalogue.course("seed", "A"), lockstep=False))
+def test_whole_deliveries_in_real_time_over_a_pty_at_9600_baud_clean_and_at_1pct_noise() -> None:
+    # Slow by nature (the robot needs ~110 s of real time), but the runs that put pyserial, the
+    # pty and the wire pacing under a whole job. They wait on the wire, not the CPU, so the noisy
+    # one runs beside the clean one in a process of its own: one run's time for both.
+    from concurrent.futures import ProcessPoolExecutor
+
+    from aksen_bridge.benchmarks.faults import run_case
+
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        noisy = pool.submit(run_case, ("seed", 0.01, 0, False))
+        result, _ = asyncio.run(run_on_emulator(catalogue.course("seed", "A"), lockstep=False))
+        at_1pct = noisy.result(timeout=600)
     assert result.success, result.failure
     assert result.delivered == [56, 2, 14] or sorted(result.delivered) == [2, 14, 56]
     assert "pty" in result.board
     assert result.link["reports"] > 0.9 * result.sim_time_s * 50  # 50 Hz, a few lost at most
+    # 1 % of the bytes dropped and 1 % corrupted, both ways (issue 9's real-time case).
+    assert at_1pct["success"], at_1pct["failure"]
+    assert at_1pct["collisions"] == 0
+    assert at_1pct["forged_accepted"] == 0 and at_1pct["applied_twice"] == 0
+    assert at_1pct["max_command_age_ms"] is not None and at_1pct["max_command_age_ms"] <= 100
+    assert at_1pct["retransmits"]  # the noise really hit the commands
 
 
 async def test_the_link_reconnects_when_the_cable_is_pulled_and_plugged_back(tmp_path) -> None:  # type: ignore[no-untyped-def]

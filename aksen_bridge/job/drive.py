@@ -4,6 +4,11 @@ One pass per sensor report: the report becomes a Sensors snapshot, the pilot dec
 decision goes out as frames: servo and LCD first when they changed, SetMotors last and every
 cycle. SetMotors every cycle refreshes the board's watchdog.
 
+A report older than ``max_report_age_ms`` when the loop takes it (the host was busy, reports
+queued up) still goes through the pilot, so its state and the edge counts stay whole, but the
+motors get a stop instead of its decision: the robot never moves on a picture of the course
+that old. Fresh reports behind it supersede the stop before it reaches the wire.
+
 The drive ends, besides the plan ending, in three ways that never claim what the host cannot
 know: a board reset (the robot's position is unknown, so the mission fails and nothing after
 the reset counts), a link that gives up (the drive ends with a result, not a hang), and a stop
@@ -45,6 +50,7 @@ class DriveResult:
     commands_total: int
     board_time_ms: int
     cycle_cpu_s: list[float] = field(default_factory=list, repr=False)
+    late_reports: int = 0  # reports too old to move the robot on: it was stopped instead
 
     @property
     def success(self) -> bool:
@@ -163,6 +169,7 @@ async def drive_plan(
     cycle_cpu: list[float] = []
     lcd = LcdWriter()
     loss = ReportLoss(period_ms)
+    too_old = LateReports(board.link.settings.max_report_age_ms)
     try:
         async for report in board.reports():
             if resets:
@@ -195,7 +202,7 @@ async def drive_plan(
             frame = lcd.frame(report.board_time_ms)
             if frame is not None:
                 board.submit(frame)
-            board.drive(*decision.motors)
+            board.drive(*too_old.motors(report, decision.motors))
             cycle_cpu.append(time.process_time() - started)
             if on_progress is not None:
                 on_progress(decision, report)
@@ -223,9 +230,8 @@ async def drive_plan(
     if board.link.connected:
         await _wind_down(board, release=stopped and not (stop is not None and stop.keep_estop))
     if decision is None:
-        return DriveResult(
-            Phase.FAILED, failure or "the board sent no report", None, 0, 0, 0, cycle_cpu
-        )
+        failure = failure or "the board sent no report"
+        return DriveResult(Phase.FAILED, failure, None, 0, 0, 0, cycle_cpu, too_old.count)
     return DriveResult(
         phase=Phase.FAILED if failure is not None else decision.phase,
         failure=failure,
@@ -234,7 +240,24 @@ async def drive_plan(
         commands_total=decision.progress.total,
         board_time_ms=last_ms - (first_ms or 0),
         cycle_cpu_s=cycle_cpu,
+        late_reports=too_old.count,
     )
+
+
+class LateReports:
+    """Stops the motors on a report older than ``max_age_ms`` (board stamp to now)."""
+
+    def __init__(self, max_age_ms: int) -> None:
+        self.max_age_s = max_age_ms / 1000
+        self.count = 0
+
+    def motors(self, report: Report, wanted: tuple[int, int]) -> tuple[int, int]:
+        if report.stamped_at is None or wanted == (0, 0):
+            return wanted
+        if asyncio.get_running_loop().time() - report.stamped_at <= self.max_age_s:
+            return wanted
+        self.count += 1
+        return (0, 0)
 
 
 def _reset_failure(decision: Decision | None) -> str:

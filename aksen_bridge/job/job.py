@@ -159,6 +159,7 @@ def _result(
         events=events,
         link=link,
         cycle_cpu_us=_cycle_figures(drive),
+        late_reports=drive.late_reports,
         audit=audit or {},
     )
 

@@ -35,6 +35,9 @@ class JobResult:
     events: list[dict[str, Any]] = field(default_factory=list)
     link: dict[str, Any] = field(default_factory=dict)
     cycle_cpu_us: dict[str, float] = field(default_factory=dict)
+    # Control cycles whose report was too old to move the robot on (link max_report_age_ms):
+    # the host fell behind, and the motors were stopped for that cycle.
+    late_reports: int = 0
     # The emulated board's own account of the link (docs/reliability.md): frames it accepted
     # that the host never sent, frames applied twice, the oldest motor command it applied, the
     # e-stop latency and the faults injected. Empty on a real robot.

@@ -74,6 +74,9 @@ class Report:
     received_at: float  # the event loop's clock, for latency figures only
     # The board's edge counters (mod 16): a crossing counted there survives lost reports.
     counts: tuple[int, ...] = (0, 0)
+    # When the board took it, on the event loop's clock (the link's estimate of the board's):
+    # the control loop's measure of how old the sensor picture is when it acts on it.
+    stamped_at: float | None = None
 
 
 class Link:
@@ -386,6 +389,7 @@ class Link:
             ack=r.ack,
             received_at=asyncio.get_running_loop().time(),
             counts=r.counts,
+            stamped_at=self._host.stamped_at(r.time_ms),
         )
         if self._reports.full():
             # A slow consumer gets the freshest reports: the oldest one is the least useful.

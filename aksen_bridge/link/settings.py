@@ -25,6 +25,12 @@ class LinkSettings(BaseModel):
     max_command_age_ms: int = Field(
         default=100, ge=1, le=32767, description="a SetMotors older than this is not applied"
     )
+    max_report_age_ms: int = Field(
+        default=80,
+        ge=1,
+        le=32767,
+        description="a report older than this when the control loop takes it stops the motors",
+    )
     keepalive_s: float = Field(default=0.1, gt=0, description="Ping when idle, reports off")
     give_up_s: float = Field(default=10.0, gt=0, description="board gone this long: the end")
     estop_resend_s: float = Field(default=0.03, gt=0)

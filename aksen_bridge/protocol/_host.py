@@ -396,6 +396,15 @@ class HostEnd:
         raw, at = self._ref
         return (raw + int((now - at) * 1000)) % 65536
 
+    def stamped_at(self, raw_ms: int) -> float | None:
+        """When, on the host's clock, the board stamped ``raw_ms`` (mod 65536, within 32 s of
+        the reference); None before the first report. The reference is the least lagging
+        report, so a report read late (the host busy, the line queued) shows its true age."""
+        if self._ref is None:
+            return None
+        raw, at = self._ref
+        return at + ((raw_ms - raw + 32768) % 65536 - 32768) / 1000
+
     # --- receiving -------------------------------------------------------------------------
 
     def _on_error(self, error: FrameError) -> None:
