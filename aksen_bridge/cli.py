@@ -1,4 +1,5 @@
-"""The one command line: ``aksen-bridge plan | run | emulate | check | courses | bench``."""
+"""The one command line: ``aksen-bridge plan | run | emulate | check | calibrate | drive |
+courses | bench``."""
 
 from __future__ import annotations
 
@@ -268,6 +269,58 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0 if report.healthy else 1
 
 
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .config import ConfigError, load_config
+    from .link import LinkError
+    from .table import Aborted, CalibrationSettings, LineReader, TableError, calibrate, run_guarded
+
+    if not 5 <= args.samples <= 500:
+        raise UsageError(f"--samples must be 5..500, not {args.samples}")
+    check_output("--config", args.config)
+    try:
+        config = load_config(args.config if Path(args.config).exists() else None)
+    except ConfigError as exc:
+        raise UsageError(" ".join(str(exc).split())) from exc
+    _probe(args.port, config.link.baudrate)
+    settings = CalibrationSettings(Path(args.config), args.samples, motors=not args.skip_motors)
+
+    def say(line: str) -> None:
+        print(line, flush=True)
+
+    ask = None if args.yes else LineReader(sys.stdin.fileno(), say).ask
+    try:
+        return run_guarded(lambda: calibrate(args.port, config, settings, ask, say))
+    except (TableError, Aborted, ConfigError, LinkError) as exc:
+        print(f"aksen-bridge calibrate: error: {exc}; nothing written", file=sys.stderr)
+        return 1
+
+
+def _cmd_drive(args: argparse.Namespace) -> int:
+    from .config import ConfigError, load_config
+    from .link import LinkError
+    from .table import DriveSettings, TableError, drive_by_hand, run_guarded
+
+    if not os.isatty(sys.stdin.fileno()):
+        raise UsageError("stdin is not a terminal: drive reads the arrow keys from one")
+    if not 50 <= args.ttl_ms <= 1000 or not 3 <= args.speed <= 10:
+        raise UsageError("--ttl-ms must be 50..1000 and --speed 3..10")
+    try:
+        config = load_config(args.config)
+    except ConfigError as exc:
+        raise UsageError(" ".join(str(exc).split())) from exc
+    _probe(args.port, config.link.baudrate)
+    settings = DriveSettings(args.ttl_ms, args.speed)
+    try:
+        return run_guarded(
+            lambda: drive_by_hand(args.port, config, settings, sys.stdin.fileno(), sys.stdout)
+        )
+    except (TableError, LinkError) as exc:
+        print(f"aksen-bridge drive: error: {exc}", file=sys.stderr)
+        return 1
+
+
 def _probe(port: str, baud: int) -> None:
     """A board that speaks this protocol is on ``port``, or one line saying what is there."""
     from .table import PortProblem, probe
@@ -369,6 +422,31 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--seconds", type=float, default=3.0, help="how long to measure (default 3)")
     check.add_argument("--config", metavar="FILE", help="robot configuration: wiring, period")
     check.set_defaults(func=_cmd_check)
+
+    calib = sub.add_parser(
+        "calibrate", help="measure the sensors' thresholds, check the wheels, write a config"
+    )
+    calib.add_argument(
+        "--port", required=True, metavar="DEV", help="serial port, e.g. /dev/ttyUSB0"
+    )
+    calib.add_argument("--config", default="robot.toml", metavar="FILE",
+                       help="the configuration to read and write (default robot.toml)")  # fmt: skip
+    calib.add_argument(
+        "--yes", action="store_true", help="no questions: sample at once, skip the wheel check"
+    )
+    calib.add_argument("--skip-motors", action="store_true", help="no wheel direction check")
+    calib.add_argument("--samples", type=int, default=25, help="reports per step (default 25)")
+    calib.set_defaults(func=_cmd_calibrate)
+
+    drive = sub.add_parser("drive", help="drive the robot by hand with the arrow keys")
+    drive.add_argument(
+        "--port", required=True, metavar="DEV", help="serial port, e.g. /dev/ttyUSB0"
+    )
+    drive.add_argument("--ttl-ms", type=int, default=400,
+                       help="each key press drives this long (50..1000, default 400)")  # fmt: skip
+    drive.add_argument("--speed", type=int, default=5, help="wheel speed 3..10 (default 5)")
+    drive.add_argument("--config", metavar="FILE", help="robot configuration: wiring, period")
+    drive.set_defaults(func=_cmd_drive)
 
     emulate = sub.add_parser("emulate", help="run the emulated robot on a pty, in real time")
     _course_arguments(emulate, required=False)

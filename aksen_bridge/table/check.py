@@ -35,6 +35,7 @@ from ..protocol import (
     encode_host_frame,
 )
 from ..wiring import Wiring
+from ._session import readings_line
 
 __all__ = ["CheckReport", "PortProblem", "check_board", "open_port", "probe"]
 
@@ -223,24 +224,11 @@ def _limits(info: Identify) -> str:
 
 def sensor_line(wiring: Wiring, channels: tuple[int, ...], report: SensorReport) -> str:
     """The report's readings under the wiring's names (# = black by its threshold)."""
-    value = dict(zip(channels, report.analog, strict=True))
-
-    def reading(channel: int) -> str:
-        v = value[channel]
-        return f"{v:3d}{'#' if wiring.is_black(v) else ' '}"
-
-    line = " ".join(reading(c) for c in (wiring.line_left, wiring.line_middle, wiring.line_right))
-    cross = " ".join(reading(c) for c in (wiring.cross_left, wiring.cross_right))
-    light = value[wiring.light]
-    lamp = "lamp on" if wiring.lamp_seen(light) else "lamp off"
-    claw = "pressed" if report.digital >> wiring.claw_button & 1 else "released"
-    dips = "".join("1" if report.dips >> i & 1 else "0" for i in range(4))
-    return (
-        f"line L/M/R {line}  cross L/R {cross}  light {light:3d} ({lamp})  claw button {claw}"
-        f"  DIP 0-3 {dips}"
-        + ("  WATCHDOG HOLD" if report.watchdog_hold else "")
-        + ("  E-STOP HOLD" if report.estop_hold else "")
+    holds = ("  WATCHDOG HOLD" if report.watchdog_hold else "") + (
+        "  E-STOP HOLD" if report.estop_hold else ""
     )
+    value = dict(zip(channels, report.analog, strict=True))
+    return readings_line(wiring, value, report.digital, report.dips, holds)
 
 
 def _wire_rate(channels: tuple[int, ...], baud: int) -> float:

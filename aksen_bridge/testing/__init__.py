@@ -6,12 +6,21 @@ on it. Nothing in the product imports this package (tests/test_layering.py check
   with ``FrameFaults`` placed by hand (frames dropped, a mute board, a version lie).
 - ``FakeClockSim``: HostEnd against BoardEnd over a simulated serial line on a fake clock, the
   line damaged by the emulator's seeded ``ByteFaultInjector``.
-- ``drive``, ``quiet``, ``place``, ``EmulatorThread``, ``read_messages``: emulator runs.
+- ``drive``, ``quiet``, ``place``, ``EmulatorThread``, ``read_messages``: emulator runs;
+  ``place_row_over`` and ``set_lamp`` set the scene for ``calibrate``.
 - ``Talk``, ``SideChannel``, ``python_steps``, ``c_steps``: talking to the C stub's builds.
 """
 
 from .board_double import BoardDouble, PtyBoardDouble
-from .emulator_runs import EmulatorThread, drive, place, quiet, read_messages
+from .emulator_runs import (
+    EmulatorThread,
+    drive,
+    place,
+    place_row_over,
+    quiet,
+    read_messages,
+    set_lamp,
+)
 from .fake_clock import FakeClockBoard, FakeClockSim, Line, acked, connected
 from .faults import FrameFaults, patch_version
 from .stub_talk import (
@@ -55,9 +64,11 @@ __all__ = [
     "motors",
     "patch_version",
     "place",
+    "place_row_over",
     "python_steps",
     "quiet",
     "read_messages",
+    "set_lamp",
     "wait_event",
     "wire_crc",
 ]

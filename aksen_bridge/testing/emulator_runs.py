@@ -8,8 +8,9 @@ import asyncio
 import math
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, TypeVar
 
 from ..emulator import (
     Emulator,
@@ -24,7 +25,17 @@ from ..emulator.scripted import Policy, ScriptedHost
 from ..protocol import BoardMessage, FrameDecoder, FrameError, Received
 from ..transport import PtyPort, memory_pipe
 
-__all__ = ["EmulatorThread", "drive", "place", "quiet", "read_messages"]
+__all__ = [
+    "EmulatorThread",
+    "drive",
+    "place",
+    "place_row_over",
+    "quiet",
+    "read_messages",
+    "set_lamp",
+]
+
+T = TypeVar("T")
 
 
 def quiet(**changes: Any) -> Scenario:
@@ -37,6 +48,25 @@ def quiet(**changes: Any) -> Scenario:
 def place(world: World, x: float, y: float, heading_deg: float) -> None:
     world.robot.x, world.robot.y = x, y
     world.robot.heading = math.radians(heading_deg)
+
+
+def place_row_over(world: World, floor: Literal["white", "black"]) -> None:
+    """Put the robot, facing row 0, beside its start crossing with the whole sensor row over
+    white floor (the middle of a cell) or along the black tape of the start row, as a person
+    at the table holds it for ``calibrate``. The robot stands still there."""
+    spacing = world.scenario.layout.spacing
+    x, y = world.geometry.crossing(world.start_cell)
+    row_at = y + (spacing / 2 if floor == "white" else 0.0)  # where the sensor row lies
+    place(world, x + spacing / 2, row_at - world.scenario.robot.sensor_x, 90.0)
+    world.robot.set_pwm(0, 0)
+    world.robot.v_left = world.robot.v_right = 0.0
+    want = 0.0 if floor == "white" else 1.0
+    assert all(b == want for b in world.sensors.black(world.robot)), "the row is not placed"
+
+
+def set_lamp(world: World, on: bool) -> None:
+    """Switch the start lamp on or off now (the scenario's ``lamp_on_ms`` is a time)."""
+    world._lamp_ms = 0 if on else None
 
 
 def drive(
@@ -72,9 +102,31 @@ class EmulatorThread:
         self.emulator = Emulator(scenario, port=self.port, record=record)
         self.result: RunResult | None = None
         self._thread = threading.Thread(target=self._run, daemon=True)
+        self._loop: asyncio.AbstractEventLoop | None = None
 
     def _run(self) -> None:
-        self.result = asyncio.run(self.emulator.run())
+        async def run() -> RunResult:
+            self._loop = asyncio.get_running_loop()
+            return await self.emulator.run()
+
+        self.result = asyncio.run(run())
+
+    def in_world(self, change: Callable[[World], T]) -> T:
+        """``change(world)`` on the emulator's own thread, between two of its steps."""
+        assert self._loop is not None, "the emulator is not running"
+        done = threading.Event()
+        out: list[T] = []
+
+        def call() -> None:
+            try:
+                out.append(change(self.emulator.world))
+            finally:
+                done.set()
+
+        self._loop.call_soon_threadsafe(call)
+        assert done.wait(5), "the emulator's loop did not run the change"
+        assert out, "the change failed (see the emulator thread's output)"
+        return out[0]
 
     def __enter__(self) -> EmulatorThread:
         self._thread.start()
