@@ -79,15 +79,20 @@ def _value(value: object, where: str) -> str:
             return "inf" if value > 0 else "-inf"
         return repr(value)
     if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)  # a JSON string is a TOML basic string
+        return _string(value)
     if isinstance(value, list):
         return "[" + ", ".join(_value(item, where) for item in value) + "]"
     raise ConfigError(f"{where}: cannot write {type(value).__name__} values as TOML")
 
 
+def _string(text: str) -> str:
+    # A JSON string is a TOML basic string, but for DEL, which TOML wants escaped too.
+    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
 def _key(name: str) -> str:
     bare = name and all(c.isascii() and (c.isalnum() or c in "-_") for c in name)
-    return name if bare else json.dumps(name)
+    return name if bare else _string(name)
 
 
 def dump_toml(data: Mapping[str, Any], notes: Sequence[str] = (), prefix: str = "") -> str:

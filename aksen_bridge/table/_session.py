@@ -49,12 +49,16 @@ class TableSession:
             self.ended = True
             self._arrived.set()
 
-    async def sample(self, count: int, timeout_s: float) -> list[Report]:
-        """The next ``count`` reports, or TableError when they do not come in time."""
+    async def sample(self, count: int, timeout_s: float, settle_s: float = 0.2) -> list[Report]:
+        """``count`` reports measured from ``settle_s`` on (the robot still rocks from the
+        key press, and reports measured before it may still be on the wire), or TableError
+        when they do not come in time."""
         got: list[Report] = []
         self._sinks.append(got)
         try:
-            async with asyncio.timeout(timeout_s):
+            async with asyncio.timeout(timeout_s + settle_s):
+                await asyncio.sleep(settle_s)
+                got.clear()
                 while len(got) < count and not self.ended:
                     self._arrived.clear()
                     await self._arrived.wait()
