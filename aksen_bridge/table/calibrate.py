@@ -94,10 +94,12 @@ async def calibrate(
 
 def _wheel_advice(config: RobotConfig, wheel: str) -> str:
     port = config.wiring.motor_left if wheel == "left" else config.wiring.motor_right
+    flag = "AKSEN_FORWARD_LEFT" if port == 0 else "AKSEN_FORWARD_RIGHT"
     return (
         "if the other wheel turned, swap the plugs of motor ports 0 and 1; if it turned "
-        f"backward, turn its plug around on motor port {port}; if nothing moved, check the "
-        "battery and the plug. Then run calibrate again"
+        f"backward, turn its plug around on motor port {port} (or build the stub with "
+        f"AKSEN_DEFS=-D{flag}=1 and flash it again, docs/firmware.md); if nothing moved, check "
+        "the battery and the plug. Then run calibrate again"
     )
 
 
