@@ -275,6 +275,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     from .config import ConfigError, load_config
     from .link import LinkError
     from .table import Aborted, CalibrationSettings, LineReader, TableError, calibrate, run_guarded
+    from .transport import TransportClosed
 
     if not 5 <= args.samples <= 500:
         raise UsageError(f"--samples must be 5..500, not {args.samples}")
@@ -292,7 +293,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     ask = None if args.yes else LineReader(sys.stdin.fileno(), say).ask
     try:
         return run_guarded(lambda: calibrate(args.port, config, settings, ask, say))
-    except (TableError, Aborted, ConfigError, LinkError) as exc:
+    except (TableError, Aborted, ConfigError, LinkError, TransportClosed) as exc:
         print(f"aksen-bridge calibrate: error: {exc}; nothing written", file=sys.stderr)
         return 1
 
@@ -301,6 +302,7 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     from .config import ConfigError, load_config
     from .link import LinkError
     from .table import DriveSettings, TableError, drive_by_hand, run_guarded
+    from .transport import TransportClosed
 
     if not os.isatty(sys.stdin.fileno()):
         raise UsageError("stdin is not a terminal: drive reads the arrow keys from one")
@@ -316,7 +318,7 @@ def _cmd_drive(args: argparse.Namespace) -> int:
         return run_guarded(
             lambda: drive_by_hand(args.port, config, settings, sys.stdin.fileno(), sys.stdout)
         )
-    except (TableError, LinkError) as exc:
+    except (TableError, LinkError, TransportClosed) as exc:
         print(f"aksen-bridge drive: error: {exc}", file=sys.stderr)
         return 1
 

@@ -141,6 +141,32 @@ def test_ctrl_c_while_driving_stops_the_motors_and_restores_the_terminal() -> No
 
 
 @pytest.mark.slow
+def test_ctrl_c_during_a_wheel_pulse_stops_it_and_writes_nothing(tmp_path: Path) -> None:
+    config = tmp_path / "robot.toml"
+    with EmulatorThread(Scenario(clock="realtime", lamp_on_ms=None)) as emu, Terminal() as term:
+        proc = term.spawn(
+            "calibrate", "--port", emu.port.path, "--config", str(config), "--samples", "5"
+        )
+        scenes: list[Callable[[World], object]] = [
+            lambda w: place_row_over(w, "white"),
+            lambda w: place_row_over(w, "black"),
+            lambda w: (place_row_over(w, "white"), set_lamp(w, False)),
+            lambda w: set_lamp(w, True),
+            lambda w: None,  # MOTOR LEFT
+        ]
+        for scene in scenes:
+            term.expect("press Enter")
+            emu.in_world(scene)
+            term.type(b"\n")
+        _wait_for(lambda: (5, 0) in [(a.left, a.right) for a in _applied(emu)])
+        proc.send_signal(signal.SIGINT)  # in the middle of the 0.6 s pulse
+        assert proc.wait(10) == 128 + signal.SIGINT, term.text
+        last = _applied(emu)[-1]
+        assert (last.left, last.right) == (0, 0)
+    assert not config.exists()
+
+
+@pytest.mark.slow
 def test_calibrate_yes_refuses_samples_that_overlap_and_writes_nothing(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -76,7 +76,10 @@ class _Driver:
         self._shown_at = 0.0
 
     def _readable(self) -> None:
-        data = os.read(self.fd, 64)
+        try:
+            data = os.read(self.fd, 64)
+        except OSError:  # the terminal went away (a closed window): as the end of input
+            data = b""
         for key in self._reader.feed(data) if data else [Key.QUIT]:
             self.keys.put_nowait(key)
 
