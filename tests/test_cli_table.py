@@ -9,6 +9,7 @@ import json
 import os
 import re
 import signal
+import subprocess
 import termios
 import time
 import urllib.request
@@ -37,6 +38,20 @@ def _wait_for(check: Callable[[], bool], timeout: float = 10.0) -> None:
     while not check():
         assert time.monotonic() < deadline, "it did not happen in time"
         time.sleep(0.02)
+
+
+def _spawn_calibrate(
+    term: Terminal, emu: EmulatorThread, config: Path, samples: int
+) -> subprocess.Popen[bytes]:
+    return term.spawn(
+        "calibrate", "--port", emu.port.path, "--config", str(config), "--samples", str(samples)
+    )
+
+
+def _stopped_last(emu: EmulatorThread) -> None:
+    """The last SetMotors the board applied stopped both motors (no watchdog needed)."""
+    last = _applied(emu)[-1]
+    assert (last.left, last.right) == (0, 0)
 
 
 @pytest.mark.slow
@@ -73,9 +88,7 @@ def test_drive_moves_while_keys_come_stops_within_the_ttl_and_restores_the_termi
 def test_calibrate_through_a_pty_writes_what_run_reads(tmp_path: Path) -> None:
     config = tmp_path / "robot.toml"
     with EmulatorThread(Scenario(clock="realtime", lamp_on_ms=None)) as emu, Terminal() as term:
-        proc = term.spawn(
-            "calibrate", "--port", emu.port.path, "--config", str(config), "--samples", "10"
-        )
+        proc = _spawn_calibrate(term, emu, config, samples=10)
 
         def step(name: str, scene: Callable[[World], object]) -> str:
             term.expect(name)
@@ -136,17 +149,14 @@ def test_ctrl_c_while_driving_stops_the_motors_and_restores_the_terminal() -> No
         assert proc.wait(10) == 128 + signal.SIGINT
         assert termios.tcgetattr(term.slave) == before
         _wait_for(lambda: emu.emulator.world.robot.pwm_left == 0, timeout=0.8)
-        last = _applied(emu)[-1]
-        assert (last.left, last.right) == (0, 0)
+        _stopped_last(emu)
 
 
 @pytest.mark.slow
 def test_ctrl_c_during_a_wheel_pulse_stops_it_and_writes_nothing(tmp_path: Path) -> None:
     config = tmp_path / "robot.toml"
     with EmulatorThread(Scenario(clock="realtime", lamp_on_ms=None)) as emu, Terminal() as term:
-        proc = term.spawn(
-            "calibrate", "--port", emu.port.path, "--config", str(config), "--samples", "5"
-        )
+        proc = _spawn_calibrate(term, emu, config, samples=5)
         scenes: list[Callable[[World], object]] = [
             lambda w: place_row_over(w, "white"),
             lambda w: place_row_over(w, "black"),
@@ -161,8 +171,7 @@ def test_ctrl_c_during_a_wheel_pulse_stops_it_and_writes_nothing(tmp_path: Path)
         _wait_for(lambda: (5, 0) in [(a.left, a.right) for a in _applied(emu)])
         proc.send_signal(signal.SIGINT)  # in the middle of the 0.6 s pulse
         assert proc.wait(10) == 128 + signal.SIGINT, term.text
-        last = _applied(emu)[-1]
-        assert (last.left, last.right) == (0, 0)
+        _stopped_last(emu)
     assert not config.exists()
 
 
