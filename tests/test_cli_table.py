@@ -190,7 +190,7 @@ def test_calibrate_yes_refuses_samples_that_overlap_and_writes_nothing(
     assert "no black threshold separates white and black" in out
     assert re.search(r"an overlap of \d+ counts \(margin -\d+\)", out)
     assert "nothing written" in out and not config.exists()
-    assert [(a.left, a.right) for a in _applied(emu)] in ([], [(0, 0)])  # nothing moved
+    assert {(a.left, a.right) for a in _applied(emu)} <= {(0, 0)}  # nothing moved
 
 
 def _one_line(err: str, command: str, *needles: str) -> None:
