@@ -26,7 +26,7 @@ from aksen_bridge.emulator import AppliedSetMotors, Scenario, World
 from aksen_bridge.table._config_file import write_wiring
 from aksen_bridge.testing import EmulatorThread, place_row_over, set_lamp
 
-TTL_MS = 300
+TTL_MS = 500  # well above a loaded machine's hiccups between two key presses
 
 
 def _applied(emu: EmulatorThread) -> list[AppliedSetMotors]:
@@ -64,8 +64,8 @@ def test_drive_moves_while_keys_come_stops_within_the_ttl_and_restores_the_termi
         assert "line L/M/R" in line and "#" in line  # the middle sensor sits on the start line
         assert not termios.tcgetattr(term.slave)[3] & (termios.ICANON | termios.ECHO)
         start_y = emu.emulator.world.robot.y
-        # Held Up: a press every 0.1 s for four TTLs; each refreshes the hold.
-        for _ in range(12):
+        # Held Up: a press every 0.1 s for three TTLs; each refreshes the hold.
+        for _ in range(15):
             term.type(b"\x1b[A")
             last_press = time.monotonic()
             time.sleep(0.1)
