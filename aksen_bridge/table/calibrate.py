@@ -65,8 +65,7 @@ async def calibrate(
     """The whole calibration on the board at ``path``; ``ask`` None answers every Enter at
     once and skips the direction check (``--yes``). Returns the exit status: 0 written and
     every wheel confirmed, 1 refused (nothing written) or a wheel not confirmed."""
-    watchdog = PULSE_TTL_MS
-    async with open_session(path, config, watchdog_ms=watchdog) as session:
+    async with open_session(path, config, watchdog_ms=PULSE_TTL_MS) as session:
         info = session.board.identify
         say(
             f"board     firmware {info.firmware_major}.{info.firmware_minor}, boot id "
@@ -85,7 +84,7 @@ async def calibrate(
         f"counter_hysteresis = {w.counter_hysteresis}, light_threshold = {w.light_threshold}, "
         f"lamp_reads_low = {str(w.lamp_reads_low).lower()}"
     )
-    say(f"use it    aksen-bridge run --port {path} --config {settings.config_path}")
+    say(f"use it    aksen-bridge run --port {path} --config {settings.config_path} --start A")
     failed = [wheel for wheel, ok in found.wheels.items() if not ok]
     for wheel in failed:
         say(f"motors    the {wheel} wheel did not turn forward: {_wheel_advice(config, wheel)}")
