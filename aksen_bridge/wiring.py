@@ -6,7 +6,7 @@ sides agree on the wiring by construction. Defaults are the seed robot's (docs: 
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = ["Wiring"]
 
@@ -47,6 +47,12 @@ class Wiring(BaseModel):
     dip_no_lamp: int = Field(default=2, ge=0, le=3)  # start without waiting for the lamp
     dip_arm: int = Field(default=3, ge=0, le=3)
 
+    @model_validator(mode="after")
+    def _two_motor_ports(self) -> Wiring:
+        if self.motor_left == self.motor_right:
+            raise ValueError(f"motor_left and motor_right are both port {self.motor_left}")
+        return self
+
     @property
     def analog_channels(self) -> tuple[int, ...]:
         """The channels to ask the board to report, ascending (ConfigureReports wants that)."""
@@ -62,6 +68,14 @@ class Wiring(BaseModel):
                 }
             )
         )
+
+    def motor_ports(self, left: int, right: int) -> tuple[int, int]:
+        """Wheel speeds as SetMotors wants them, (motor 0, motor 1): the wiring says which
+        port drives which wheel, as the board (and the emulator) apply them by port."""
+        ports = [0, 0]
+        ports[self.motor_left] = left
+        ports[self.motor_right] = right
+        return ports[0], ports[1]
 
     def is_black(self, reading: int) -> bool:
         return reading > self.black_threshold

@@ -348,3 +348,23 @@ def test_a_signal_stops_the_robot_first_then_prints_the_partial_result(sig: str)
     assert result["failure"] == f"stopped by {sig}"
     assert result["collisions"] == []
     assert 0 < result["sim_time_s"] < 30
+
+
+def test_a_robot_wired_with_its_motors_swapped_delivers_when_the_wiring_says_so() -> None:
+    # The pilot thinks in wheels, the board in ports: the drive maps one to the other by the
+    # wiring, as the emulator's world applies them (a robot with the plugs the other way round).
+    from aksen_bridge.config import RobotConfig
+    from aksen_bridge.wiring import Wiring
+
+    swapped = RobotConfig(wiring=Wiring(motor_left=1, motor_right=0))
+    result, _ = asyncio.run(run_on_emulator(catalogue.course("single", "A"), config=swapped))
+    assert result.success, result.failure
+
+
+def test_one_port_for_both_motors_is_refused_by_name() -> None:
+    from pydantic import ValidationError
+
+    from aksen_bridge.wiring import Wiring
+
+    with pytest.raises(ValidationError, match="motor_left and motor_right are both port 1"):
+        Wiring(motor_left=1, motor_right=1)

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from aksen_bridge.config import ConfigError, load_config
 from aksen_bridge.table._config_file import dump_toml, write_wiring
-from aksen_bridge.table._keys import Hold, Key, KeyReader, board_motors, wheels_for
+from aksen_bridge.table._keys import Hold, Key, KeyReader, wheels_for
 from aksen_bridge.table._thresholds import NoThreshold, propose_lamp, propose_line
 from aksen_bridge.wiring import Wiring
 
@@ -103,8 +103,8 @@ def test_keys_map_to_wheels_and_the_wiring_maps_wheels_to_ports() -> None:
     assert wheels_for(Key.RIGHT, 6) == (6, -6)
     assert wheels_for(Key.STOP, 6) == (0, 0)
     assert wheels_for(Key.QUIT, 6) is None
-    assert board_motors(Wiring(), 3, -4) == (3, -4)
-    assert board_motors(Wiring(motor_left=1, motor_right=0), 3, -4) == (-4, 3)
+    assert Wiring().motor_ports(3, -4) == (3, -4)
+    assert Wiring(motor_left=1, motor_right=0).motor_ports(3, -4) == (-4, 3)
 
 
 def test_a_press_holds_for_its_ttl_and_each_press_extends_it() -> None:

@@ -202,7 +202,7 @@ async def drive_plan(
             frame = lcd.frame(report.board_time_ms)
             if frame is not None:
                 board.submit(frame)
-            board.drive(*too_old.motors(report, decision.motors))
+            board.drive(*wiring.motor_ports(*too_old.motors(report, decision.motors)))
             cycle_cpu.append(time.process_time() - started)
             if on_progress is not None:
                 on_progress(decision, report)

@@ -331,7 +331,7 @@ class BoardOwner:
         moving = (request.left, request.right) != (0, 0)
         self._manual_until_ms = self._board_time_now() + request.ttl_ms if moving else None
         self.motors = (request.left, request.right)
-        board.drive(request.left, request.right)
+        board.drive(*self.config.wiring.motor_ports(request.left, request.right))
         self._publish_robot()
 
     # --- what the mission queue fills in (owner.py) ------------------------------------------

@@ -11,9 +11,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
-from ..wiring import Wiring
-
-__all__ = ["Hold", "Key", "KeyReader", "board_motors", "wheels_for"]
+__all__ = ["Hold", "Key", "KeyReader", "wheels_for"]
 
 MIN_SPEED, MAX_SPEED = 3, 10  # below 3 the seed robot's wheels do not move (its dead band)
 
@@ -77,15 +75,6 @@ def wheels_for(key: Key, speed: int) -> tuple[int, int] | None:
         Key.RIGHT: (speed, -speed),
         Key.STOP: (0, 0),
     }.get(key)
-
-
-def board_motors(wiring: Wiring, left: int, right: int) -> tuple[int, int]:
-    """Wheel speeds as SetMotors(motor 0, motor 1): the wiring says which port is which
-    wheel, as the emulator reads it."""
-    ports = [0, 0]
-    ports[wiring.motor_left] = left
-    ports[wiring.motor_right] = right
-    return ports[0], ports[1]
 
 
 @dataclass

@@ -17,7 +17,6 @@ from ..board import Board
 from ..config import RobotConfig
 from ..link import Report
 from ..wiring import Wiring
-from ._keys import board_motors
 
 __all__ = ["TableError", "TableSession", "open_session", "readings_line"]
 
@@ -76,7 +75,7 @@ class TableSession:
     def drive(self, left: int, right: int) -> None:
         """The wheels (not the ports: the wiring maps them), without waiting for the wire."""
         self.wheels = (left, right)
-        self.board.drive(*board_motors(self.wiring, left, right))
+        self.board.drive(*self.wiring.motor_ports(left, right))
 
     async def stop(self) -> None:
         """Both motors off, waiting (bounded) until the stop went out."""
