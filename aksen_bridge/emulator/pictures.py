@@ -1,7 +1,8 @@
 """The trajectory over the course, as SVG (for the docs and the page) and PNG (CI artifacts).
 
 Both draw the same things from the same geometry: tape, barriers, station walls with their
-cell numbers, the depot, the path driven and the events (deliveries green, collisions red).
+cell numbers (inside the drawing, beside each station's stub), the depot, the path driven and
+the events (deliveries green, collisions red).
 """
 
 from __future__ import annotations
@@ -24,6 +25,21 @@ _DEPOT = (120, 200, 120)
 _EVENT_COLOURS = {EventKind.DELIVERY: (0, 170, 0), EventKind.COLLISION: (220, 0, 0)}
 
 Trail = Sequence[tuple[int, float, float]]
+
+
+# A station's number sits beside its stub, between the course's outer line and the wall, so it
+# is inside the drawing on every side (beyond the wall there is only a few centimetres of mat).
+_LABEL_OUT = 0.07
+_LABEL_SIDE = 0.07
+
+
+def _labels(g: CourseGeometry) -> dict[int, tuple[float, float]]:
+    """Where each station's number goes (world metres)."""
+    out: dict[int, tuple[float, float]] = {}
+    for cell, (fx, fy, ox, oy) in g.station_faces.items():
+        x, y = fx - ox * g.layout.station_stub, fy - oy * g.layout.station_stub  # the crossing
+        out[cell] = (x + ox * _LABEL_OUT - oy * _LABEL_SIDE, y + oy * _LABEL_OUT + ox * _LABEL_SIDE)
+    return out
 
 
 def _hex(c: tuple[int, int, int]) -> str:
@@ -68,9 +84,9 @@ def render_svg(
             f' height="{py(box.y0) - py(box.y1):.2f}" fill="{_hex(colour)}">'
             f"<title>{box.kind} {box.cell}</title></rect>"
         )
-    for cell, (fx, fy, ox, oy) in g.station_faces.items():
+    for cell, (lx, ly) in _labels(g).items():
         out.append(
-            f'<text x="{px(fx + ox * 0.06)}" y="{py(fy + oy * 0.06)}" font-size="12" '
+            f'<text x="{px(lx)}" y="{py(ly)}" font-size="12" fill="{_hex(_WALL)}" '
             f'text-anchor="middle" dominant-baseline="middle">{cell}</text>'
         )
     if trail:
@@ -110,6 +126,8 @@ def render_png(
     for box in g.solid:
         colour = _BARRIER if box.kind == "barrier" else _WALL
         canvas.rect(px(box.x0), py(box.y1), px(box.x1), py(box.y0), colour)
+    for cell, (lx, ly) in _labels(g).items():
+        canvas.number(px(lx), py(ly), cell, _WALL)
     for (_, x0, y0), (_, x1, y1) in itertools.pairwise(trail):
         canvas.line(px(x0), py(y0), px(x1), py(y1), 3.0, _PATH)
     for e in events:

@@ -10,6 +10,20 @@ __all__ = ["Canvas"]
 
 Colour = tuple[int, int, int]
 
+# Digits 3 pixels wide and 5 high, one string of rows each ("#" on): enough for cell numbers.
+_DIGITS = {
+    "0": ("###", "#.#", "#.#", "#.#", "###"),
+    "1": (".#.", "##.", ".#.", ".#.", "###"),
+    "2": ("###", "..#", "###", "#..", "###"),
+    "3": ("###", "..#", "###", "..#", "###"),
+    "4": ("#.#", "#.#", "###", "..#", "..#"),
+    "5": ("###", "#..", "###", "..#", "###"),
+    "6": ("###", "#..", "###", "#.#", "###"),
+    "7": ("###", "..#", "..#", "..#", "..#"),
+    "8": ("###", "#.#", "###", "#.#", "###"),
+    "9": ("###", "#.#", "###", "..#", "###"),
+}
+
 
 class Canvas:
     """``width`` x ``height`` pixels, origin top left."""
@@ -43,6 +57,18 @@ class Canvas:
         for i in range(steps + 1):
             t = i / steps
             self.disc(x0 + (x1 - x0) * t, y0 + (y1 - y0) * t, width / 2, colour)
+
+    def number(self, cx: float, cy: float, value: int, colour: Colour, size: int = 2) -> None:
+        """``value`` in digits ``size`` pixels a dot, centred on (cx, cy)."""
+        text = str(value)
+        width = (len(text) * 4 - 1) * size
+        x0, y0 = round(cx - width / 2), round(cy - 5 * size / 2)
+        for i, digit in enumerate(text):
+            for row, dots in enumerate(_DIGITS.get(digit, ("...",) * 5)):
+                for col, dot in enumerate(dots):
+                    if dot == "#":
+                        x = x0 + (i * 4 + col) * size
+                        self.rect(x, y0 + row * size, x + size, y0 + (row + 1) * size, colour)
 
     def png(self) -> bytes:
         raw = b"".join(b"\x00" + bytes(row) for row in self._rows)  # filter 0 on every row
