@@ -41,7 +41,7 @@ def test_plan_human_output(capsys: pytest.CaptureFixture[str]) -> None:
     assert code == 0
     assert "9  x . . x . S x" in out
     assert "commands (" in out and "stations served, in order: " in out
-    assert "station 2 missed: cut off from the start" in out
+    assert "station 2 unreachable: cut off from the start" in out
     assert "expected time: " in out
 
 

@@ -10,7 +10,7 @@ __all__ = ["MAX_DRAWN_COLUMNS", "render_grid", "render_plan"]
 # Wider grids do not fit a terminal line; the summary still prints.
 MAX_DRAWN_COLUMNS = 60
 
-LEGEND = "S start/depot, o route, * station served, F station missed, x blocked, . free"
+LEGEND = "S start/depot, o route, * station served, F station unreachable, x blocked, . free"
 
 
 def render_grid(course: Course, plan: Plan) -> list[str]:
@@ -55,7 +55,7 @@ def render_plan(course: Course, plan: Plan) -> str:
             "empty plan: "
             + ("no station is reachable" if plan.unreachable else "the job names no station")
         )
-    for missed in plan.unreachable:
-        lines.append(f"station {missed.station} missed: {missed.reason}")
+    for gone in plan.unreachable:
+        lines.append(f"station {gone.station} unreachable: {gone.reason}")
     lines.append(f"expected time: {plan.expected_time_s:g} s")
     return "\n".join(lines)

@@ -1,8 +1,8 @@
 """An SVG drawing of a course and a plan's route: pure string building, no I/O.
 
 The look follows the seed's figure 1: the lines of the course, blocked crossings as red
-squares, stations as blue circles; the route on top in orange, the stations numbered in the
-order they are served.
+squares, stations as blue circles (unreachable ones dashed and hollow, named in the caption);
+the route on top in orange, the stations numbered in the order they are served.
 """
 
 from __future__ import annotations
@@ -48,11 +48,18 @@ def render_svg(course: Course, plan: Plan | None = None) -> str:
             'stroke-opacity="0.7" stroke-linejoin="round"/>'
         )
     order = {s: i + 1 for i, s in enumerate(plan.stations)} if plan else {}
+    unreachable = {u.station: u.reason for u in plan.unreachable} if plan else {}
     for cell in range(course.size):
         x, y = _xy(course, cell)
         symbol = course.symbol(cell)
         if symbol == BLOCKED:
             out.append(f'<rect x="{x - 8}" y="{y - 8}" width="16" height="16" fill="#d22"/>')
+        elif symbol == STATION and cell in unreachable:
+            why = escape(f"station {cell} unreachable: {unreachable[cell]}")
+            out.append(
+                f'<circle cx="{x}" cy="{y}" r="9" fill="white" stroke="#999" stroke-width="2" '
+                f'stroke-dasharray="3 2"><title>{why}</title></circle>'
+            )
         elif symbol == STATION:
             out.append(f'<circle cx="{x}" cy="{y}" r="10" fill="#27c"/>')
             if cell in order:
@@ -67,6 +74,8 @@ def render_svg(course: Course, plan: Plan | None = None) -> str:
     caption = f"start {course.start}"
     if plan:
         caption += f", {len(plan.stations)} served, expected {plan.expected_time_s:g} s"
+        if unreachable:
+            caption += ", unreachable (dashed): " + ", ".join(map(str, sorted(unreachable)))
     out.append(f'<text x="{_MARGIN - 10}" y="{height - 8}">{escape(caption)}</text>')
     out.append("</svg>")
     return "\n".join(out) + "\n"
