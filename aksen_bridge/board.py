@@ -14,7 +14,7 @@ import contextlib
 from collections.abc import AsyncIterator, Awaitable, Callable
 from contextlib import asynccontextmanager
 
-from .link import Link, LinkSettings, LinkStats, Report
+from .link import ByteListener, Link, LinkSettings, LinkStats, Report
 from .protocol import (
     Command,
     ConfigureCounters,
@@ -48,8 +48,10 @@ class Board:
         *,
         opener: Callable[[], Awaitable[Transport]] | None = None,
         settings: LinkSettings | None = None,
+        on_bytes: ByteListener | None = None,
     ) -> AsyncIterator[Board]:
-        """Connect to ``port`` (device path or pyserial URL) or through ``opener``."""
+        """Connect to ``port`` (device path or pyserial URL) or through ``opener``.
+        ``on_bytes`` sees every byte both ways from the handshake on (a run record)."""
         settings = settings or LinkSettings()
         if opener is None:
             if port is None:
@@ -61,6 +63,8 @@ class Board:
 
             opener = opener_
         link = Link(opener, settings)
+        if on_bytes is not None:
+            link.on_bytes(on_bytes)
         await link.open()
         board = cls(link)
         try:

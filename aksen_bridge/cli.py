@@ -1,4 +1,5 @@
-"""The one command line: ``aksen-bridge plan | run | emulate | check | courses | bench``."""
+"""The one command line: ``aksen-bridge plan | run | emulate | check | replay | picture |
+courses | bench | serve``."""
 
 from __future__ import annotations
 
@@ -170,12 +171,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .transport import TransportClosed
 
     if args.port and (
-        args.lockstep or args.record or args.seed is not None or args.picture or args.faults
-        or args.board is not None
-    ):  # fmt: skip
+        args.lockstep or args.seed is not None or args.faults or args.board is not None
+    ):
+        raise UsageError("--lockstep, --seed, --faults and --board need the emulator, not --port")
+    if args.port and args.picture:
         raise UsageError(
-            "--lockstep, --seed, --record, --picture, --faults and --board need the emulator, "
-            "not --port"
+            "--picture draws the emulator's world; with --port give --record FILE and draw it "
+            "with `aksen-bridge picture FILE`"
         )
     if args.board == "ucsim" and args.lockstep:
         raise UsageError("--board ucsim runs on the simulator's own clock: leave out --lockstep")
@@ -207,6 +209,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 profile=profile,
                 strategy=args.strategy,
                 start=start,
+                record=args.record,
                 progress=not args.quiet,
                 stop=stop,
             )
@@ -268,6 +271,39 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0 if report.healthy else 1
 
 
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from .config import ConfigError, load_config
+    from .job.replay import replay_pilot, timeline
+    from .record import RecordError, RunRecord
+
+    try:
+        record = RunRecord(args.record)
+        config = load_config(args.config) if args.config else None
+        for line in timeline(record):
+            print(line)
+        if args.pilot or config is not None or args.profile:
+            print()
+            for line in replay_pilot(record, config, args.profile).lines(args.limit):
+                print(line)
+    except (RecordError, ConfigError) as exc:
+        raise UsageError(" ".join(str(exc).split())) from None
+    return 0
+
+
+def _cmd_picture(args: argparse.Namespace) -> int:
+    from .job.record_picture import draw_record
+    from .record import RecordError, RunRecord
+
+    out = args.out or f"{os.path.splitext(args.record)[0]}.svg"
+    check_output("--out", out)
+    try:
+        what = draw_record(RunRecord(args.record), out)
+    except RecordError as exc:
+        raise UsageError(" ".join(str(exc).split())) from None
+    print(f"wrote {out}: {what}")
+    return 0
+
+
 def _probe(port: str, baud: int) -> None:
     """A board that speaks this protocol is on ``port``, or one line saying what is there."""
     from .table import PortProblem, probe
@@ -299,6 +335,35 @@ def _board_argument(parser: argparse.ArgumentParser, *, default: str | None) -> 
         help="the emulated board: the Python board (default), the C stub's host build "
         "(needs gcc) or its uCsim build (needs sdcc, s51; real time only)",
     )  # fmt: skip
+
+
+def _record_parsers(sub: Any) -> None:
+    """replay and picture: a run record read back."""
+    replay = sub.add_parser("replay", help="print a run record as a timeline; replay its pilot")
+    replay.add_argument("record", metavar="RECORD", help="a run record (run or emulate --record)")
+    replay.add_argument(
+        "--pilot", action="store_true",
+        help="also replay the recorded reports through the pilot and show where its decisions "
+        "differ from the recorded ones",
+    )  # fmt: skip
+    replay.add_argument(
+        "--config",
+        metavar="FILE",
+        help="replay the pilot with this configuration instead (implies --pilot)",
+    )
+    replay.add_argument(
+        "--profile",
+        choices=("seed", "smooth"),
+        help="replay the pilot with this profile instead (implies --pilot)",
+    )
+    replay.add_argument("--limit", type=int, default=20, metavar="N",
+                        help="list at most N differing decisions (default 20)")  # fmt: skip
+    replay.set_defaults(func=_cmd_replay)
+    picture = sub.add_parser("picture", help="draw a run record over its course (SVG or PNG)")
+    picture.add_argument("record", metavar="RECORD", help="a run record (run or emulate --record)")
+    picture.add_argument("--out", metavar="FILE.svg|FILE.png",
+                         help="where to write it (default: RECORD with .svg)")  # fmt: skip
+    picture.set_defaults(func=_cmd_picture)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -347,7 +412,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="fast: the planner's best order; seed: the seed program's")  # fmt: skip
     run.add_argument("--config", metavar="FILE", help="robot configuration (TOML or JSON)")
     run.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    run.add_argument("--record", metavar="FILE", help="write the emulator's run record (JSONL)")
+    run.add_argument("--record", metavar="FILE",
+                     help="write the run record (JSON lines; see replay and picture)")  # fmt: skip
     run.add_argument("--picture", metavar="PREFIX", help="write the trajectory as PREFIX.svg/.png")
     run.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     run.add_argument(
@@ -389,6 +455,7 @@ def build_parser() -> argparse.ArgumentParser:
     _board_argument(emulate, default="python")
     emulate.set_defaults(func=_cmd_emulate)
 
+    _record_parsers(sub)
     from .service.cli_serve import add_serve_parser
 
     add_serve_parser(sub)

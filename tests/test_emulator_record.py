@@ -46,7 +46,7 @@ def test_record_is_flushed_while_running(tmp_path: Path) -> None:
 
     path = tmp_path / "live.jsonl"
     recorder = RunRecorder(path, Scenario())
-    recorder.bytes("to_host", 3, b"\x01\x02\x00\x05")
+    recorder.bytes("to_host", 3, 3, b"\x01\x02\x00\x05")
     assert len(path.read_text().splitlines()) == 2  # header and one frame, before close
     recorder.close(4, {})
 

@@ -22,7 +22,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / "aksen_bridge"
 # rank -> the rooms on it. Lower ranks know nothing of higher ones.
 LAYERS: dict[int, tuple[str, ...]] = {
     0: ("__init__", "protocol", "courses", "wiring"),  # pure data and rules, no I/O
-    1: ("transport", "planner", "firmware"),  # bytes in and out; plans; building the C stub
+    # bytes in and out; plans; building the C stub; the run record's format
+    1: ("transport", "planner", "firmware", "record"),
     2: ("link", "pilot"),  # frames <-> reports and commands; reports -> decisions
     3: ("board", "config", "emulator"),  # the typed API; all settings; the emulated robot
     4: ("job", "testing", "table"),  # a whole delivery; the test doubles; the tools at the table
@@ -145,6 +146,7 @@ PLANTED = [
     ("pilot/_pilot.py", "from .. import job\n"),
     ("board.py", "from . import cli\n"),
     ("wiring.py", "from .emulator import Scenario\n"),
+    ("record/_writer.py", "from ..emulator import Scenario\n"),  # the format knows no world
     ("emulator/machine.py", "def late():\n    from ..board import Board\n    return Board\n"),
     ("link/link.py", "from ..pilot import Pilot\n"),  # a peer of the same rank
     ("job/drive.py", "from ..pilot._steps import Step\n"),  # a private module of another room

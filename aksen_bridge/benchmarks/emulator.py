@@ -64,7 +64,8 @@ def _job(repeats: int) -> dict[str, Any]:
         cpu = time.process_time()
         result, _ = asyncio.run(run_on_emulator(catalogue.course("seed", "A"), seed=1))
         cpu_s = time.process_time() - cpu  # every thread's: the job's loop runs on its own
-        speedup = result.sim_time_s / result.wall_time_s if result.wall_time_s else 0.0
+        sim_s = result.sim_time_s or 0.0  # always set on the emulator
+        speedup = sim_s / result.wall_time_s if result.wall_time_s else 0.0
         if speedup > best.get("speedup", -1.0):
             best = {
                 "success": result.success,
@@ -72,7 +73,7 @@ def _job(repeats: int) -> dict[str, Any]:
                 "wall_s": result.wall_time_s,
                 "speedup": round(speedup, 1),
                 "cpu_s": round(cpu_s, 3),
-                "speedup_per_cpu_s": round(result.sim_time_s / cpu_s, 1) if cpu_s else None,
+                "speedup_per_cpu_s": round(sim_s / cpu_s, 1) if cpu_s else None,
             }
     return best
 

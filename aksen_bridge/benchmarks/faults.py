@@ -78,7 +78,7 @@ def run_case(case: tuple[str, float, int, bool]) -> dict[str, Any]:
         "lockstep": lockstep,
         "success": result.success,
         "failure": result.failure,
-        "collisions": len(result.collisions),
+        "collisions": len(result.collisions or ()),
         "sim_time_s": result.sim_time_s,
         "wall_time_s": result.wall_time_s,
         "retransmits": result.link.get("retransmits"),

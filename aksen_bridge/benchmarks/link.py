@@ -138,7 +138,7 @@ def _lockstep_delivery(repeats: int) -> dict[str, Any]:
         "success": result.success,
         "sim_time_s": result.sim_time_s,
         "wall_time_s_best": best,
-        "speedup": round(result.sim_time_s / best, 1),
+        "speedup": round((result.sim_time_s or 0.0) / best, 1),  # always set on the emulator
         "control_cycle_cpu_us": min(cycles, key=lambda c: c.get("p50", 0.0)),
     }
 

@@ -19,7 +19,7 @@ from .faultspec import FaultSpecError, parse_faults
 from .geometry import CourseGeometry
 from .machine import Machine, make_emulated_board
 from .pictures import render_png, render_svg
-from .record import Replay, RunRecorder
+from .record import RecordTarget, Replay, RunRecorder, emulator_header
 from .runner import (
     Emulator,
     RunResult,
@@ -68,6 +68,7 @@ __all__ = [
     "Machine",
     "NoiseLevels",
     "PythonEmulatedBoard",
+    "RecordTarget",
     "Replay",
     "RobotSpec",
     "RunRecorder",
@@ -80,6 +81,7 @@ __all__ = [
     "emulate_in_memory",
     "emulate_on",
     "emulate_on_pty",
+    "emulator_header",
     "make_emulated_board",
     "parse_faults",
     "render_png",

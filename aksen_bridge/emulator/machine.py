@@ -146,7 +146,7 @@ class Machine:
 
     def _to_board(self, data: bytes) -> None:
         if self.recorder:
-            self.recorder.bytes("to_board", self.now, data)
+            self.recorder.bytes("to_board", self.now, self.now - self._board_t0, data)
         self.board.receive(data, self.now)
         self._actuate()
 
@@ -257,7 +257,7 @@ class Machine:
         if arrived:
             self.host_out += arrived
             if self.recorder:
-                self.recorder.bytes("to_host", now, arrived)
+                self.recorder.bytes("to_host", now, now - self._board_t0, arrived)
         if self.recorder and len(world.events) > self._recorded_events:
             for event in world.events[self._recorded_events :]:
                 self.recorder.event(event)

@@ -1,10 +1,9 @@
-"""The run record: JSON lines, written and flushed as the run goes, and read back by ``Replay``.
+"""The emulator's side of the run record (the format: aksen_bridge/record), and ``Replay``,
+an emulator's record read back with its scenario.
 
-Lines, each an object with ``type``:
-- ``header``: ``version``, ``scenario`` (the Scenario as JSON);
-- ``frame``: ``t`` (world ms when its last byte arrived), ``dir`` (``to_board`` or ``to_host``:
-  the bytes as the receiver got them, faults included), ``hex`` (the frame up to and including
-  its 0x00 delimiter);
+The emulator writes, besides the header's ``scenario`` (the Scenario as JSON):
+- ``frame``: ``t`` (world ms when its last byte arrived), ``board_ms``, ``dir`` (``to_board`` or
+  ``to_host``: the bytes as the receiver got them, faults included), ``hex``;
 - ``state``: ``t``, ``board_ms``, the world's state (World.state) and the board's actuators, at
   every report the board sends;
 - ``event``: ``t`` and an Event;
@@ -13,108 +12,83 @@ Lines, each an object with ``type``:
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
-from ..protocol import DELIMITER, FrameSplitter
+from ..record import RECORD_VERSION, RecordWriter, RunRecord
 from .emulated_board import Actuators
 from .events import Event, EventKind
 from .scenario import Scenario
 
-__all__ = ["RECORD_VERSION", "Replay", "RunRecorder"]
+__all__ = ["RECORD_VERSION", "RecordTarget", "Replay", "RunRecorder", "emulator_header"]
 
-RECORD_VERSION = 1
+# A file of the emulator's own, or a record a job opened and shares.
+RecordTarget = str | Path | RecordWriter
+
+
+def emulator_header(scenario: Scenario) -> dict[str, Any]:
+    """The header fields of a record with this emulator behind it."""
+    return {"source": "emulator", "scenario": scenario.model_dump(mode="json")}
 
 
 class RunRecorder:
-    def __init__(self, path: str | Path, scenario: Scenario) -> None:
-        self.path = Path(path)
-        self._fh: IO[str] = self.path.open("w", encoding="utf-8")
-        self._splitters = {"to_board": FrameSplitter(), "to_host": FrameSplitter()}
-        self._write(
-            {
-                "type": "header",
-                "version": RECORD_VERSION,
-                "scenario": scenario.model_dump(mode="json"),
-            }
-        )
+    """Writes the emulator's lines into a record: a file of its own (``target`` a path), or one
+    a job opened and shares (a RecordWriter whose header already holds the scenario; the job
+    closes it after its own last line)."""
 
-    def _write(self, record: dict[str, Any]) -> None:
-        if self._fh.closed:
-            return
-        self._fh.write(json.dumps(record, separators=(",", ":")) + "\n")
-        self._fh.flush()  # a crashed or killed run still leaves everything up to the crash
+    def __init__(self, target: RecordTarget, scenario: Scenario) -> None:
+        self._owned = not isinstance(target, RecordWriter)
+        self.writer = (
+            target if isinstance(target, RecordWriter)
+            else RecordWriter(target, emulator_header(scenario))
+        )  # fmt: skip
+        self.path = self.writer.path
 
-    def bytes(self, direction: str, t_ms: int, data: bytes) -> None:
-        """Bytes as they arrive; one ``frame`` line per delimiter-ended frame."""
-        for frame in self._splitters[direction].frames(data):
-            wire = frame + DELIMITER
-            self._write({"type": "frame", "t": t_ms, "dir": direction, "hex": wire.hex()})
+    def bytes(self, direction: str, t_ms: int, board_ms: int, data: bytes) -> None:
+        self.writer.bytes(direction, t_ms, data, board_ms)
 
     def state(self, t_ms: int, board_ms: int, world: dict[str, Any], act: Actuators) -> None:
-        record: dict[str, Any] = {"type": "state", "t": t_ms, "board_ms": board_ms}
-        record.update(world)
-        record.update(
-            {
-                "motors": list(act.motors),
-                "servos": list(act.servos),
-                "leds": act.leds,
-                "lcd": list(act.lcd),
-            }
-        )
-        self._write(record)
+        self.writer.write("state", t_ms, {
+            "board_ms": board_ms, **world, "motors": list(act.motors),
+            "servos": list(act.servos), "leds": act.leds, "lcd": list(act.lcd),
+        })  # fmt: skip
 
     def event(self, event: Event) -> None:
-        record: dict[str, Any] = {"type": "event", "t": event.t_ms}
-        record.update(event.to_json())
-        self._write(record)
+        self.writer.write("event", event.t_ms, event.to_json())
 
     def close(self, t_ms: int, summary: dict[str, Any]) -> None:
-        if self._fh.closed:
-            return
-        self._write({"type": "end", "t": t_ms, "summary": summary})
-        self._fh.close()
+        self.writer.write("end", t_ms, {"summary": summary})
+        if self._owned:
+            self.writer.close()
 
 
-class Replay:
-    """A run record read back: its scenario, and its lines by type, in the order written."""
+class Replay(RunRecord):
+    """An emulator's run record read back: its scenario, and its lines by type."""
 
     def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
-        with self.path.open(encoding="utf-8") as fh:
-            first = json.loads(fh.readline())
-        if first.get("type") != "header" or first.get("version") != RECORD_VERSION:
-            raise ValueError(f"{self.path} is not a version {RECORD_VERSION} run record")
-        self.scenario = Scenario.model_validate(first["scenario"])
-
-    def records(self) -> Iterator[dict[str, Any]]:
-        with self.path.open(encoding="utf-8") as fh:
-            for line in fh:
-                if line.strip():
-                    yield json.loads(line)
-
-    def _of(self, kind: str) -> Iterator[dict[str, Any]]:
-        return (r for r in self.records() if r["type"] == kind)
+        super().__init__(path)
+        if "scenario" not in self.header:
+            raise ValueError(f"{self.path} holds no emulator scenario (a real robot's record)")
+        self.scenario = Scenario.model_validate(self.header["scenario"])
 
     def states(self) -> Iterator[dict[str, Any]]:
-        return self._of("state")
+        return self.of("state")
 
     def frames(self) -> Iterator[dict[str, Any]]:
-        return self._of("frame")
+        return self.of("frame")
 
     def events(self) -> Iterator[dict[str, Any]]:
-        return self._of("event")
+        return self.of("event")
 
     def event_objects(self) -> list[Event]:
         """The events as Event objects (for pictures of a recorded run)."""
         fields = ("t_ms", "cell", "x", "y", "detail")
-        return [Event(EventKind(r["kind"]), *(r[f] for f in fields)) for r in self.events()]
+        return [
+            Event(EventKind(r["kind"]), *(r[f] for f in fields))
+            for r in self.events()
+            if "by" not in r  # the world's events, not the host's (a job's record has both)
+        ]
 
     def trajectory(self) -> list[tuple[int, float, float]]:
         return [(s["t"], s["x"], s["y"]) for s in self.states()]
-
-    def summary(self) -> dict[str, Any] | None:
-        ends = list(self._of("end"))
-        return ends[-1]["summary"] if ends else None

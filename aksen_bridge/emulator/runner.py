@@ -29,7 +29,7 @@ from ..transport import MemoryPort, Port, PtyPort, Transport, TransportClosed, m
 from .emulated_board import EmulatedBoard
 from .events import Event, EventLog
 from .machine import Machine
-from .record import RunRecorder
+from .record import RecordTarget, RunRecorder
 from .scenario import Scenario
 from .vclock import VirtualEventLoop
 from .world import World
@@ -72,7 +72,7 @@ class Emulator:
         *,
         port: Port | None = None,
         board: EmulatedBoard | None = None,
-        record: str | Path | None = None,
+        record: RecordTarget | None = None,
     ) -> None:
         if transport is None and port is None:
             raise ValueError("give a transport or a port (PtyPort, MemoryPort)")
@@ -254,7 +254,7 @@ class Emulator:
 
 
 def emulate_in_memory(
-    scenario: Scenario, *, record: str | Path | None = None, board: EmulatedBoard | None = None
+    scenario: Scenario, *, record: RecordTarget | None = None, board: EmulatedBoard | None = None
 ) -> tuple[Transport, Emulator]:
     """An emulator on an in-process pipe: returns (the host's end, the emulator)."""
     host, board_end = memory_pipe()
@@ -275,7 +275,7 @@ async def emulate_on(
     port: Port,
     scenario: Scenario,
     *,
-    record: str | Path | None = None,
+    record: RecordTarget | None = None,
     max_ms: int | None = None,
 ) -> AsyncIterator[Emulator]:
     """An emulator running behind ``port`` for the block. On exit it is stopped, the port
@@ -296,7 +296,7 @@ def emulate_on_pty(
     scenario: Scenario,
     *,
     link: str | Path | None = None,
-    record: str | Path | None = None,
+    record: RecordTarget | None = None,
     max_ms: int | None = None,
 ) -> contextlib.AbstractAsyncContextManager[Emulator]:
     """An emulator behind a pty for the block: open ``emulator.port.path`` with pyserial as a

@@ -1,17 +1,29 @@
 """Jobs: a whole delivery, from the course to the result, on the emulator or a real robot."""
 
 from .drive import DriveResult, StopRequest, drive_plan
-from .job import drive_mission, plans_for, run_on_board, run_on_emulator
+from .job import (
+    drive_mission,
+    make_pilot,
+    plans_and_start,
+    plans_for,
+    run_on_board,
+    run_on_emulator,
+)
 from .progress import ProgressPrinter
+from .recording import JobRecorder, decision_fields
 from .result import JobResult
 
 __all__ = [
     "DriveResult",
+    "JobRecorder",
     "JobResult",
     "ProgressPrinter",
     "StopRequest",
+    "decision_fields",
     "drive_mission",
     "drive_plan",
+    "make_pilot",
+    "plans_and_start",
     "plans_for",
     "run_on_board",
     "run_on_emulator",

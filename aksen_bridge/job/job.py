@@ -9,7 +9,7 @@ from __future__ import annotations
 import asyncio
 import statistics
 import time
-from collections.abc import Awaitable
+from collections.abc import Awaitable, Mapping
 from contextlib import AbstractAsyncContextManager
 from pathlib import Path
 from typing import Any, Literal, TypeVar
@@ -26,16 +26,26 @@ from ..emulator import (
     World,
     emulate_on,
     emulate_on_pty,
+    emulator_header,
     run_virtual_in_thread,
 )
-from ..pilot import Pilot, PilotConfig, Profile
+from ..link import Report
+from ..pilot import Decision, Pilot, PilotConfig, Profile
 from ..planner import Plan, plan
 from ..transport import MemoryPort
 from .drive import DriveResult, ProgressListener, StopRequest, drive_plan
 from .progress import ProgressPrinter, deliveries_done
+from .recording import JobRecorder, run_header
 from .result import JobResult
 
-__all__ = ["drive_mission", "plans_for", "run_on_board", "run_on_emulator"]
+__all__ = [
+    "drive_mission",
+    "make_pilot",
+    "plans_and_start",
+    "plans_for",
+    "run_on_board",
+    "run_on_emulator",
+]
 
 T = TypeVar("T")
 
@@ -66,17 +76,50 @@ def _letter(course: Course) -> str | None:
     return None
 
 
-def _pilot(
-    course: Course, plans: dict[str, Plan], config: RobotConfig, profile: str, start: str | None
-) -> Pilot:
+def plans_and_start(
+    course: Course, strategy: str, config: RobotConfig, start: str | None
+) -> tuple[dict[str, Plan], str | None]:
+    """The plans the pilot may drive and the start letter fixed for it (None: DIP 0 picks).
+    A start by cell index has one plan, driven as "A", and DIP 0 has no say."""
+    if _letter(course) is None:
+        return {"A": plan(course, strategy, config.costs)}, "A"
+    return plans_for(course, strategy, config), start
+
+
+def make_pilot(
+    plans: Mapping[str, str], config: RobotConfig, profile: str, *, track: str = "",
+    start: str | None = None, wait_for_start: bool = True,
+) -> Pilot:  # fmt: skip
+    """The job's pilot: ``plans`` the command strings by start letter; a letter without one
+    fails the start in words (that start is blocked on this course)."""
     pilot_config = PilotConfig(**{**config.pilot.model_dump(), "profile": Profile(profile)})
 
     def commands(letter: str) -> str:
         if letter not in plans:
             raise CourseError(f"no plan for start {letter}: that start is blocked on this course")
-        return plans[letter].commands
+        return plans[letter]
 
-    return Pilot(commands, pilot_config, wiring=config.wiring, track=course.name, start=start)
+    return Pilot(
+        commands, pilot_config, wiring=config.wiring, track=track, start=start,
+        wait_for_start=wait_for_start,
+    )  # fmt: skip
+
+
+def _commands(plans: Mapping[str, Plan]) -> dict[str, str]:
+    return {letter: p.commands for letter, p in plans.items()}
+
+
+def _listeners(*listeners: ProgressListener | None) -> ProgressListener | None:
+    """One progress listener that calls every given one, in order."""
+    chosen = [listener for listener in listeners if listener is not None]
+    if len(chosen) <= 1:
+        return chosen[0] if chosen else None
+
+    def every(decision: Decision, report: Report) -> None:
+        for listener in chosen:
+            listener(decision, report)
+
+    return every
 
 
 async def _drive(
@@ -86,16 +129,19 @@ async def _drive(
     time_limit_ms: int,
     on_progress: ProgressListener | None,
     stop: StopRequest | None = None,
+    recorder: JobRecorder | None = None,
 ) -> tuple[DriveResult, dict[str, Any]]:
     """Open the board, drive the plan, and keep the link's statistics of the drive."""
     async with opening as board:
+        if recorder is not None:
+            board.link.on_reset(recorder.board_reset)
         drive = await drive_plan(
             board,
             pilot,
             config.wiring,
             period_ms=config.report_period_ms,
             time_limit_ms=time_limit_ms,
-            on_progress=on_progress,
+            on_progress=_listeners(recorder, on_progress),
             stop=stop,
         )
         return drive, board.stats.snapshot()
@@ -118,9 +164,9 @@ def _result(
     chosen: Plan | None,
     plans: dict[str, Plan],
     delivered: list[int],
-    collisions: list[dict[str, Any]],
+    collisions: list[dict[str, Any]] | None,
     events: list[dict[str, Any]],
-    sim_time_s: float,
+    sim_time_s: float | None,
     wall_time_s: float,
     profile: str,
     strategy: str,
@@ -132,13 +178,13 @@ def _result(
     wanted = list(any_plan.stations) if any_plan else []
     gone = list(any_plan.unreachable) if any_plan else []
     unreachable = [{"station": u.station, "reason": u.reason} for u in gone]
-    missed = [s for s in wanted if s not in delivered] + [u.station for u in gone]
-    success = drive.success and not collisions and not [s for s in wanted if s not in delivered]
+    missed = [s for s in wanted if s not in delivered]  # the unreachable ones are apart
+    success = drive.success and not collisions and not missed
     failure = drive.failure
     if drive.success and not success:
         failure = (
             f"the plan ran, but the world disagrees: delivered {delivered} of {wanted}, "
-            f"{len(collisions)} collisions"
+            f"{len(collisions or [])} collisions"
         )
     return JobResult(
         success=success,
@@ -146,8 +192,9 @@ def _result(
         missed=missed,
         unreachable=unreachable,
         collisions=collisions,
-        sim_time_s=round(sim_time_s, 3),
+        sim_time_s=None if sim_time_s is None else round(sim_time_s, 3),
         wall_time_s=round(wall_time_s, 3),
+        board_time_s=round(drive.board_time_ms / 1000, 3),
         commands_done=drive.commands_done,
         commands_total=drive.commands_total,
         commands=chosen.commands if chosen else "",
@@ -209,8 +256,6 @@ async def run_on_emulator(
     pyserial, exactly as a USB serial adapter. ``board`` is the emulated board as
     ``Scenario.board`` names it (python, c-host, ucsim)."""
     config = config or RobotConfig()
-    plans = plans_for(course, strategy, config)
-    letter = _letter(course)
     extra: dict[str, Any] = {}
     if noise is not None:
         extra["noise"] = noise
@@ -225,14 +270,20 @@ async def run_on_emulator(
         baud=config.link.baudrate,
         **extra,
     )
-    if letter is None:  # a start by cell index: one plan, and DIP 0 has no say
-        plans = {"A": plan(course, strategy, config.costs)}
-        letter_fixed: str | None = "A"
-    else:
-        letter_fixed = None  # the scenario sets DIP 0 from the start; the pilot reads it
-    pilot = _pilot(course, plans, config, profile, letter_fixed)
+    # With a start letter the scenario sets DIP 0 from it and the pilot reads it.
+    plans, letter_fixed = plans_and_start(course, strategy, config, None)
+    pilot = make_pilot(_commands(plans), config, profile, track=course.name, start=letter_fixed)
     if progress and on_progress is None:
-        on_progress = ProgressPrinter(plans)
+        on_progress = ProgressPrinter(plans, wiring=config.wiring)
+    recorder = None
+    if record is not None:
+        header = {
+            **emulator_header(scenario),
+            "run": run_header(course, plans, config, profile=profile, strategy=strategy,
+                              start=letter_fixed, board=f"emulator ({board})"),
+        }  # fmt: skip
+        recorder = JobRecorder.open(record, header, plans)
+    target = recorder.writer if recorder is not None else None
     started = time.monotonic()
     limit = time_limit_ms + 120_000
     if lockstep:
@@ -244,7 +295,9 @@ async def run_on_emulator(
         async def virtual() -> tuple[DriveResult, dict[str, Any], Emulator]:
             inner.append((asyncio.get_running_loop(), asyncio.current_task()))
             port = MemoryPort()
-            async with emulate_on(port, scenario, record=record, max_ms=limit) as emu:
+            async with emulate_on(port, scenario, record=target, max_ms=limit) as emu:
+                if recorder is not None:
+                    recorder.clock = emu.world_ms
                 drive, link = await _drive(
                     Board.open(opener=port.connect, settings=config.link),
                     pilot,
@@ -252,16 +305,17 @@ async def run_on_emulator(
                     time_limit_ms=time_limit_ms,
                     on_progress=on_progress,
                     stop=stop,
+                    recorder=recorder,
                 )
             return drive, link, emu
 
         drive, link, emulator = await _forward_stop(run_virtual_in_thread(virtual), inner, stop)
-        assert emulator.result is not None
-        world = emulator.result
         name = "emulator (lockstep)"
     else:
-        async with emulate_on_pty(scenario, link=pty_link, record=record, max_ms=limit) as emu:
+        async with emulate_on_pty(scenario, link=pty_link, record=target, max_ms=limit) as emu:
             assert emu.port is not None
+            if recorder is not None:
+                recorder.clock = emu.world_ms
             path = emu.port.path
             drive, link = await _drive(
                 Board.open(path, settings=config.link),
@@ -270,11 +324,12 @@ async def run_on_emulator(
                 time_limit_ms=time_limit_ms,
                 on_progress=on_progress,
                 stop=stop,
+                recorder=recorder,
             )
         emulator = emu
-        assert emulator.result is not None
-        world = emulator.result
         name = f"emulator (real time, pty {path})"
+    assert emulator.result is not None
+    world = emulator.result
     chosen = plans.get(drive.start or letter_fixed or "")
     result = _result(
         drive=drive,
@@ -291,6 +346,8 @@ async def run_on_emulator(
         link=link,
         audit=dict(getattr(world, "audit", None) or {}),
     )
+    if recorder is not None:
+        recorder.finish(result, world.world_ms)
     return result, emulator
 
 
@@ -302,43 +359,64 @@ async def run_on_board(
     profile: str = "smooth",
     strategy: str = "fast",
     start: str | None = None,
+    record: str | Path | None = None,
     time_limit_ms: int = 15 * 60_000,
     on_progress: ProgressListener | None = None,
     progress: bool = True,
     stop: StopRequest | None = None,
 ) -> JobResult:
-    """One job on a real robot at ``port``. ``start`` fixes A or B; None lets DIP 0 decide."""
+    """One job on a real robot at ``port``. ``start`` fixes A or B; None lets DIP 0 decide. A
+    course whose start is a cell index is driven from that cell (the robot placed there, facing
+    row 0). ``record`` writes the host's side of a run record (docs/emulator.md)."""
     config = config or RobotConfig()
-    plans = plans_for(course, strategy, config)
-    pilot = _pilot(course, plans, config, profile, start)
+    plans, fixed = plans_and_start(course, strategy, config, start)
+    pilot = make_pilot(_commands(plans), config, profile, track=course.name, start=fixed)
     if progress and on_progress is None:
-        on_progress = ProgressPrinter(plans)
+        on_progress = ProgressPrinter(plans, wiring=config.wiring, fixed_start=fixed)
+    recorder = None
+    if record is not None:
+        header = {"source": "robot", "run": run_header(
+            course, plans, config, profile=profile, strategy=strategy, start=fixed, board=port,
+        )}  # fmt: skip
+        recorder = JobRecorder.open(record, header, plans)
     started = time.monotonic()
-    drive, link = await _drive(
-        Board.open(port, settings=config.link),
-        pilot,
-        config,
-        time_limit_ms=time_limit_ms,
-        on_progress=on_progress,
-        stop=stop,
-    )
+    try:
+        drive, link = await _drive(
+            Board.open(
+                port, settings=config.link,
+                on_bytes=recorder.bytes if recorder is not None else None,
+            ),
+            pilot,
+            config,
+            time_limit_ms=time_limit_ms,
+            on_progress=on_progress,
+            stop=stop,
+            recorder=recorder,
+        )  # fmt: skip
+    except BaseException:
+        if recorder is not None:
+            recorder.writer.close()  # what the record holds up to the failure stays
+        raise
     chosen = plans.get(drive.start or "")
     # No world to ask: a station counts as delivered once its drop G has run.
     delivered = deliveries_done(chosen, drive.commands_done) if chosen is not None else []
-    return _result(
+    result = _result(
         drive=drive,
         chosen=chosen,
         plans=plans,
         delivered=delivered,
-        collisions=[],
+        collisions=None,
         events=[],
-        sim_time_s=drive.board_time_ms / 1000,
+        sim_time_s=None,
         wall_time_s=time.monotonic() - started,
         profile=profile,
         strategy=strategy,
         board_name=port,
         link=link,
     )
+    if recorder is not None:
+        recorder.finish(result)
+    return result
 
 
 async def drive_mission(
@@ -360,11 +438,9 @@ async def drive_mission(
     (the emulator's) says what was delivered; without it a finished drop counts."""
     letter = _letter(course) or "A"
     plans = {letter: chosen}
-    pilot_config = PilotConfig(**{**config.pilot.model_dump(), "profile": Profile(profile)})
-    pilot = Pilot(
-        {letter: chosen.commands}, pilot_config, wiring=config.wiring, track=course.name,
-        start=letter, wait_for_start=False,
-    )  # fmt: skip
+    pilot = make_pilot(
+        _commands(plans), config, profile, track=course.name, start=letter, wait_for_start=False
+    )
     started = time.monotonic()
     drive = await drive_plan(
         board, pilot, config.wiring, period_ms=config.report_period_ms,
@@ -375,10 +451,10 @@ async def drive_mission(
         collisions = [e.to_json() for e in world.collisions]
         events = [e.to_json() for e in world.events]
     else:
-        delivered, collisions, events = deliveries_done(chosen, drive.commands_done), [], []
+        delivered, collisions, events = deliveries_done(chosen, drive.commands_done), None, []
     return _result(
         drive=drive, chosen=chosen, plans=plans, delivered=delivered, collisions=collisions,
-        events=events, sim_time_s=drive.board_time_ms / 1000,
+        events=events, sim_time_s=drive.board_time_ms / 1000 if world is not None else None,
         wall_time_s=time.monotonic() - started, profile=profile, strategy=chosen.strategy,
         board_name=board_name, link=board.stats.snapshot(),
     )  # fmt: skip

@@ -13,16 +13,20 @@ class JobResult:
     """The outcome of one delivery job.
 
     ``delivered`` are station cells that got a pizza (the emulator's world says so; on the real
-    robot, the stations whose drop ``G`` the pilot finished). ``missed`` are the job's stations
-    that did not, the unreachable ones included.
+    robot, the stations whose drop ``G`` the pilot finished). ``missed`` are the reachable
+    stations of the job that did not; ``unreachable`` the job's stations no plan can serve,
+    apart, with the reason: ``success`` means every reachable one was delivered.
+
+    On a real robot the host knows no world: ``sim_time_s`` and ``collisions`` are None there,
+    and ``board_time_s`` (the board's clock over the drive) with ``wall_time_s`` are the times.
     """
 
     success: bool
     delivered: list[int]
     missed: list[int]
     unreachable: list[dict[str, Any]]
-    collisions: list[dict[str, Any]]
-    sim_time_s: float
+    collisions: list[dict[str, Any]] | None
+    sim_time_s: float | None
     wall_time_s: float
     commands_done: int
     commands_total: int
@@ -31,6 +35,7 @@ class JobResult:
     profile: str
     strategy: str
     board: str  # "emulator (lockstep)", "emulator (real time, pty)", or the port
+    board_time_s: float = 0.0
     failure: str | None = None
     events: list[dict[str, Any]] = field(default_factory=list)
     link: dict[str, Any] = field(default_factory=dict)
@@ -46,17 +51,26 @@ class JobResult:
     def summary(self) -> str:
         """The human closing lines."""
         verdict = "success" if self.success else "FAILED"
-        lines = [
-            f"{verdict}: delivered {len(self.delivered)} of "
-            f"{len(self.delivered) + len(self.missed)} stations {self.delivered}",
-            f"commands {self.commands_done}/{self.commands_total}, simulated time "
-            f"{self.sim_time_s:.1f} s, wall time {self.wall_time_s:.1f} s, "
-            f"collisions {len(self.collisions)}",
-        ]
+        reachable = len(self.delivered) + len(self.missed)
+        counted = "reachable stations" if self.unreachable else "stations"
+        lines = [f"{verdict}: delivered {len(self.delivered)} of {reachable} {counted} "
+                 f"{self.delivered}"]  # fmt: skip
+        commands = f"commands {self.commands_done}/{self.commands_total}"
+        if self.sim_time_s is None or self.collisions is None:
+            lines.append(
+                f"{commands}, board time {self.board_time_s:.1f} s, wall time "
+                f"{self.wall_time_s:.1f} s (a real robot: delivered means the pilot finished "
+                "the drop; collisions are not known)"
+            )
+        else:
+            lines.append(
+                f"{commands}, simulated time {self.sim_time_s:.1f} s, wall time "
+                f"{self.wall_time_s:.1f} s, collisions {len(self.collisions)}"
+            )
         if self.missed:
             lines.append(f"missed: {self.missed}")
         for item in self.unreachable:
-            lines.append(f"unreachable {item['station']}: {item['reason']}")
+            lines.append(f"unreachable (not counted): {item['station']}: {item['reason']}")
         if self.failure:
             lines.append(f"failure: {self.failure}")
         return "\n".join(lines)

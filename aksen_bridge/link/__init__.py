@@ -11,13 +11,14 @@ from .errors import (
     LinkLost,
     VersionMismatch,
 )
-from .link import Link, Report
+from .link import ByteListener, Link, Report
 from .rtt import RttEstimator
 from .settings import LinkSettings
 from .stats import LinkStats
 
 __all__ = [
     "BoardNotResponding",
+    "ByteListener",
     "CommandExpired",
     "CommandRejected",
     "EStopActive",

@@ -43,11 +43,13 @@ from . import errors
 from .settings import LinkSettings
 from .stats import LinkStats
 
-__all__ = ["Link", "Report"]
+__all__ = ["ByteListener", "Link", "Report"]
 
 log = logging.getLogger("aksen_bridge.link")
 
 Opener = Callable[[], Awaitable[Transport]]
+# (direction "to_board" or "to_host", the bytes, the loop's time): the wire as the host sees it.
+ByteListener = Callable[[str, bytes, float], None]
 _REPORT_QUEUE = 256
 _FAILURES: dict[FailReason, type[errors.LinkError]] = {
     FailReason.ESTOP: errors.EStopActive,
@@ -97,6 +99,7 @@ class Link:
         self._closing = False
         self._reset_listeners: list[Callable[[Identify], None]] = []
         self._stats_listeners: list[Callable[[LinkStats], None]] = []
+        self._byte_listeners: list[ByteListener] = []
         self._reset_waiting = False  # a reset seen before its Identify: tell at the handshake
         self._connections = 0
 
@@ -160,6 +163,15 @@ class Link:
     def on_reset(self, listener: Callable[[Identify], None]) -> None:
         """Call ``listener`` with the new Identify whenever the board has reset."""
         self._reset_listeners.append(listener)
+
+    def on_bytes(self, listener: ByteListener) -> None:
+        """Call ``listener`` with every chunk read from or written to the transport (a run
+        record's frames on a real port)."""
+        self._byte_listeners.append(listener)
+
+    def _tell_bytes(self, direction: str, data: bytes, now: float) -> None:
+        for listener in self._byte_listeners:
+            listener(direction, data, now)
 
     def on_stats(self, listener: Callable[[LinkStats], None]) -> None:
         """Call ``listener`` with the statistics every ``stats_interval_s``."""
@@ -243,6 +255,7 @@ class Link:
             while self._transport is transport:
                 data = await transport.read()
                 self._stats.bytes_rx += len(data)
+                self._tell_bytes("to_host", data, loop.time())
                 self._handle(self._host.receive(data, loop.time()))
                 self._kick()
         except TransportClosed as exc:
@@ -273,6 +286,7 @@ class Link:
             if data and transport is not None and not transport.closed:
                 try:
                     transport.write(data)
+                    self._tell_bytes("to_board", data, now)
                 except TransportClosed as exc:
                     self._host.transport_lost(now, str(exc))
             events = self._host.events()
