@@ -9,7 +9,7 @@ import os
 import signal
 import sys
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from . import __version__
 from .usage import UsageError, check_output, check_pty_link, option_error
@@ -30,11 +30,12 @@ def _load_course(args: argparse.Namespace) -> Any:
     from .courses import Course, catalogue, load_course_file
 
     # --map and --file first: --course may hold a default where the course is optional.
+    start = args.start or "A"  # run without --start: DIP 0 picks on a robot, A on the emulator
     if args.map is not None:
-        return Course.parse(args.map, args.start, columns=args.columns, rows=args.rows)
+        return Course.parse(args.map, start, columns=args.columns, rows=args.rows)
     if args.file is not None:
-        return load_course_file(args.file).course(args.start)
-    return catalogue.course(args.course, args.start)
+        return load_course_file(args.file).course(start)
+    return catalogue.course(args.course, start)
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -153,10 +154,13 @@ def _write_pictures(world: Any, stem: str, note: Any) -> None:
     """The run's trajectory as ``stem``.svg and ``stem``.png, and a line saying so."""
     from .emulator import render_png, render_svg
 
-    with open(f"{stem}.svg", "w", encoding="utf-8") as text:
-        text.write(render_svg(world.geometry, world.trail, world.events))
-    with open(f"{stem}.png", "wb") as binary:
-        binary.write(render_png(world.geometry, world.trail, world.events))
+    try:
+        with open(f"{stem}.svg", "w", encoding="utf-8") as text:
+            text.write(render_svg(world.geometry, world.trail, world.events))
+        with open(f"{stem}.png", "wb") as binary:
+            binary.write(render_png(world.geometry, world.trail, world.events))
+    except OSError as exc:  # checked before the run; the disk may have filled since
+        raise UsageError(f"--picture {stem}: cannot write: {exc.strerror or exc}") from None
     print(f"wrote {stem}.svg and {stem}.png", file=note)
 
 
@@ -166,7 +170,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .config import ConfigError, load_config
     from .courses import CourseError
     from .emulator import Emulator
-    from .job import JobResult, StopRequest, run_on_board, run_on_emulator
+    from .job import JobResult, StopRequest, run_on_board, run_on_emulator, start_letter
     from .link import LinkError
     from .transport import TransportClosed
 
@@ -201,7 +205,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
             loop.add_signal_handler(sig, stop.request, signal.Signals(sig).name, task)
         if args.port:
-            start = args.start.upper() if args.start.upper() in ("A", "B") else None
+            # --start fixes the plan (DIP 0 is not read); a cell that is no start letter's is
+            # driven from that cell, as on the emulator.
+            # --start fixes the plan and DIP 0 is not read (a cell that is no start letter's is
+            # driven from that cell, as on the emulator); without it DIP 0 picks, as the seed's.
+            start = None if args.start is None else start_letter(course)
             board_result = await run_on_board(
                 args.port,
                 course,
@@ -276,6 +284,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from .job.replay import replay_pilot, timeline
     from .record import RecordError, RunRecord
 
+    if args.limit < 0:
+        raise UsageError(f"--limit must be 0 or more, not {args.limit}")
     try:
         record = RunRecord(args.record)
         config = load_config(args.config) if args.config else None
@@ -300,6 +310,8 @@ def _cmd_picture(args: argparse.Namespace) -> int:
         what = draw_record(RunRecord(args.record), out)
     except RecordError as exc:
         raise UsageError(" ".join(str(exc).split())) from None
+    except OSError as exc:
+        raise UsageError(f"--out {out}: cannot write: {exc.strerror or exc}") from None
     print(f"wrote {out}: {what}")
     return 0
 
@@ -314,16 +326,20 @@ def _probe(port: str, baud: int) -> None:
         raise UsageError(f"--port: {exc}") from None
 
 
-def _course_arguments(parser: argparse.ArgumentParser, *, required: bool) -> None:
+def _course_arguments(
+    parser: argparse.ArgumentParser, *, required: bool, start_help: str | None = None
+) -> None:
     """--course | --map | --file, --start, and the grid size for --map: shared by the commands
-    that take a course. Without ``required`` the seed course is the default."""
+    that take a course. Without ``required`` the seed course is the default; with
+    ``start_help`` --start may be left out (that help says what happens then)."""
     source = parser.add_mutually_exclusive_group(required=required)
     source.add_argument("--course", metavar="NAME", help="a course of the catalogue (see courses)")
     source.add_argument("--map", metavar="CELLS", help="the AkSen map string, row 0 first")
     source.add_argument("--file", metavar="PATH", help="a TOML course file")
     if not required:
         parser.set_defaults(course="seed")
-    parser.add_argument("--start", required=True, metavar="A|B|CELL", help="start crossing")
+    parser.add_argument("--start", required=start_help is None, metavar="A|B|CELL",
+                        help=start_help or "start crossing")  # fmt: skip
     parser.add_argument("--columns", type=int, default=7, help="with --map: columns (default 7)")
     parser.add_argument("--rows", type=int, default=10, help="with --map: rows (default 10)")
 
@@ -366,8 +382,15 @@ def _record_parsers(sub: Any) -> None:
     picture.set_defaults(func=_cmd_picture)
 
 
+class _Parser(argparse.ArgumentParser):
+    """A mistake on the command line is one line, as every other user's mistake, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="aksen-bridge",
         description="Host-side planner and pilot for the AkSen pizza robot.",
     )
@@ -394,7 +417,9 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser(
         "run", help="run a whole delivery job on the emulator (default) or a robot (--port)"
     )
-    _course_arguments(run, required=False)
+    _course_arguments(run, required=False, start_help=(
+        "start crossing (default: on the emulator A; on a robot, --port, DIP 0 picks A or B "
+        "as on the seed's board; given, it is fixed and DIP 0 is not read)"))  # fmt: skip
     where = run.add_mutually_exclusive_group()
     where.add_argument("--port", metavar="DEV", help="the robot's serial port or pyserial URL")
     where.add_argument(

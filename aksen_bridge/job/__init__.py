@@ -8,6 +8,7 @@ from .job import (
     plans_for,
     run_on_board,
     run_on_emulator,
+    start_letter,
 )
 from .progress import ProgressPrinter
 from .recording import JobRecorder, decision_fields
@@ -27,4 +28,5 @@ __all__ = [
     "plans_for",
     "run_on_board",
     "run_on_emulator",
+    "start_letter",
 ]

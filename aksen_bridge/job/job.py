@@ -45,6 +45,7 @@ __all__ = [
     "plans_for",
     "run_on_board",
     "run_on_emulator",
+    "start_letter",
 ]
 
 T = TypeVar("T")
@@ -69,7 +70,8 @@ def plans_for(course: Course, strategy: str, config: RobotConfig) -> dict[str, P
     return plans
 
 
-def _letter(course: Course) -> str | None:
+def start_letter(course: Course) -> str | None:
+    """The start letter whose cell the course starts on; None for a start by any other cell."""
     for letter in "AB":
         if start_cell(letter, course.columns, course.rows) == course.start:
             return letter
@@ -81,7 +83,7 @@ def plans_and_start(
 ) -> tuple[dict[str, Plan], str | None]:
     """The plans the pilot may drive and the start letter fixed for it (None: DIP 0 picks).
     A start by cell index has one plan, driven as "A", and DIP 0 has no say."""
-    if _letter(course) is None:
+    if start_letter(course) is None:
         return {"A": plan(course, strategy, config.costs)}, "A"
     return plans_for(course, strategy, config), start
 
@@ -436,7 +438,7 @@ async def drive_mission(
     already open and stays open (the service keeps its link between missions). The pilot goes
     at once, without waiting for the lamp: whoever calls this has decided to start. ``world``
     (the emulator's) says what was delivered; without it a finished drop counts."""
-    letter = _letter(course) or "A"
+    letter = start_letter(course) or "A"
     plans = {letter: chosen}
     pilot = make_pilot(
         _commands(plans), config, profile, track=course.name, start=letter, wait_for_start=False
