@@ -44,6 +44,14 @@ EMULATE = ["emulate", "--start", "A"]
         ([*EMULATE, "--pty-link", "{missing}/tty"], ["--pty-link", "does not exist"]),
         ([*EMULATE, "--pty-link", "{dir}"], ["--pty-link {dir}: is a directory"]),
         ([*EMULATE, "--pty-link", "{file}"], ["--pty-link {file}: a file is there"]),
+        ([*RUN, "--record", "{file}/r.jsonl"], ["--record {file}/r.jsonl:", "is not a directory"]),
+        ([*RUN, "--record", "/proc/r.jsonl"], ["--record /proc/r.jsonl: not writable here"]),
+        ([*RUN, "--picture", "/proc/trip"], ["--picture /proc/trip.svg: not writable here"]),
+        ([*EMULATE, "--pty-link", "/proc/tty-link"], ["--pty-link /proc/tty-link: not writable"]),
+        (["picture", "{file}", "--out", "/proc/p.svg"], ["--out /proc/p.svg: not writable"]),
+        (["replay", "{file}", "--limit", "-1"], ["--limit must be 0 or more"]),
+        (["plan", "--course", "seed"], ["the following arguments are required: --start"]),
+        (["run", "--course", "seed", "--bogus"], ["unrecognized arguments: --bogus"]),
         ([*EMULATE, "--baud", "0"], ["--baud 0:", "300"]),
         ([*EMULATE, "--lamp-ms", "-5"], ["--lamp-ms -5:"]),
         (["plan", "--course", "seed", "--start", "A", "--svg", "{dir}"], ["--svg {dir}"]),
@@ -56,7 +64,12 @@ def test_bad_paths_and_values_are_one_line(
     names = {"missing": str(tmp_path / "missing"), "dir": str(tmp_path),
              "file": str(tmp_path / "file")}  # fmt: skip
     argv = [a.format(**names) for a in argv]
-    _one_line(argv, capsys, *(n.format(**names) for n in needles))
+    try:
+        _one_line(argv, capsys, *(n.format(**names) for n in needles))
+    except SystemExit as exc:  # argparse's own refusals end the process: one line all the same
+        err = capsys.readouterr().err.strip().splitlines()
+        assert exc.code == 2 and len(err) == 1 and "error: " in err[0], err
+        assert all(n in err[0] for n in needles), err
     assert (tmp_path / "file").read_text(encoding="utf-8") == "keep me"
 
 
@@ -97,19 +110,27 @@ def test_a_pyserial_url_that_is_not_a_board(capsys: pytest.CaptureFixture[str]) 
               "--port: bytes arrive on loop://", "no valid frame")  # fmt: skip
 
 
-def test_a_reader_closing_the_pipe_is_no_traceback() -> None:
-    """As ``plan ... | head -1`` when head has gone before the plan is written."""
+@pytest.mark.parametrize("command", ["plan", "replay"])
+def test_a_reader_closing_the_pipe_is_no_traceback(command: str, tmp_path: Path) -> None:
+    """As ``plan ... | head -1`` when head has gone before the output is written."""
+    if command == "plan":
+        argv = ["plan", "--course", "seed", "--start", "A"]
+    else:
+        from aksen_bridge.emulator import RunRecorder, Scenario
+
+        RunRecorder(tmp_path / "r.jsonl", Scenario()).close(0, {})
+        argv = ["replay", str(tmp_path / "r.jsonl")]
     reader, writer = os.pipe()
     os.close(reader)  # nobody will read: the first write fails with EPIPE
     script = "import sys; from aksen_bridge.cli import main; sys.exit(main(sys.argv[1:]))"
     result = subprocess.run(
-        [sys.executable, "-c", script, "plan", "--course", "seed", "--start", "A"],
+        [sys.executable, "-c", script, *argv],
         cwd=ROOT, stdout=writer, stderr=subprocess.PIPE, text=True, timeout=60,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
     )  # fmt: skip
     os.close(writer)
     assert result.returncode == 2, result.stderr
-    assert result.stderr.strip() == "aksen-bridge plan: error: the output pipe closed early"
+    assert result.stderr.strip() == f"aksen-bridge {command}: error: the output pipe closed early"
 
 
 @pytest.mark.parametrize(("section", "key"), [("wiring", "blak_threshold"), ("link", "baudrte")])

@@ -174,3 +174,26 @@ def test_a_real_time_run_on_a_port_is_recorded_replayed_and_drawn(
     assert "the pilot's belief" in said
     _check_picture(record, tmp_path / "robot.png", capsys)
     json.dumps(result)  # the result line is plain JSON
+
+
+@pytest.mark.slow
+async def test_a_robot_started_on_a_cell_is_driven_from_it_and_recorded(tmp_path: Path) -> None:
+    """run_on_board is `run --port`; the emulator in lockstep behind a pty stands in for the
+    robot, placed on cell 6 (no start letter's): that start is honoured, not dropped."""
+    from aksen_bridge.courses import Course
+    from aksen_bridge.emulator import Scenario, emulate_on_pty, run_virtual_in_thread
+    from aksen_bridge.job import JobResult, run_on_board
+
+    course = Course.parse("xFxxx..xx..x", 6, columns=4, rows=3)
+    record = tmp_path / "robot.jsonl"
+
+    async def job() -> JobResult:
+        async with emulate_on_pty(Scenario(course=course, clock="lockstep"), max_ms=60_000) as emu:
+            assert emu.port is not None
+            return await run_on_board(emu.port.path, course, record=record, progress=False)
+
+    result = await run_virtual_in_thread(job)
+    assert result.success and result.delivered == [1], result.failure
+    run = RunRecord(record).run
+    assert run is not None and run["start"] == "A" and run["plans"]["A"]["start"] == 6
+    assert result.sim_time_s is None and result.collisions is None
