@@ -23,6 +23,8 @@ _SCENARIO_OPTIONS = {"baud": "--baud", "lamp_on_ms": "--lamp-ms", "seed": "--see
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .benchmarks import run_benchmarks
 
+    if args.out:
+        check_output("--out", args.out)  # before minutes of measuring, not after
     return run_benchmarks(args.only, args.out, quick=args.quick)
 
 

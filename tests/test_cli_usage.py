@@ -50,6 +50,7 @@ EMULATE = ["emulate", "--start", "A"]
         ([*EMULATE, "--pty-link", "/proc/tty-link"], ["--pty-link /proc/tty-link: not writable"]),
         (["picture", "{file}", "--out", "/proc/p.svg"], ["--out /proc/p.svg: not writable"]),
         (["replay", "{file}", "--limit", "-1"], ["--limit must be 0 or more"]),
+        (["bench", "--out", "{missing}/b.json"], ["--out {missing}/b.json", "does not exist"]),
         (["plan", "--course", "seed"], ["the following arguments are required: --start"]),
         (["run", "--course", "seed", "--bogus"], ["unrecognized arguments: --bogus"]),
         ([*EMULATE, "--baud", "0"], ["--baud 0:", "300"]),
