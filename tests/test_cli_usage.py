@@ -51,6 +51,10 @@ EMULATE = ["emulate", "--start", "A"]
         (["picture", "{file}", "--out", "/proc/p.svg"], ["--out /proc/p.svg: not writable"]),
         (["replay", "{file}", "--limit", "-1"], ["--limit must be 0 or more"]),
         (["bench", "--out", "{missing}/b.json"], ["--out {missing}/b.json", "does not exist"]),
+        (
+            ["run", "--port", "/dev/x", "--picture", "p"],
+            ["give --record FILE", "aksen-bridge picture"],
+        ),
         (["plan", "--course", "seed"], ["the following arguments are required: --start"]),
         (["run", "--course", "seed", "--bogus"], ["unrecognized arguments: --bogus"]),
         ([*EMULATE, "--baud", "0"], ["--baud 0:", "300"]),

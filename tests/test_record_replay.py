@@ -87,6 +87,21 @@ def test_replay_with_another_configuration_shows_where_the_pilot_would_differ(
     assert "motors" in out and "... and" in out
 
 
+def test_the_timeline_shows_the_faults_on_the_wire(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    record = tmp_path / "noisy.jsonl"
+    main(["run", *TINY, "--lockstep", "--quiet", "--faults", "corrupt=0.01", "--record",
+          str(record)])  # fmt: skip
+    capsys.readouterr()
+    out = _replay(["replay", str(record)], capsys).splitlines()
+    damaged = [line for line in out if "fault: damaged frame" in line]
+    assert 0 < len(damaged) <= 20  # the first ten each way; the rest are counted
+    (world,) = [line for line in out if "emulator: world time" in line]
+    assert "corrupted" in world
+    assert any(line.startswith("frames: ") and "damaged" in line for line in out)
+
+
 @pytest.mark.parametrize(
     ("content", "needle"),
     [

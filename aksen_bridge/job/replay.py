@@ -31,6 +31,8 @@ __all__ = ["Difference", "PilotReplay", "replay_pilot", "timeline"]
 
 # Sent every cycle: counted at the end, not listed one by one.
 _STREAMS = (SetMotors, LcdText)
+# On a noisy line damage comes by the hundred: the first few each way show its kind.
+_DAMAGED_LISTED = 10
 
 
 def _stamp(record: dict[str, Any]) -> str:
@@ -88,7 +90,11 @@ def timeline(record: RunRecord) -> Iterator[str]:
             message = decoders[direction].decode(encoded)
             if isinstance(message, FrameError):
                 damaged[direction] += 1
-                yield f"{_stamp(line)}fault: damaged frame {direction}: {message.detail}"
+                if damaged[direction] <= _DAMAGED_LISTED:
+                    more = (
+                        " (more are only counted)" if damaged[direction] == _DAMAGED_LISTED else ""
+                    )
+                    yield f"{_stamp(line)}fault: damaged frame {direction}: {message.detail}{more}"
             elif isinstance(message, Received):
                 if isinstance(message.command, _STREAMS):
                     streamed[type(message.command).__name__] += 1
@@ -110,10 +116,7 @@ def timeline(record: RunRecord) -> Iterator[str]:
         elif kind == "result":
             result = line["result"]
         elif kind == "end":
-            audit = line["summary"].get("audit", {})
-            faults = audit.get("faults") if isinstance(audit, dict) else None
-            if faults:
-                yield f"{_stamp(line)}emulator: faults injected {faults}"
+            yield f"{_stamp(line)}emulator: {_world_summary(line['summary'])}"
     yield (
         f"frames: {frames['to_board']} to the board ({damaged['to_board']} damaged), "
         f"{frames['to_host']} to the host ({damaged['to_host']} damaged); "
@@ -123,6 +126,24 @@ def timeline(record: RunRecord) -> Iterator[str]:
         yield "no result: the run ended before the job did (killed, or the board side only)"
     else:
         yield from JobResult(**result).summary().splitlines()
+
+
+def _world_summary(summary: dict[str, Any]) -> str:
+    """The emulator's end line in words: its world's count, and the faults it injected."""
+    delivered = [cell for cell, _ in summary.get("deliveries", [])]
+    words = [
+        f"world time {summary.get('world_ms', 0) / 1000:.1f} s",
+        f"{summary.get('reports', 0)} reports",
+        f"delivered {delivered}",
+        f"collisions {summary.get('collisions', 0)}",
+        f"boots {len(summary.get('boot_ids', []))}",
+    ]
+    for way in ("to_board", "to_host"):
+        faults = {k: n for k, n in summary.get(f"faults_{way}", {}).items() if n}
+        if faults:
+            words.append(f"faults {way.replace('_', ' ')} " + ", ".join(
+                f"{n} {k}" for k, n in faults.items()))  # fmt: skip
+    return ", ".join(words)
 
 
 @dataclass(frozen=True)
