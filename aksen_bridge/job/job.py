@@ -9,15 +9,14 @@ from __future__ import annotations
 import asyncio
 import statistics
 import time
-from collections.abc import Awaitable, Mapping
+from collections.abc import Awaitable
 from contextlib import AbstractAsyncContextManager
 from pathlib import Path
 from typing import Any, Literal, TypeVar
 
 from ..board import Board
 from ..config import RobotConfig
-from ..courses import Course, CourseError
-from ..courses.model import start_cell
+from ..courses import Course
 from ..emulator import (
     Emulator,
     FaultPlan,
@@ -30,85 +29,18 @@ from ..emulator import (
     run_virtual_in_thread,
 )
 from ..link import Report
-from ..pilot import Decision, Pilot, PilotConfig, Profile
-from ..planner import Plan, plan
+from ..pilot import Decision, Pilot
+from ..planner import Plan
 from ..transport import MemoryPort
 from .drive import DriveResult, ProgressListener, StopRequest, drive_plan
+from .pilots import make_pilot, plan_commands, plans_and_start, start_letter
 from .progress import ProgressPrinter, deliveries_done
 from .recording import JobRecorder, run_header
 from .result import JobResult
 
-__all__ = [
-    "drive_mission",
-    "make_pilot",
-    "plans_and_start",
-    "plans_for",
-    "run_on_board",
-    "run_on_emulator",
-    "start_letter",
-]
+__all__ = ["drive_mission", "run_on_board", "run_on_emulator"]
 
 T = TypeVar("T")
-
-
-def plans_for(course: Course, strategy: str, config: RobotConfig) -> dict[str, Plan]:
-    """A plan for each start letter the course allows (DIP 0 picks one on the board)."""
-    plans: dict[str, Plan] = {}
-    for letter in "AB":
-        try:
-            other = Course.build(
-                name=course.name,
-                cells=course.cells,
-                columns=course.columns,
-                rows=course.rows,
-                start=letter,
-                job=course.job,
-            )
-        except CourseError:
-            continue  # that start is blocked on this course
-        plans[letter] = plan(other, strategy, config.costs)
-    return plans
-
-
-def start_letter(course: Course) -> str | None:
-    """The start letter whose cell the course starts on; None for a start by any other cell."""
-    for letter in "AB":
-        if start_cell(letter, course.columns, course.rows) == course.start:
-            return letter
-    return None
-
-
-def plans_and_start(
-    course: Course, strategy: str, config: RobotConfig, start: str | None
-) -> tuple[dict[str, Plan], str | None]:
-    """The plans the pilot may drive and the start letter fixed for it (None: DIP 0 picks).
-    A start by cell index has one plan, driven as "A", and DIP 0 has no say."""
-    if start_letter(course) is None:
-        return {"A": plan(course, strategy, config.costs)}, "A"
-    return plans_for(course, strategy, config), start
-
-
-def make_pilot(
-    plans: Mapping[str, str], config: RobotConfig, profile: str, *, track: str = "",
-    start: str | None = None, wait_for_start: bool = True,
-) -> Pilot:  # fmt: skip
-    """The job's pilot: ``plans`` the command strings by start letter; a letter without one
-    fails the start in words (that start is blocked on this course)."""
-    pilot_config = PilotConfig(**{**config.pilot.model_dump(), "profile": Profile(profile)})
-
-    def commands(letter: str) -> str:
-        if letter not in plans:
-            raise CourseError(f"no plan for start {letter}: that start is blocked on this course")
-        return plans[letter]
-
-    return Pilot(
-        commands, pilot_config, wiring=config.wiring, track=track, start=start,
-        wait_for_start=wait_for_start,
-    )  # fmt: skip
-
-
-def _commands(plans: Mapping[str, Plan]) -> dict[str, str]:
-    return {letter: p.commands for letter, p in plans.items()}
 
 
 def _listeners(*listeners: ProgressListener | None) -> ProgressListener | None:
@@ -274,7 +206,7 @@ async def run_on_emulator(
     )
     # With a start letter the scenario sets DIP 0 from it and the pilot reads it.
     plans, letter_fixed = plans_and_start(course, strategy, config, None)
-    pilot = make_pilot(_commands(plans), config, profile, track=course.name, start=letter_fixed)
+    pilot = make_pilot(plan_commands(plans), config, profile, track=course.name, start=letter_fixed)
     if progress and on_progress is None:
         on_progress = ProgressPrinter(plans, wiring=config.wiring)
     recorder = None
@@ -372,7 +304,7 @@ async def run_on_board(
     row 0). ``record`` writes the host's side of a run record (docs/emulator.md)."""
     config = config or RobotConfig()
     plans, fixed = plans_and_start(course, strategy, config, start)
-    pilot = make_pilot(_commands(plans), config, profile, track=course.name, start=fixed)
+    pilot = make_pilot(plan_commands(plans), config, profile, track=course.name, start=fixed)
     if progress and on_progress is None:
         on_progress = ProgressPrinter(plans, wiring=config.wiring, fixed_start=fixed)
     recorder = None
@@ -441,7 +373,7 @@ async def drive_mission(
     letter = start_letter(course) or "A"
     plans = {letter: chosen}
     pilot = make_pilot(
-        _commands(plans), config, profile, track=course.name, start=letter, wait_for_start=False
+        plan_commands(plans), config, profile, track=course.name, start=letter, wait_for_start=False
     )
     started = time.monotonic()
     drive = await drive_plan(

@@ -71,9 +71,9 @@ class JobRecorder:
         self._done = 0
 
     @classmethod
-    def open(cls, path: str | Path, header: Mapping[str, Any], plans: Mapping[str, Plan]) -> (
-        JobRecorder
-    ):  # fmt: skip
+    def open(
+        cls, path: str | Path, header: Mapping[str, Any], plans: Mapping[str, Plan]
+    ) -> JobRecorder:
         return cls(RecordWriter(path, header), plans)
 
     def _board_ms(self, now: float) -> int | None:
@@ -109,10 +109,9 @@ class JobRecorder:
         done = decision.progress.done
         if plan is not None:
             for step in plan.steps[self._done : done]:
-                kind = "delivered" if step.command == "G" and step.cell in plan.stations else (
-                    "crossing"
-                )  # fmt: skip
-                self._event(report.received_at, kind, step.cell, step.command)
+                drop = step.command == "G" and step.cell in plan.stations
+                self._event(report.received_at, "delivered" if drop else "crossing", step.cell,
+                            step.command)  # fmt: skip
         self._done = max(self._done, done)
         if decision.phase is not self._phase:
             self._phase = decision.phase

@@ -23,7 +23,7 @@ from ..protocol import (
     SetMotors,
 )
 from ..record import RecordError, RunRecord
-from .job import make_pilot
+from .pilots import make_pilot
 from .recording import decision_fields
 from .result import JobResult
 
