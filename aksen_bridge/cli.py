@@ -207,8 +207,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
             loop.add_signal_handler(sig, stop.request, signal.Signals(sig).name, task)
         if args.port:
-            # --start fixes the plan (DIP 0 is not read); a cell that is no start letter's is
-            # driven from that cell, as on the emulator.
             # --start fixes the plan and DIP 0 is not read (a cell that is no start letter's is
             # driven from that cell, as on the emulator); without it DIP 0 picks, as the seed's.
             start = None if args.start is None else start_letter(course)
