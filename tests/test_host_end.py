@@ -6,7 +6,6 @@ from __future__ import annotations
 import pytest
 
 from aksen_bridge.protocol import (
-    BoardInfo,
     Direction,
     FrameDecoder,
     LcdText,
@@ -123,12 +122,16 @@ def test_pacing_keeps_the_wire_backlog_within_one_frame() -> None:
         sim.run(0.001)
     assert sim.host.waiting == 0
     assert worst <= 33 * 10 / 9600  # never more than about one maximal frame queued
-    pacer = WirePacer(9600, 24)
-    assert pacer.fits(32, 0.0)  # any one frame on an idle line
+    pacer = WirePacer(9600)
+    assert pacer.free(0.0)  # any one frame on an idle line
     pacer.put(20, 0.0)
-    assert not pacer.fits(8, 0.0)
-    assert pacer.ready_at(8, 0.0) == pytest.approx(4 * 10 / 9600, abs=1e-5)
-    assert WirePacer(None).fits(10_000, 0.0)
+    assert not pacer.free(0.0)
+    assert pacer.ready_at(0.0) == pytest.approx(20 * 10 / 9600, abs=1e-5)
+    assert not pacer.free(19 * 10 / 9600)  # one byte left: nothing stacks behind it
+    assert pacer.free(20 * 10 / 9600 + 1e-6)
+    unpaced = WirePacer(None)
+    unpaced.put(10_000, 0.0)
+    assert unpaced.free(0.0)
 
 
 def test_a_newer_set_motors_supersedes_one_not_yet_sent() -> None:
@@ -316,6 +319,21 @@ def test_pings_measure_the_round_trip() -> None:
     assert sim.host.rtt.srtt_s is not None and 0.005 < sim.host.rtt.srtt_s < 0.05
 
 
-def test_a_smaller_receive_ring_narrows_the_pacing() -> None:
-    sim = connected(FakeClockSim(info=BoardInfo(rx_window=16)))
-    assert sim.host._pacer.limit == 16 - 8
+def test_frames_go_one_at_a_time_small_ones_too() -> None:
+    sim = connected(FakeClockSim())
+    line, send = sim.up, sim.up.send
+    stacked: list[float] = []
+
+    def watched(data: bytes, now: float) -> None:
+        if line.backlog_s > now + 1e-9:
+            stacked.append(now)  # written while the line still carried a frame
+        send(data, now)
+
+    line.send = watched  # type: ignore[method-assign]
+    for n in range(12):
+        sim.host.submit(SetServo(0, n), sim.now)
+        sim.host.submit(LcdText(n % 2, 0, f"row {n:<12}"), sim.now)
+    sim._host_turn()
+    sim.run(1.0, until=lambda: len(sim.applied(LcdText)) == 12)
+    assert sim.host.waiting == 0 and len(sim.applied(LcdText)) == 12
+    assert stacked == []

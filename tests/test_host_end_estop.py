@@ -60,6 +60,29 @@ def test_estop_goes_first_and_is_applied_within_one_frame_time_and_5_ms() -> Non
     assert worst <= FRAME_S + 0.005, f"worst e-stop latency {worst * 1000:.1f} ms"
 
 
+def test_an_estop_behind_a_long_queue_is_the_next_frame_after_the_one_in_progress() -> None:
+    """Bytes handed to the OS cannot be recalled: the host hands over one frame at a time, so
+    the e-stop waits behind the frame the line is carrying and nothing else of the queue."""
+    ahead = set()
+    for offset in range(30):
+        sim = connected(FakeClockSim(), period_ms=20)
+        for n in range(60):
+            sim.host.submit(SetServo(0, 10 + n % 30), sim.now)
+            sim.host.submit(LcdText(n % 2, 0, f"queued frame {n:>3}".ljust(16)), sim.now)
+        sim.run(0.1 + offset * 0.00077)
+        assert sim.host.waiting > 90
+        before = len(sim.board.applied)
+        asked = sim.now
+        sim.estop()
+        sim.run(0.1)
+        arrived = [type(c) for _, c in sim.board.applied[before:]]
+        ahead.add(arrived.index(EmergencyStop))
+        ((applied_at, _),) = sim.applied(EmergencyStop)[:1]
+        assert applied_at - asked <= FRAME_S + 10 * 10 / 9600 + 1e-6
+        assert sim.board.motors == (0, 0) and sim.host.waiting == 0
+    assert ahead == {1}  # only the frame the line was carrying; never two frames first
+
+
 def test_estop_flushes_what_waits_and_refuses_motors_while_latched() -> None:
     sim = connected(FakeClockSim(), period_ms=20)
     sim.host.submit(LcdText(0, 0, "x" * 16), sim.now)

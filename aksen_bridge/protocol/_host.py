@@ -3,7 +3,7 @@
 The driver (link/) feeds received bytes with ``receive(data, now)``, writes what
 ``poll(now)`` returns, calls ``poll`` again at ``next_deadline()``, and acts on the events.
 Everything the protocol decides lives here: the handshake and its retries, sequence numbers,
-the in-flight window, pacing to the board's receive ring, retransmits (RFC 6298 with Karn's
+the in-flight window, pacing to the line (one frame at a time), retransmits (RFC 6298 with Karn's
 rule), priorities and supersession of motor commands, their deadlines, the latched e-stop,
 reset detection with the settings put back, silence, keepalive and giving up. ``now`` is the
 caller's clock in seconds (the asyncio loop's, or a test's fake one); nothing here reads a clock.
@@ -173,7 +173,7 @@ class HostEnd:
         )
         self._decoder = FrameDecoder(Direction.BOARD_TO_HOST)
         self._events: list[HostEvent] = []
-        self._pacer = WirePacer(None, self._pacing_limit(MAX_WIRE_FRAME))
+        self._pacer = WirePacer(None)
         self._inflight: list[Outstanding] = []
         self._motors: Handle | None = None
         # The last setpoint sent, for its one repeat: (frame, when to repeat, when too late).
@@ -198,7 +198,7 @@ class HostEnd:
         self._last_tx = 0.0
         self._timer_at: float | None = None  # the retransmit timer's start
         self._gap_at = float("-inf")
-        self._blocked: int | None = None  # size of the frame pacing holds back
+        self._blocked = False  # a frame waits for the line to be free
         self._end_reason = FailReason.CLOSED
         self._end_why = "the link is closed"
         self._manual: dict[int, Outstanding] = {}
@@ -210,8 +210,7 @@ class HostEnd:
         if self.phase is HostPhase.ENDED:
             return
         self._decoder = FrameDecoder(Direction.BOARD_TO_HOST)
-        window = self.identify.rx_window if self.identify else MAX_WIRE_FRAME
-        self._pacer = WirePacer(baudrate, self._pacing_limit(window), at=now)
+        self._pacer = WirePacer(baudrate, at=now)
         self._last_tx = now
         if self._last_rx is None:
             self._last_rx = now  # giving up counts from the first try
@@ -247,7 +246,7 @@ class HostEnd:
     def poll(self, now: float) -> bytes:
         """Run the timers; the bytes to write now (events wait in ``events()``)."""
         out = bytearray()
-        self._blocked = None
+        self._blocked = False
         if self.phase in (HostPhase.IDLE, HostPhase.ENDED):
             return b""
         self._expire_motors(now)
@@ -290,13 +289,13 @@ class HostEnd:
         if self.phase is HostPhase.CONNECTED:
             if self._last_rx is not None:
                 times.append(self._last_rx + s.lost_after_s)
-            if self._repeat is not None and self._blocked is None:
+            if self._repeat is not None and not self._blocked:
                 # (a blocked line: the pacer's time above covers the repeat too)
                 times.append(self._repeat[1])
             if self._inflight and self._timer_at is not None:
                 times.append(self._timer_at + self.rtt.rto_s)
-            if self._blocked is not None:
-                times.append(self._pacer.ready_at(self._blocked, self._pacer.at))
+            if self._blocked:
+                times.append(self._pacer.ready_at(self._pacer.at))
             if self._keepalive_possible():
                 times.append(self._last_tx + s.keepalive_s)
             nudge_at = self._nudge_at()
@@ -453,7 +452,6 @@ class HostEnd:
             if hs.tries == 1 and self.rtt.srtt_s is None:
                 self.rtt.sample(now - hs.started)  # answered at the first try: no ambiguity
         self._hs = None
-        self._pacer.limit = self._pacing_limit(identify.rx_window)
         self._timer_at = None
         self._emit(Connected(identify))
         replay = self.state.replay()
@@ -630,8 +628,8 @@ class HostEnd:
             if not frame.resend:
                 continue
             data = frame.frame if led else DELIMITER + frame.frame
-            if not self._pacer.fits(len(data), now):
-                self._blocked = len(data)
+            if not self._pacer.free(now):
+                self._blocked = True
                 return
             led = True
             self._write(out, data, now)
@@ -655,8 +653,8 @@ class HostEnd:
             if isinstance(command, SetMotors):
                 command = self._stamp(command, handle)
                 encoded = encode_host_frame(command, 0)
-                if not self._pacer.fits(len(encoded), now):
-                    self._blocked = len(encoded)
+                if not self._pacer.free(now):
+                    self._blocked = True
                     return
                 self._take(handle)
                 self._last_deadline = command.deadline_ms
@@ -668,8 +666,8 @@ class HostEnd:
                     self._repeat = (encoded, now + repeat_s, late)
                 continue
             encoded = encode_host_frame(command, self.next_seq)
-            if not self._pacer.fits(len(encoded), now):
-                self._blocked = len(encoded)
+            if not self._pacer.free(now):
+                self._blocked = True
                 return
             self._take(handle)
             outstanding = self._outstanding(command, handle, self.next_seq)
@@ -690,8 +688,8 @@ class HostEnd:
         if now >= late:
             self._repeat = None
             return
-        if not self._pacer.fits(len(frame), now):
-            self._blocked = len(frame)
+        if not self._pacer.free(now):
+            self._blocked = True
             return
         self._repeat = None
         self.counters["setpoint_repeats"] += 1
@@ -708,8 +706,8 @@ class HostEnd:
             self._front.appendleft(Handle(_CLOCK_PROBE, now, internal=True))
 
     def _next_to_send(self, now: float) -> Handle | None:
-        """The host end's own frames, then in the order submitted; the display (LCD, LEDs)
-        only when the line is free for it, or once it has waited long enough not to starve.
+        """The host end's own frames, then in the order submitted; on a paced line the display
+        (LCD, LEDs) only when no setpoint waits, or once it has waited long enough to starve.
 
         Submission order keeps a control cycle together: its claw frame, then its motors,
         which a lockstep board also takes as the end of the host's turn. A bulky LCD row held
@@ -724,7 +722,9 @@ class HostEnd:
         display = self._display[0] if self._display else None
         if display is not None and (motors is None or display.order < motors.order):
             starving = now - display.decided_at >= _DISPLAY_PATIENCE_S
-            if motors is None or starving or self._pacer.fits(_frame_size(display), now):
+            # On a paced line one frame goes at a time: a row ahead would hold the wheels for
+            # a whole frame, so it waits for a gap between setpoints (or until it starves).
+            if motors is None or starving or not self._pacer.baudrate:
                 return display
         return motors
 
@@ -922,12 +922,6 @@ class HostEnd:
             frames = 2 * self._pacer.byte_time_s(MAX_WIRE_FRAME)
             floor = max(floor, self._stream.period_ms / 1000 + frames)
         self.rtt.floor_s = floor
-
-    @staticmethod
-    def _pacing_limit(rx_window: int) -> int:
-        # Room for the e-stop (led by a delimiter) behind whatever is on the wire, within one
-        # maximal frame and within the board's receive ring.
-        return max(1, min(rx_window, MAX_WIRE_FRAME) - len(_ESTOP_FRAME))
 
     # --- manual mode (scripted tools) ------------------------------------------------------
 

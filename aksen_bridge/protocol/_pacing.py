@@ -1,4 +1,4 @@
-"""How many bytes the host may have on the wire: a model of the line and the board's ring."""
+"""How many bytes the host has on the wire: a model of the line, one frame at a time."""
 
 from __future__ import annotations
 
@@ -13,15 +13,17 @@ _EPSILON = 1e-6  # bytes: rounding in the drain must not hold a frame back
 class WirePacer:
     """Bytes written that the line has not carried yet, draining at 10 bits a byte.
 
-    The board takes each frame out of its receive ring as soon as the frame is complete, so what
-    can overflow the ring is what the line still carries. The backlog is kept at ``limit`` bytes
-    (at most about one maximal frame) because a byte handed to the UART cannot be taken back: an
-    e-stop written now waits behind all of it. Any single frame may go on an idle line. Without a
-    baud rate (the in-process pipe) nothing is ever held back.
+    One frame at a time: the next frame is handed over only once the line has carried the one
+    before. A byte handed to the OS cannot be taken back, so an e-stop (written past the pacing)
+    waits behind the frame in progress and nothing else; whatever else waits stays in the host
+    end's own queues, where the e-stop jumps or flushes it. Letting frames stack up to a byte
+    budget instead put the e-stop behind a frame and a half on average (35 ms at 9600 baud
+    behind a queue of LCD rows). The price is the driver's wake-up latency as a gap between
+    frames. Any single frame fits the board's receive ring (MAX_WIRE_FRAME) with the e-stop's
+    ten bytes behind it. Without a baud rate (the in-process pipe) nothing is ever held back.
     """
 
     baudrate: int | None = None
-    limit: int = 24
     level: float = 0.0
     at: float = 0.0
 
@@ -30,20 +32,20 @@ class WirePacer:
             self.level = max(0.0, self.level - (now - self.at) * self.baudrate / 10)
         self.at = max(self.at, now)
 
-    def fits(self, size: int, now: float) -> bool:
+    def free(self, now: float) -> bool:
+        """The line has carried everything written: the next frame may go."""
         if not self.baudrate:
             return True
         self._drain(now)
-        return self.level <= _EPSILON or self.level + size <= self.limit + _EPSILON
+        return self.level <= _EPSILON
 
-    def ready_at(self, size: int, now: float) -> float:
-        """When ``size`` more bytes will fit (``now`` when they fit already)."""
-        if self.fits(size, now) or not self.baudrate:
+    def ready_at(self, now: float) -> float:
+        """When the line will be free (``now`` when it is already)."""
+        if self.free(now) or not self.baudrate:
             return now
-        excess = min(self.level, self.level + size - self.limit)
-        # A hair late rather than early: a timer that fires before the bytes fit would fire
+        # A hair late rather than early: a timer that fires before the line is free would fire
         # again at once, and on a virtual clock the same instant would come round for ever.
-        return now + excess * 10 / self.baudrate + 1e-6
+        return now + self.level * 10 / self.baudrate + 1e-6
 
     def put(self, size: int, now: float) -> None:
         if self.baudrate:
