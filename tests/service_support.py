@@ -26,7 +26,7 @@ from aksen_bridge.service.app import AppSettings, create_app
 from aksen_bridge.service.hub import Hub
 from aksen_bridge.service.metrics import Metrics
 from aksen_bridge.service.owner import Owner
-from aksen_bridge.service.site import EmulatorSite
+from aksen_bridge.service.site import EmulatorSite, Site
 from aksen_bridge.service.store import MissionStore
 from aksen_bridge.service.ws import WsSettings
 
@@ -53,11 +53,16 @@ class Service:
 
 @contextlib.asynccontextmanager
 async def running_service(
-    tmp: Path, *, settings: AppSettings | None = None, course: str = "beside-start"
+    tmp: Path,
+    *,
+    settings: AppSettings | None = None,
+    course: str = "beside-start",
+    site: Site | None = None,
 ) -> AsyncIterator[Service]:
+    """``site``: the board the service owns (default: its own emulator, real time on a pty)."""
     config = RobotConfig()
     owner = Owner(
-        EmulatorSite(config), MissionStore(tmp / "missions.sqlite3"), Hub(), config,
+        site or EmulatorSite(config), MissionStore(tmp / "missions.sqlite3"), Hub(), config,
         catalogue.course(course, "A"), Metrics(),
     )  # fmt: skip
     await owner.start()

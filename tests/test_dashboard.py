@@ -1,7 +1,8 @@
 """The dashboard at / in real headless Chromium (Debian's, driven by Playwright) against a live
 service on the emulator: the map editor with the API's own errors, a whole mission watched to
 the end (lockstep, seconds), the e-stop by button and by Escape checked on the emulated board's
-motors, driving with the arrow keys and the TTL, and the page through a service restart."""
+motors, driving with the arrow keys and the TTL, the page through a service restart, and a
+robot the service knows only through a serial port (the pilot's belief drawn, not a pose)."""
 
 from __future__ import annotations
 
@@ -19,7 +20,11 @@ import pytest
 from conftest import SEED_CELLS
 from service_support import ServeProcess, Service, eventually, running_service
 
+from aksen_bridge.config import RobotConfig
+from aksen_bridge.courses import catalogue
+from aksen_bridge.emulator import Scenario, emulate_on_pty
 from aksen_bridge.service.app import AppSettings
+from aksen_bridge.service.site import PortSite
 from aksen_bridge.service.ws import WsSettings
 
 CHROMIUM = "/usr/bin/chromium"
@@ -256,7 +261,9 @@ async def test_the_estop_by_button_and_by_escape_and_driving_with_the_arrow_keys
         await eventually(lambda: _stopped(svc), timeout=2, what="the e-stop stopping the motors")
         assert svc.owner.latched
         await page.wait_for_selector('#status[data-mode="estopped"]')
-        assert "STOPPED: e-stop pressed on this page (button)" in await page.inner_text("#status")
+        status = await page.inner_text("#status")
+        assert "STOPPED by the dashboard because the E-STOP button was pressed" in status
+        assert svc.owner.estop_cause is not None and svc.owner.estop_cause.source == "dashboard"
         await page.wait_for_selector(".mission[data-state='interrupted']")
         await page.wait_for_selector("#status:has-text('the board holds the motors at 0')")
         await tab.shot("estopped")
@@ -271,7 +278,7 @@ async def test_the_estop_by_button_and_by_escape_and_driving_with_the_arrow_keys
         await eventually(lambda: _moving(svc), what="the second mission driving")
         await page.keyboard.press("Escape")
         await eventually(lambda: _stopped(svc), timeout=2, what="Escape stopping the motors")
-        await page.wait_for_selector("#status:has-text('(Escape key)')")
+        await page.wait_for_selector("#status:has-text('because the Escape key was pressed')")
         assert svc.owner.latched
         await page.wait_for_function(
             "document.querySelectorAll(\".mission[data-state='interrupted']\").length == 2"
@@ -285,3 +292,49 @@ async def test_the_estop_by_button_and_by_escape_and_driving_with_the_arrow_keys
         await page.wait_for_selector(".mission[data-state='cancelled']")
         assert _stopped(svc)
         assert tab.errors() == []
+
+
+@pytest.mark.slow
+@pytest.mark.needs_chromium
+async def test_a_robot_on_a_serial_port_is_drawn_as_the_pilots_belief(tmp_path: Path) -> None:
+    """The service on a plain serial port (an emulator in another part of this process behind
+    a pty, which the service cannot see into): no pose comes, so the page draws where the
+    pilot believes the robot is, marked as such, and it moves on as crossings are passed."""
+    config = RobotConfig()
+    scenario = Scenario(
+        course=catalogue.course("beside-start", "A"), clock="realtime", wiring=config.wiring,
+        baud=config.link.baudrate, lamp_on_ms=None,
+    )  # fmt: skip
+    async with emulate_on_pty(scenario) as emulator:
+        assert emulator.port is not None
+        site = PortSite(config, emulator.port.path)
+        async with running_service(tmp_path, site=site) as svc, dashboard(svc.url, tmp_path) as tab:
+            page = tab.page
+            await page.wait_for_selector('#status[data-mode="idle"]')
+            await page.wait_for_function("!document.querySelector('#queue').disabled")
+            await page.click("#queue-start")
+            await page.wait_for_selector(".mission[data-state='running']")
+            await page.wait_for_selector("#belief:not(.hidden)")
+            assert "the pilot's belief" in await page.inner_text("#course-caption")
+            assert "hidden" in (await page.get_attribute("#robot", "class") or "")  # no pose
+            first = await page.get_attribute("#belief", "transform")
+            (mission,) = svc.owner.missions.values()
+            await eventually(lambda: mission.progress.done >= 2, timeout=30, what="2 commands")
+            await page.wait_for_function(
+                "t => document.querySelector('#belief').getAttribute('transform') !== t", arg=first
+            )
+            await tab.shot("belief")
+            # It stands on a crossing of the planned route: the one the pilot passed last.
+            steps = mission.plan["steps"]
+            route = {f"translate({c})" for c in await page.evaluate(
+                """cells => cells.map(c => document.querySelector(`[data-cell='${c}']`)
+                    .getAttribute('transform').slice(10, -1))""",
+                [step["cell"] for step in steps],
+            )}  # fmt: skip
+            now = await page.get_attribute("#belief", "transform") or ""
+            assert now.split(" rotate")[0] in route, (now, route)
+            status, _ = await svc.json("POST", "/api/v1/estop")
+            assert status == 200
+            await page.wait_for_selector("#status:has-text('STOPPED by an API client')")
+            await page.wait_for_selector(".mission[data-state='interrupted']")
+            assert tab.errors() == []

@@ -227,15 +227,64 @@ async def test_cors_only_for_listed_origins(tmp_path: Path) -> None:
         assert "Access-Control-Allow-Origin" not in r.headers
 
 
+async def test_the_estop_says_who_latched_it_and_why_in_the_snapshot_and_the_websocket(
+    tmp_path: Path,
+) -> None:
+    async with running_service(tmp_path) as svc:
+        _, robot = await svc.json("GET", "/api/v1/robot")
+        assert robot["estop_cause"] is None
+        async with svc.http.ws_connect(svc.url + "/api/v1/ws") as ws:
+            await ws.receive_json(timeout=5)  # hello
+            await ws.send_json({"type": "subscribe", "topics": ["robot"]})
+            await ws.receive_json(timeout=5)  # the snapshot
+            body = {"source": "dashboard", "reason": "the cat is on the course"}
+            status, answer = await svc.json("POST", "/api/v1/estop", json=body)
+            assert status == 200
+            cause = answer["robot"]["estop_cause"]
+            assert cause["source"] == "dashboard" and cause["reason"] == body["reason"]
+            while True:  # the same cause comes over the WebSocket
+                update = await ws.receive_json(timeout=5)
+                pushed = update["data"].get("robot", {}).get("estop_cause")
+                if pushed:
+                    assert pushed == cause
+                    break
+            _, again = await svc.json("POST", "/api/v1/estop", json={"reason": "me too"})
+            assert again["robot"]["estop_cause"] == cause  # the first press counts
+        await svc.json("POST", "/api/v1/estop/release")
+        _, robot = await svc.json("GET", "/api/v1/robot")
+        assert robot["estop"] is False and robot["estop_cause"] is None
+
+        # A body that does not parse never keeps the robot from stopping.
+        status, answer = await svc.json("POST", "/api/v1/estop", data=b"{not json")
+        assert status == 200 and answer["robot"]["estop_cause"]["source"] == "api"
+        assert answer["robot"]["estop_cause"]["reason"] == "POST /api/v1/estop"
+        await svc.json("POST", "/api/v1/estop/release")
+
+        # An e-stop the service did not ask for (sent past it, as the board's own would be):
+        # the service latches it too, naming the board.
+        board = svc.owner.site.board
+        assert board is not None
+        await board.estop()
+        await eventually(lambda: svc.owner.latched, what="the board's e-stop seen")
+        assert svc.owner.estop_cause is not None
+        assert svc.owner.estop_cause.source == "board"
+        _, robot = await svc.json("GET", "/api/v1/robot")
+        assert robot["mode"] == "estopped"
+        await svc.json("POST", "/api/v1/estop/release")
+        await asyncio.sleep(0.3)  # later reports no longer show the hold: no new latch
+        assert not svc.owner.latched
+
+
 async def test_a_latched_estop_outlives_a_restart(tmp_path: Path) -> None:
     async with running_service(tmp_path) as svc:
-        status, _ = await svc.json("POST", "/api/v1/estop")
+        status, _ = await svc.json("POST", "/api/v1/estop", json={"reason": "lunch"})
         assert status == 200
         status, mission = await svc.json("POST", "/api/v1/missions", json={"start": "B"})
         assert mission["request"]["course"] == "beside-start"  # the service's own, written in
     async with running_service(tmp_path, course="seed") as svc:
         status, robot = await svc.json("GET", "/api/v1/robot")
         assert robot["mode"] == "estopped" and robot["estop"] is True
+        assert robot["estop_cause"]["reason"] == "lunch"  # the cause outlives it too
         (queued,) = svc.owner.missions.values()
         assert queued.state.value == "queued" and queued.plan["course"] == "beside-start"
         await svc.json("POST", "/api/v1/estop/release")

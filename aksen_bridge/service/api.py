@@ -16,6 +16,8 @@ from .errors import Invalid
 from .missions import prepare, with_course
 from .models import (
     DriveRequest,
+    EstopRequest,
+    EstopSource,
     Mission,
     MissionList,
     MissionRequest,
@@ -142,7 +144,11 @@ async def delete_mission(request: web.Request) -> web.Response:
 @routes.post("/api/v1/estop")
 async def post_estop(request: web.Request) -> web.Response:
     owner = _owner(request)
-    confirmation = owner.estop()
+    try:
+        body = await parse(request, EstopRequest)
+    except (Invalid, web.HTTPException):
+        body = EstopRequest()  # a bad body must never keep the robot from stopping
+    confirmation = owner.estop(EstopSource(body.source), body.reason)
     confirmed = False
     if confirmation is not None:
         with contextlib.suppress(Exception):

@@ -16,6 +16,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import time
 from collections.abc import Awaitable, Callable
 from dataclasses import asdict
 from typing import Any, TypeVar
@@ -31,7 +32,7 @@ from .errors import Conflict
 from .hub import Hub
 from .metrics import Metrics
 from .missions import board_says_go, decode_sensors
-from .models import DriveRequest, RobotMode
+from .models import DriveRequest, EstopCause, EstopSource, RobotMode
 from .site import Site
 from .store import MissionStore
 
@@ -41,6 +42,13 @@ log = logging.getLogger("aksen_bridge.service")
 T = TypeVar("T")
 Job = Callable[[], Awaitable[Any]]
 REOPEN_S = 2.0
+_DEFAULT_REASON = {
+    EstopSource.API: "POST /api/v1/estop",
+    EstopSource.DASHBOARD: "the e-stop on the dashboard",
+    EstopSource.BOARD: "the board reported holding an e-stop the service had not asked for "
+    "(held from before this service, or the board's own)",
+    EstopSource.LINK: "the link to the board was lost while the robot moved",
+}
 
 
 class BoardOwner:
@@ -67,6 +75,10 @@ class BoardOwner:
         self.running: str | None = None
         self.ready: str | None = None
         self.latched = False
+        self.estop_cause: EstopCause | None = None
+        # Reports older than this may still show the hold a release or a mission's own stop
+        # just lifted: only a later one shows the board's own e-stop.
+        self._quiet_since = 0.0
         self.motors: tuple[int, int] = (0, 0)
         self.claw: str = "unknown"
         self.last_report: Report | None = None
@@ -81,6 +93,7 @@ class BoardOwner:
     async def start(self) -> None:
         """Open the board (raising if it cannot be) and start the owner's task."""
         self.latched = self.store.estop_latched()  # a latched e-stop outlives a restart
+        self.estop_cause = self.store.estop_cause() if self.latched else None
         await self._open(self.course, first=True)
         self._task = asyncio.create_task(self._serve(), name="owner")
         await self.call(self._advance)
@@ -200,6 +213,8 @@ class BoardOwner:
                 self._on_report(report)
         except LinkError as exc:
             log.warning("report stream ended: %s", exc)
+            if self._manual_until_ms is not None:
+                self.estop(EstopSource.LINK, f"the link was lost while driving by hand: {exc}")
         self._publish_robot()
         if self.site.board is board and not board.link.connected:
             self._reopen_later()
@@ -218,8 +233,11 @@ class BoardOwner:
             if self.motors != (0, 0) and self.board is not None:
                 self.board.drive(0, 0)
             self.motors = (0, 0)
-        ready = self.ready
         idle = self.running is None and not self.latched
+        if report.estop_hold and idle and report.received_at > self._quiet_since:
+            self.estop(EstopSource.BOARD)
+            idle = False
+        ready = self.ready
         if ready is not None and idle and self._board_go != ready and self._go(report):
             self._board_go = ready
             self._inbox.put_nowait((lambda: self._started_by_board(ready), dropped()))
@@ -257,6 +275,7 @@ class BoardOwner:
         return {
             "mode": self.mode.value,
             "estop": self.latched,
+            "estop_cause": self.estop_cause.model_dump(mode="json") if self.estop_cause else None,
             "link": board.stats.snapshot() if board is not None else {"connected": False},
             "board": asdict(board.identify) if board is not None and board.link.identify else None,
             "sensors": decode_sensors(report, self.config.wiring) if report else None,
@@ -274,15 +293,20 @@ class BoardOwner:
 
     # --- e-stop and manual driving ---------------------------------------------------------
 
-    def estop(self) -> asyncio.Future[None] | None:
+    def estop(
+        self, source: EstopSource = EstopSource.API, reason: str | None = None
+    ) -> asyncio.Future[None] | None:
         """Latch the e-stop now, ahead of the inbox and of everything waiting for the wire.
-        Returns the link's confirmation (a report showing the e-stop held), None offline."""
+        Returns the link's confirmation (a report showing the e-stop held), None offline.
+        The first latch names the cause; pressing it again changes nothing."""
         first = not self.latched
         self.latched = True
         if first:
-            self.store.set_estop_latched(True)
+            why = reason or _DEFAULT_REASON[source]
+            self.estop_cause = EstopCause(source=source, reason=why, at=time.time())
+            self.store.set_estop_latched(True, self.estop_cause)
             self.metrics.estops.inc()
-            log.warning("e-stop latched")
+            log.warning("e-stop latched by %s: %s", source.value, why)
         self._manual_until_ms = None
         self.motors = (0, 0)
         board = self.board
@@ -304,7 +328,8 @@ class BoardOwner:
         board = self.board
         if board is not None:
             await board.release()
-        self.latched = False
+        self.latched, self.estop_cause = False, None
+        self._quiet_since = asyncio.get_running_loop().time()
         self.store.set_estop_latched(False)
         log.warning("e-stop released")
         self._publish_robot()

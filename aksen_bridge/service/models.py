@@ -11,6 +11,9 @@ from pydantic import BaseModel, ConfigDict, Field
 __all__ = [
     "DriveRequest",
     "ErrorBody",
+    "EstopCause",
+    "EstopRequest",
+    "EstopSource",
     "Mission",
     "MissionList",
     "MissionRequest",
@@ -47,6 +50,32 @@ class RobotMode(StrEnum):
     RUNNING = "running"
     MANUAL = "manual"
     ESTOPPED = "estopped"
+
+
+class EstopSource(StrEnum):
+    """Who latched the e-stop."""
+
+    API = "api"  # POST /api/v1/estop by a program
+    DASHBOARD = "dashboard"  # the page's button or its Escape key
+    BOARD = "board"  # a report showed the board holding an e-stop the service had not asked for
+    LINK = "link"  # the link was lost while the robot moved (a mission, manual driving)
+
+
+class EstopRequest(BaseModel):
+    """Optional body of POST /api/v1/estop: who asks, and why (shown on the dashboard)."""
+
+    model_config = _STRICT
+
+    source: Literal["api", "dashboard"] = "api"
+    reason: str | None = Field(default=None, max_length=200, description="why, in words")
+
+
+class EstopCause(BaseModel):
+    """Why the e-stop is latched: the first press counts (a second one changes nothing)."""
+
+    source: EstopSource
+    reason: str
+    at: float = Field(description="when it latched (Unix time, the service's clock)")
 
 
 class PlanRequest(BaseModel):
@@ -115,6 +144,7 @@ class MissionList(BaseModel):
 class RobotSnapshot(BaseModel):
     mode: RobotMode
     estop: bool
+    estop_cause: EstopCause | None = Field(description="who latched it and why; None released")
     link: dict[str, Any]
     board: dict[str, Any] | None
     sensors: dict[str, Any] | None

@@ -11,6 +11,7 @@ from .. import __version__
 from .models import (
     DriveRequest,
     ErrorBody,
+    EstopRequest,
     Mission,
     MissionList,
     MissionRequest,
@@ -26,6 +27,7 @@ _MODELS: tuple[type[BaseModel], ...] = (
     PlanRequest,
     MissionRequest,
     DriveRequest,
+    EstopRequest,
     Mission,
     MissionList,
     RobotSnapshot,
@@ -62,6 +64,13 @@ def _op(
         op["responses"].update(_errors(400, 413, 422))
     if parameters:
         op["parameters"] = parameters
+    return op
+
+
+def _estop_op() -> dict[str, Any]:
+    op = _op("latch the e-stop, ahead of everything", {"200": _json(_ANY, "latched")})
+    # Optional, and never refused: a body that does not parse still stops the robot.
+    op["requestBody"] = {"required": False, **_json(_ref(EstopRequest), EstopRequest.__doc__ or "")}
     return op
 
 
@@ -127,9 +136,7 @@ def _paths() -> dict[str, Any]:
                 parameters=[_ID],
             )
         },
-        "/api/v1/estop": {
-            "post": _op("latch the e-stop, ahead of everything", {"200": _json(_ANY, "latched")})
-        },
+        "/api/v1/estop": {"post": _estop_op()},
         "/api/v1/estop/release": {
             "post": _op("release the e-stop", {"200": _json(_ANY, "released"), **_errors(409)})
         },

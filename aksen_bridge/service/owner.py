@@ -19,7 +19,7 @@ from ..pilot import Decision
 from .board_owner import BoardOwner, dropped
 from .errors import Conflict, Invalid, NotFound
 from .missions import Prepared, prepare
-from .models import Mission, MissionRequest, MissionState, Progress
+from .models import EstopSource, Mission, MissionRequest, MissionState, Progress
 
 __all__ = ["Owner"]
 
@@ -205,6 +205,7 @@ class Owner(BoardOwner):
     ) -> None:
         self.running, self._mission_task, self._stop = None, None, None
         self.motors = (0, 0)
+        self._quiet_since = asyncio.get_running_loop().time()  # its own e-stop is lifted
         if result is not None:
             mission.result = result.to_dict()
             failure = result.failure
@@ -215,6 +216,9 @@ class Owner(BoardOwner):
             failure = f"stopped by {stop.reason}"
         else:
             mission.state = MissionState.FAILED
+            if failure is not None and failure.startswith("link lost"):
+                # The board's watchdog stopped it; the next mission waits for a person.
+                self.estop(EstopSource.LINK, f"mission {mission.id}: {failure}")
         mission.failure = failure if mission.state is not MissionState.DONE else None
         self._save(mission, mission.state.value)
         self._prepared.pop(mission.id, None)

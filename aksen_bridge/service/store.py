@@ -7,7 +7,7 @@ import os
 import sqlite3
 from pathlib import Path
 
-from .models import Mission, MissionState
+from .models import EstopCause, Mission, MissionState
 
 __all__ = ["MissionStore", "default_data_dir"]
 
@@ -20,6 +20,7 @@ CREATE TABLE IF NOT EXISTS missions (
 );
 CREATE INDEX IF NOT EXISTS missions_state ON missions (state, number);
 CREATE TABLE IF NOT EXISTS flags (name TEXT PRIMARY KEY, value INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS notes (name TEXT PRIMARY KEY, body TEXT NOT NULL);
 """
 
 
@@ -76,12 +77,24 @@ class MissionStore:
         row = self._db.execute("SELECT value FROM flags WHERE name = 'estop'").fetchone()
         return bool(row and row[0])
 
-    def set_estop_latched(self, latched: bool) -> None:
+    def set_estop_latched(self, latched: bool, cause: EstopCause | None = None) -> None:
         self._db.execute(
             "INSERT INTO flags (name, value) VALUES ('estop', ?) "
             "ON CONFLICT (name) DO UPDATE SET value = excluded.value",
             (int(latched),),
         )
+        if cause is None:
+            self._db.execute("DELETE FROM notes WHERE name = 'estop_cause'")
+        else:
+            self._db.execute(
+                "INSERT INTO notes (name, body) VALUES ('estop_cause', ?) "
+                "ON CONFLICT (name) DO UPDATE SET body = excluded.body",
+                (cause.model_dump_json(),),
+            )
+
+    def estop_cause(self) -> EstopCause | None:
+        row = self._db.execute("SELECT body FROM notes WHERE name = 'estop_cause'").fetchone()
+        return EstopCause.model_validate_json(row[0]) if row else None
 
     def last_number(self) -> int:
         row = self._db.execute("SELECT MAX(number) FROM missions").fetchone()

@@ -14,7 +14,6 @@ const state = {
   pose: null,
   missions: new Map(), // id -> mission, the queue and the recent history
   session: null,
-  stopNote: "", // why the e-stop was pressed, when this page pressed it
   editor: { map: "", start: "A", plan: null },
   reports: null, // [wall s, link.reports] of the last link update: the report rate
   rate: null,
@@ -29,6 +28,20 @@ function merge(old, diff) {
     return { ...old, ...diff };
   }
   return diff;
+}
+
+const STOPPED_BY = {
+  api: "an API client",
+  dashboard: "the dashboard",
+  board: "the board",
+  link: "the link",
+};
+
+/** "by who because why (when)": the service's own record of the first press, whoever pressed. */
+function stopCause(cause) {
+  if (!cause) return ": the e-stop is latched";
+  const at = new Date(cause.at * 1000).toLocaleTimeString();
+  return ` by ${STOPPED_BY[cause.source] || cause.source} because ${cause.reason} (${at})`;
 }
 
 function notice(text, kind = "info") {
@@ -51,8 +64,7 @@ function renderStatus() {
     [text, kind] = ["connecting...", "down"];
   } else if (r.estop) {
     const held = state.sensors?.estop_hold ? "the board holds the motors at 0" : "waiting for the board to confirm the hold";
-    const why = state.stopNote || "the e-stop is latched (pressed by a client, or kept from before a restart)";
-    [text, kind] = [`STOPPED: ${why}; ${held}. Release it to drive again.`, "stopped"];
+    [text, kind] = [`STOPPED${stopCause(r.estop_cause)}; ${held}. Release it to drive again.`, "stopped"];
   } else if (r.mode === "offline") {
     [text, kind] = ["robot OFFLINE: the link to the board is down", "down"];
   } else {
@@ -67,9 +79,8 @@ function renderStatus() {
 }
 
 async function estop(how) {
-  state.stopNote = `e-stop pressed on this page (${how}) at ${new Date().toLocaleTimeString()}`;
   try {
-    const answer = await call("POST", "/estop");
+    const answer = await call("POST", "/estop", { source: "dashboard", reason: `${how} was pressed` });
     state.robot = merge(state.robot, answer.robot);
     if (!answer.confirmed) notice("e-stop latched, but the board has not confirmed it yet", "error");
   } catch (err) {
@@ -82,7 +93,6 @@ async function release() {
   try {
     const answer = await call("POST", "/estop/release");
     state.robot = merge(state.robot, answer.robot);
-    state.stopNote = "";
     notice("e-stop released");
   } catch (err) {
     notice(`release refused: ${err.message}`, "error");
@@ -315,12 +325,12 @@ function askToken() {
 
 // --- wiring up ----------------------------------------------------------------------------------
 
-$("estop").addEventListener("click", () => estop("button"));
+$("estop").addEventListener("click", () => estop("the E-STOP button"));
 $("release").addEventListener("click", release);
 document.addEventListener("keydown", (event) => {
   if (event.key === "Escape") {
     event.preventDefault();
-    estop("Escape key");
+    estop("the Escape key");
   }
 });
 $("map").addEventListener("input", () => {
