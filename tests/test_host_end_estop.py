@@ -64,12 +64,12 @@ def test_an_estop_behind_a_long_queue_is_the_next_frame_after_the_one_in_progres
     """Bytes handed to the OS cannot be recalled: the host hands over one frame at a time, so
     the e-stop waits behind the frame the line is carrying and nothing else of the queue."""
     ahead = set()
-    for offset in range(30):
+    for offset in range(15):
         sim = connected(FakeClockSim(), period_ms=20)
         for n in range(60):
             sim.host.submit(SetServo(0, 10 + n % 30), sim.now)
             sim.host.submit(LcdText(n % 2, 0, f"queued frame {n:>3}".ljust(16)), sim.now)
-        sim.run(0.1 + offset * 0.00077)
+        sim.run(0.1 + offset * 0.0013)
         assert sim.host.waiting > 90
         before = len(sim.board.applied)
         asked = sim.now

@@ -11,6 +11,10 @@ from pathlib import Path
 import pytest
 from service_support import SHORT, Service, eventually, running_service
 
+from aksen_bridge.config import RobotConfig
+from aksen_bridge.link import LinkSettings
+from aksen_bridge.service.site import EmulatorSite
+
 
 async def _running(svc: Service, mission_id: str = "m") -> dict[str, object]:
     status, mission = await svc.json(
@@ -161,3 +165,22 @@ async def test_an_estop_racing_a_drive_wins(tmp_path: Path) -> None:
             _status, robot = await svc.json("GET", "/api/v1/robot")
             assert robot["mode"] == "estopped" and robot["motors"] == [0, 0]
             await svc.json("POST", "/api/v1/estop/release")
+
+
+@pytest.mark.slow
+async def test_a_link_lost_during_a_mission_latches_the_estop_naming_the_link(
+    tmp_path: Path,
+) -> None:
+    config = RobotConfig(link=LinkSettings(give_up_s=1.5))
+    site = EmulatorSite(config)
+    async with running_service(tmp_path, site=site) as svc:
+        mission = await _running(svc)
+        assert site.emulator is not None and site.emulator.port is not None
+        site.emulator.port.close()  # the cable is pulled, and stays out
+        await eventually(lambda: svc.owner.latched, timeout=15, what="the latch on link loss")
+        cause = svc.owner.estop_cause
+        assert cause is not None and cause.source == "link" and "link lost" in cause.reason
+        found = svc.owner.get(str(mission["id"]))
+        assert found.state.value == "failed" and "link lost" in (found.failure or "")
+        _, robot = await svc.json("GET", "/api/v1/robot")
+        assert robot["estop_cause"]["source"] == "link"
