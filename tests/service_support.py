@@ -69,8 +69,8 @@ async def running_service(
     app = create_app(owner, settings or AppSettings(ws=WsSettings(interval_s=0.02)))
     runner = web.AppRunner(app, shutdown_timeout=2)
     await runner.setup()
-    site = web.TCPSite(runner, "127.0.0.1", 0)
-    await site.start()
+    listening = web.TCPSite(runner, "127.0.0.1", 0)
+    await listening.start()
     url = f"http://127.0.0.1:{runner.addresses[0][1]}"
     try:
         async with aiohttp.ClientSession() as http:

@@ -27,6 +27,7 @@ from ..protocol import DELIMITER, EmergencyStop, LcdText, SetServo, encode_host_
 from ..service.app import AppSettings, create_app
 from ..service.hub import Hub
 from ..service.metrics import Metrics
+from ..service.models import EstopSource
 from ..service.owner import Owner
 from ..service.site import EmulatorSite
 from ..service.store import MissionStore
@@ -118,9 +119,11 @@ async def _estop(owner: Owner, url: str, repeats: int, backlog: bool = True) -> 
     queued: list[int] = []
     latch = owner.estop
 
-    def timed_estop() -> asyncio.Future[None] | None:
+    def timed_estop(
+        source: EstopSource = EstopSource.API, reason: str | None = None
+    ) -> asyncio.Future[None] | None:
         handed.append(time.perf_counter())
-        return latch()
+        return latch(source, reason)
 
     owner.estop = timed_estop  # type: ignore[method-assign]
     async with aiohttp.ClientSession() as http:
