@@ -175,12 +175,15 @@ async def test_a_link_lost_during_a_mission_latches_the_estop_naming_the_link(
     site = EmulatorSite(config)
     async with running_service(tmp_path, site=site) as svc:
         mission = await _running(svc)
-        assert site.emulator is not None and site.emulator.port is not None
-        site.emulator.port.close()  # the cable is pulled, and stays out
-        await eventually(lambda: svc.owner.latched, timeout=15, what="the latch on link loss")
-        cause = svc.owner.estop_cause
-        assert cause is not None and cause.source == "link" and "link lost" in cause.reason
+        assert site.emulator is not None
+        # The wire goes dead for good (the pty stays: its number is not freed for another to
+        # take while this link keeps reopening the path).
+        site.emulator.machine.cable_in = False
         found = svc.owner.get(str(mission["id"]))
-        assert found.state.value == "failed" and "link lost" in (found.failure or "")
+        await eventually(lambda: found.state.ended, timeout=15, what="the mission ending")
+        assert found.state.value == "failed" and "link lost" in (found.failure or ""), found
+        cause = svc.owner.estop_cause
+        assert svc.owner.latched and cause is not None, found
+        assert cause.source == "link" and "link lost" in cause.reason
         _, robot = await svc.json("GET", "/api/v1/robot")
         assert robot["estop_cause"]["source"] == "link"
