@@ -29,6 +29,9 @@ from aksen_bridge.service.ws import WsSettings
 
 CHROMIUM = "/usr/bin/chromium"
 UI_TIMEOUT_MS = 30_000  # generous: the machine is shared; no test asserts speed
+# Where the run leaves its screenshots (build/ is not committed); docs/dashboard.png, in the
+# README, is dashboard-running.png of such a run.
+SHOTS = Path(__file__).resolve().parent.parent / "build" / "screenshots"
 
 
 def _require_browser() -> Any:
@@ -57,9 +60,9 @@ class Tab:
 
 
 @contextlib.asynccontextmanager
-async def dashboard(url: str, tmp: Path, token: str | None = None) -> AsyncIterator[Tab]:
+async def dashboard(url: str, token: str | None = None) -> AsyncIterator[Tab]:
     async_playwright = _require_browser()
-    shots = Path(os.environ.get("AKSEN_SCREENSHOTS", tmp))
+    shots = Path(os.environ.get("AKSEN_SCREENSHOTS", SHOTS))
     shots.mkdir(parents=True, exist_ok=True)
     async with async_playwright() as pw:
         browser = await pw.chromium.launch(
@@ -134,7 +137,7 @@ async def test_off_loopback_the_page_asks_for_the_token_once_then_calls_with_it(
     settings = AppSettings(token="s3cret", ws=WsSettings(interval_s=0.02))
     async with (
         running_service(tmp_path, settings=settings) as svc,
-        dashboard(svc.url, tmp_path, token="s3cret") as tab,  # connected: the ticket worked
+        dashboard(svc.url, token="s3cret") as tab,  # connected: the ticket worked
     ):
         page = tab.page
         await page.wait_for_selector('#status[data-mode="idle"]')
@@ -154,7 +157,7 @@ async def test_a_pasted_map_is_checked_planned_run_to_done_and_the_page_outlives
     serve = _serve(db, port)
     try:
         url = serve.wait_serving()
-        async with dashboard(url, tmp_path) as tab:
+        async with dashboard(url) as tab:
             page = tab.page
             await page.wait_for_selector('#status[data-mode="idle"]')
             assert await page.locator("[data-cell]").count() == 70
@@ -221,7 +224,7 @@ async def test_a_pasted_map_is_checked_planned_run_to_done_and_the_page_outlives
 async def test_the_estop_by_button_and_by_escape_and_driving_with_the_arrow_keys(
     tmp_path: Path,
 ) -> None:
-    async with running_service(tmp_path) as svc, dashboard(svc.url, tmp_path) as tab:
+    async with running_service(tmp_path) as svc, dashboard(svc.url) as tab:
         page = tab.page
         await page.wait_for_selector('#status[data-mode="idle"]')
 
@@ -308,7 +311,7 @@ async def test_a_robot_on_a_serial_port_is_drawn_as_the_pilots_belief(tmp_path: 
     async with emulate_on_pty(scenario) as emulator:
         assert emulator.port is not None
         site = PortSite(config, emulator.port.path)
-        async with running_service(tmp_path, site=site) as svc, dashboard(svc.url, tmp_path) as tab:
+        async with running_service(tmp_path, site=site) as svc, dashboard(svc.url) as tab:
             page = tab.page
             await page.wait_for_selector('#status[data-mode="idle"]')
             await page.wait_for_function("!document.querySelector('#queue').disabled")
@@ -316,6 +319,8 @@ async def test_a_robot_on_a_serial_port_is_drawn_as_the_pilots_belief(tmp_path: 
             await page.wait_for_selector(".mission[data-state='running']")
             await page.wait_for_selector("#belief:not(.hidden)")
             assert "the pilot's belief" in await page.inner_text("#course-caption")
+            assert await page.text_content("#belief-label") == "belief"  # marked in the drawing
+            assert await page.is_visible("#belief-label")
             assert "hidden" in (await page.get_attribute("#robot", "class") or "")  # no pose
             first = await page.get_attribute("#belief", "transform")
             (mission,) = svc.owner.missions.values()

@@ -56,6 +56,9 @@ export class CourseView {
     this.belief = el("g", { id: "belief", class: "robot belief hidden" }, this.layers.robot);
     el("polygon", { points: "14,0 -10,-10 -10,10", class: "body" }, this.belief);
     el("title", {}, this.belief).textContent = "the pilot's belief: the last crossing passed and the heading";
+    // Outside the rotated marker, so it reads upright: the drawing itself says what this is.
+    this.beliefLabel = el("text", { id: "belief-label", class: "belief-label hidden", "text-anchor": "middle" }, this.layers.robot);
+    this.beliefLabel.textContent = "belief";
     this.map = null;
   }
 
@@ -117,12 +120,16 @@ export class CourseView {
   drawBelief(cell, heading) {
     if (cell == null) {
       this.belief.classList.add("hidden");
+      this.beliefLabel.classList.add("hidden");
       return;
     }
     const [x, y] = at(cell);
     const deg = { north: -90, east: 0, south: 90, west: 180 }[heading] ?? -90;
     this.belief.setAttribute("transform", `translate(${x} ${y}) rotate(${deg})`);
     this.belief.classList.remove("hidden");
+    this.beliefLabel.setAttribute("x", x);
+    this.beliefLabel.setAttribute("y", y - 16);
+    this.beliefLabel.classList.remove("hidden");
   }
 
   /** The emulator's true pose (metres from crossing 63's corner, heading in radians). */
