@@ -167,12 +167,33 @@ async def test_an_estop_racing_a_drive_wins(tmp_path: Path) -> None:
             await svc.json("POST", "/api/v1/estop/release")
 
 
+def _site_giving_up_soon() -> EmulatorSite:
+    return EmulatorSite(RobotConfig(link=LinkSettings(give_up_s=1.5)))
+
+
+@pytest.mark.slow
+async def test_a_link_lost_while_driving_by_hand_latches_the_estop_naming_the_link(
+    tmp_path: Path,
+) -> None:
+    site = _site_giving_up_soon()
+    async with running_service(tmp_path, site=site) as svc:
+        await eventually(lambda: svc.owner.last_report, what="a report")
+        status, _ = await svc.json("PUT", "/api/v1/drive", json={"left": 4, "right": 4,
+                                                                 "ttl_ms": 1000})  # fmt: skip
+        assert status == 200
+        await eventually(lambda: svc.board_motors() == (4, 4), what="the motors on")
+        assert site.emulator is not None
+        site.emulator.machine.cable_in = False  # the wire goes dead for good
+        await eventually(lambda: svc.owner.latched, timeout=15, what="the latch on link loss")
+        cause = svc.owner.estop_cause
+        assert cause is not None and cause.source == "link" and "by hand" in cause.reason
+
+
 @pytest.mark.slow
 async def test_a_link_lost_during_a_mission_latches_the_estop_naming_the_link(
     tmp_path: Path,
 ) -> None:
-    config = RobotConfig(link=LinkSettings(give_up_s=1.5))
-    site = EmulatorSite(config)
+    site = _site_giving_up_soon()
     async with running_service(tmp_path, site=site) as svc:
         mission = await _running(svc)
         assert site.emulator is not None

@@ -213,8 +213,10 @@ class BoardOwner:
                 self._on_report(report)
         except LinkError as exc:
             log.warning("report stream ended: %s", exc)
-            if self._manual_until_ms is not None:
-                self.estop(EstopSource.LINK, f"the link was lost while driving by hand: {exc}")
+        if self._manual_until_ms is not None and not board.link.connected:
+            # The stream ends only with the link (it outlasts reconnects): the watchdog
+            # stopped the motors, and nothing moves again before a person has looked.
+            self.estop(EstopSource.LINK, "the link was lost while driving by hand")
         self._publish_robot()
         if self.site.board is board and not board.link.connected:
             self._reopen_later()
