@@ -11,6 +11,10 @@ from pathlib import Path
 import pytest
 from service_support import SHORT, Service, eventually, running_service
 
+from aksen_bridge.config import RobotConfig
+from aksen_bridge.link import LinkSettings
+from aksen_bridge.service.site import EmulatorSite
+
 
 async def _running(svc: Service, mission_id: str = "m") -> dict[str, object]:
     status, mission = await svc.json(
@@ -161,3 +165,46 @@ async def test_an_estop_racing_a_drive_wins(tmp_path: Path) -> None:
             _status, robot = await svc.json("GET", "/api/v1/robot")
             assert robot["mode"] == "estopped" and robot["motors"] == [0, 0]
             await svc.json("POST", "/api/v1/estop/release")
+
+
+def _site_giving_up_soon() -> EmulatorSite:
+    return EmulatorSite(RobotConfig(link=LinkSettings(give_up_s=1.5)))
+
+
+@pytest.mark.slow
+async def test_a_link_lost_while_driving_by_hand_latches_the_estop_naming_the_link(
+    tmp_path: Path,
+) -> None:
+    site = _site_giving_up_soon()
+    async with running_service(tmp_path, site=site) as svc:
+        await eventually(lambda: svc.owner.last_report, what="a report")
+        status, _ = await svc.json("PUT", "/api/v1/drive", json={"left": 4, "right": 4,
+                                                                 "ttl_ms": 1000})  # fmt: skip
+        assert status == 200
+        await eventually(lambda: svc.board_motors() == (4, 4), what="the motors on")
+        assert site.emulator is not None
+        site.emulator.machine.cable_in = False  # the wire goes dead for good
+        await eventually(lambda: svc.owner.latched, timeout=15, what="the latch on link loss")
+        cause = svc.owner.estop_cause
+        assert cause is not None and cause.source == "link" and "by hand" in cause.reason
+
+
+@pytest.mark.slow
+async def test_a_link_lost_during_a_mission_latches_the_estop_naming_the_link(
+    tmp_path: Path,
+) -> None:
+    site = _site_giving_up_soon()
+    async with running_service(tmp_path, site=site) as svc:
+        mission = await _running(svc)
+        assert site.emulator is not None
+        # The wire goes dead for good (the pty stays: its number is not freed for another to
+        # take while this link keeps reopening the path).
+        site.emulator.machine.cable_in = False
+        found = svc.owner.get(str(mission["id"]))
+        await eventually(lambda: found.state.ended, timeout=15, what="the mission ending")
+        assert found.state.value == "failed" and "link lost" in (found.failure or ""), found
+        cause = svc.owner.estop_cause
+        assert svc.owner.latched and cause is not None, found
+        assert cause.source == "link" and "link lost" in cause.reason
+        _, robot = await svc.json("GET", "/api/v1/robot")
+        assert robot["estop_cause"]["source"] == "link"
