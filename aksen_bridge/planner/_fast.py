@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from ._assemble import Trip
 from ._costs import CostModel, TurnCosts
 from ._grid import NORTH, Grid, Reach, back
-from ._legs import INF, Legs, build_layers, sweep
+from ._legs import INF, Legs, SweepStart, build_layers, sweep_all
 from ._order import best_order
 from ._seed import BEHIND
 from ._types import Unreachable
@@ -42,37 +42,18 @@ class _Tables:
     def __init__(self, grid: Grid, reach: Reach, start: int, costs: CostModel) -> None:
         self.grid, self.reach, self.start = grid, reach, start
         self.tc = tc = TurnCosts(costs)
-        far = max((reach.dist[s] for s in reach.reachable), default=0)
+        far = max((int(reach.dist[s]) for s in reach.reachable), default=0)
         layers = build_layers(grid, reach, far - 1)
-        size = len(grid.free)
-        self.normal: dict[int, Legs] = {}
-        self.after_w: dict[int, Legs] = {}
+        starts: list[SweepStart] = []
         for e in range(4):
-            p1 = grid.step[e][start]
+            p1 = int(grid.step[e, start])
             if p1 < 0 or not grid.free[p1]:
                 continue
-            self.normal[e] = sweep(
-                size,
-                layers,
-                e,
-                p1,
-                after_w=False,
-                segment=tc.segment,
-                quarter=tc.quarter,
-                straight_on_p1=0.0,
-                quarter_on_p1=tc.quarter,
-            )
-            self.after_w[e] = sweep(
-                size,
-                layers,
-                e,
-                p1,
-                after_w=True,
-                segment=tc.segment,
-                quarter=tc.quarter,
-                straight_on_p1=tc.straight_after_w,
-                quarter_on_p1=tc.quarter_after_w,
-            )
+            starts.append(SweepStart(e, p1, False, 0.0, tc.quarter))
+            starts.append(SweepStart(e, p1, True, tc.straight_after_w, tc.quarter_after_w))
+        legs = sweep_all(len(grid.free), layers, starts, segment=tc.segment, quarter=tc.quarter)
+        self.normal: dict[int, Legs] = {g.first: g for g in legs if not g.after_w}
+        self.after_w: dict[int, Legs] = {g.first: g for g in legs if g.after_w}
 
     def table(self, station: int) -> list[list[_Recipe]]:
         """``table[h0][ha]``: the best round trip from heading h0 on the depot to heading ha."""
@@ -81,7 +62,7 @@ class _Tables:
         out = [[_NONE] * 4 for _ in range(4)]
         tc, grid, dist = self.tc, self.grid, self.reach.dist
         for f in range(4):
-            c = grid.step[back(f)][station]
+            c = int(grid.step[back(f), station])
             if c < 0 or not grid.free[c] or dist[c] != dist[station] - 1:
                 continue
             # f: the heading of the last move, from c into the station.
@@ -124,7 +105,7 @@ class _Tables:
             return turn + tc.segment, legs.first, legs
         best, arrive = INF, -1
         for h in (f, (f + 1) & 3, (f + 3) & 3):
-            value = legs.cost[h][c] + (straight if h == f else quarter)
+            value = float(legs.cost[h, c]) + (straight if h == f else quarter)
             if value < best:
                 best, arrive = value, h
         return best + tc.segment, arrive, legs
@@ -143,7 +124,7 @@ class _Tables:
             else:
                 going = INF
                 for d in (h0, (h0 + 3) & 3, (h0 + 1) & 3):
-                    n = grid.step[d][start]
+                    n = int(grid.step[d, start])
                     if n < 0 or not grid.free[n]:
                         continue
                     turn = tc.straight_after_w if e_s == back(d) else tc.quarter_after_w
@@ -168,7 +149,7 @@ class _Tables:
 
 
 def fast_trips(
-    grid: Grid, reach: Reach, start: int, costs: CostModel
+    grid: Grid, reach: Reach, start: int, costs: CostModel, time_budget_s: float | None = None
 ) -> tuple[list[Trip], list[Unreachable]]:
     tables = _Tables(grid, reach, start, costs)
     recipes = {s: tables.table(s) for s in reach.reachable}
@@ -176,6 +157,7 @@ def fast_trips(
         {s: [[r.cost for r in row] for row in tab] for s, tab in recipes.items()},
         start_heading=NORTH,
         seed_order=sorted(reach.reachable),
+        time_budget_s=time_budget_s,
     )
     trips: list[Trip] = []
     for station, (h0, ha) in zip(order, headings, strict=True):

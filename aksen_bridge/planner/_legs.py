@@ -2,40 +2,58 @@
 
 Every leg of a round trip is a shortest path (in moves) between the depot and a station, so it
 runs down the flood's layers. Along such a path the cost only depends on the turns, and a turn
-only on the heading the robot arrives with, so ``cost[h][v]`` (the cheapest way from the first
+only on the heading the robot arrives with, so ``cost[h, v]`` (the cheapest way from the first
 crossing ``p1`` to ``v``, arriving heading ``h``) follows from the layer before in one sweep.
-The sweep runs once per first move ``e`` (the depot has at most four neighbours) because the
-arrival heading at the depot, which decides the turn into the next trip, is the reverse of it.
+There is one sweep per start (first move ``e`` out of the depot, normal or after a ``W``): the
+arrival heading at the depot, which decides the turn into the next trip, is the reverse of e.
+All sweeps run together, one array operation per layer and heading for all of them at once.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
 
 from ._grid import Grid, Reach, back
 
-__all__ = ["INF", "Layers", "Legs", "build_layers", "sweep"]
+__all__ = ["INF", "Layers", "Legs", "SweepStart", "build_layers", "sweep_all"]
 
 INF = math.inf
 
-Layers = list[tuple[list[tuple[int, int]], ...]]
+Moves = tuple[NDArray[np.int32], NDArray[np.int32]]
+Layers = list[tuple[Moves, ...]]
 """``layers[k][h]``: the moves (v, u) from u into v heading h, v at distance k + 2."""
 
 
 def build_layers(grid: Grid, reach: Reach, max_dist: int) -> Layers:
     dist, free, step = reach.dist, grid.free, grid.step
-    layers: Layers = [([], [], [], []) for _ in range(max(0, max_dist - 1))]
-    for v in reach.order:
-        k = dist[v]
-        if k < 2 or k > max_dist:
-            continue
-        row = layers[k - 2]
+    layers: Layers = []
+    for k in range(2, min(max_dist, len(reach.layers) - 1) + 1):
+        v = reach.layers[k]
+        row = []
         for h in range(4):
-            u = step[back(h)][v]
-            if u >= 0 and free[u] and dist[u] == k - 1:
-                row[h].append((v, u))
+            u = step[back(h), v]
+            ok = u >= 0
+            ok[ok] = free[u[ok]] & (dist[u[ok]] == k - 1)
+            row.append((v[ok], u[ok]))
+        layers.append(tuple(row))
     return layers
+
+
+@dataclass(frozen=True, slots=True)
+class SweepStart:
+    """One sweep: first move ``first`` onto ``p1``; the turn on p1 costs ``straight_on_p1`` or
+    ``quarter_on_p1`` (after a ``W`` on the depot they differ from a normal start's)."""
+
+    first: int
+    p1: int
+    after_w: bool
+    straight_on_p1: float
+    quarter_on_p1: float
 
 
 @dataclass(slots=True)
@@ -43,58 +61,54 @@ class Legs:
     """Cheapest paths from the depot whose first move is ``first``, onto crossing ``p1``.
 
     ``after_w``: the first move was a ``W``, so the turn on ``p1`` is charged as after a W.
-    ``arg[h][v]`` is the heading the best path had on the cell before ``v``.
+    ``arg[h, v]`` is the heading the best path had on the cell before ``v``.
     """
 
     first: int
     p1: int
     after_w: bool
-    cost: list[list[float]]
-    arg: list[list[int]]
+    cost: NDArray[np.float64]
+    arg: NDArray[np.int8]
 
-    def cells_to(self, cell: int, heading: int, step: tuple[tuple[int, ...], ...]) -> list[int]:
+    def cells_to(self, cell: int, heading: int, step: NDArray[np.int32]) -> list[int]:
         """The path from ``p1`` to ``cell``, arriving with ``heading``."""
         cells = [cell]
         while cell != self.p1:
-            cell, heading = step[back(heading)][cell], self.arg[heading][cell]
+            cell, heading = int(step[back(heading), cell]), int(self.arg[heading, cell])
             cells.append(cell)
         cells.reverse()
         return cells
 
 
-def sweep(
-    size: int,
-    layers: Layers,
-    first: int,
-    p1: int,
-    *,
-    after_w: bool,
-    segment: float,
-    quarter: float,
-    straight_on_p1: float,
-    quarter_on_p1: float,
-) -> Legs:
-    cost = [[INF] * size for _ in range(4)]
-    arg = [[-1] * size for _ in range(4)]
-    cost[first][p1] = 0.0
+def sweep_all(
+    size: int, layers: Layers, starts: Sequence[SweepStart], *, segment: float, quarter: float
+) -> list[Legs]:
+    n = len(starts)
+    if n == 0:
+        return []
+    cost = np.full((n, 4, size), INF)
+    arg = np.full((n, 4, size), -1, dtype=np.int8)
+    for i, s in enumerate(starts):
+        cost[i, s.first, s.p1] = 0.0
+    first_straight = np.array([[s.straight_on_p1] for s in starts])
+    first_quarter = np.array([[s.quarter_on_p1] for s in starts])
     for k, row in enumerate(layers):
-        straight_extra = straight_on_p1 if k == 0 else 0.0
-        quarter_extra = quarter_on_p1 if k == 0 else quarter
+        straight_extra = first_straight if k == 0 else 0.0
+        quarter_extra = first_quarter if k == 0 else quarter
         for h in range(4):
-            moves = row[h]
-            if not moves:
+            v, u = row[h]
+            if not v.size:
                 continue
-            here, left, right, args = cost[h], cost[(h + 1) & 3], cost[(h + 3) & 3], arg[h]
             hl, hr = (h + 1) & 3, (h + 3) & 3
-            for v, u in moves:
-                best, came = here[u] + straight_extra, h
-                alt = left[u] + quarter_extra
-                if alt < best:
-                    best, came = alt, hl
-                alt = right[u] + quarter_extra
-                if alt < best:
-                    best, came = alt, hr
-                if best < INF:
-                    here[v] = best + segment
-                    args[v] = came
-    return Legs(first, p1, after_w, cost, arg)
+            # The same comparisons as one cell at a time: straight first, a turn only if cheaper.
+            best = cost[:, h, u] + straight_extra
+            came = np.full(best.shape, h, dtype=np.int8)
+            alt = cost[:, hl, u] + quarter_extra
+            better = alt < best
+            best[better], came[better] = alt[better], hl
+            alt = cost[:, hr, u] + quarter_extra
+            better = alt < best
+            best[better], came[better] = alt[better], hr
+            cost[:, h, v] = best + segment
+            arg[:, h, v] = came
+    return [Legs(s.first, s.p1, s.after_w, cost[i], arg[i]) for i, s in enumerate(starts)]

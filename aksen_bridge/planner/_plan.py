@@ -15,10 +15,23 @@ __all__ = ["STRATEGIES", "plan"]
 STRATEGIES = ("fast", "seed")
 
 
-def plan(course: Course, strategy: str = "fast", costs: CostModel | None = None) -> Plan:
-    """The delivery plan for ``course`` from its start, by ``strategy``."""
+def plan(
+    course: Course,
+    strategy: str = "fast",
+    costs: CostModel | None = None,
+    *,
+    time_budget_s: float | None = None,
+) -> Plan:
+    """The delivery plan for ``course`` from its start, by ``strategy``.
+
+    ``time_budget_s`` bounds the ``fast`` order search when there are many stations (see
+    ``_order``): it then stops with the best order found so far, and spends the time left on
+    restarts. None: the search runs until no single move of a trip helps.
+    """
     if strategy not in STRATEGIES:
         raise PlanError(f"unknown strategy {strategy!r}; known: {', '.join(STRATEGIES)}")
+    if time_budget_s is not None and not time_budget_s > 0:
+        raise PlanError(f"time budget {time_budget_s!r} s: expected a positive number of seconds")
     costs = costs or CostModel()
     grid = Grid.of(course)
     reach = flood(grid, course.start, course.targets)
@@ -27,7 +40,7 @@ def plan(course: Course, strategy: str = "fast", costs: CostModel | None = None)
     if strategy == "seed":
         trips, missed = seed_trips(grid, reach, course.start)
     else:
-        trips, missed = fast_trips(grid, reach, course.start, costs)
+        trips, missed = fast_trips(grid, reach, course.start, costs, time_budget_s)
     unreachable = sorted([*reach.unreachable, *missed], key=lambda u: u.station)
     return assemble(
         grid,

@@ -8,6 +8,8 @@ the cost map finds it) and driven back the same way (getIndex2Way).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from ._assemble import Trip
 from ._grid import NORTH, Grid, Reach, back
 from ._types import Unreachable
@@ -17,15 +19,13 @@ __all__ = ["BEHIND", "seed_trips", "turn_detour"]
 BEHIND = "right behind the robot at the depot, with no other crossing there to turn on"
 
 
-def _walk_back(grid: Grid, dist: tuple[int, ...], station: int) -> list[int]:
+def _walk_back(grid: Grid, dist: Sequence[int], station: int) -> list[int]:
     path = [station]
     cell = station
     while dist[cell] > 0:
         nearer = dist[cell] - 1
         cell = min(
-            n
-            for n in (grid.step[d][cell] for d in range(4))
-            if n >= 0 and grid.free[n] and dist[n] == nearer
+            n for n in grid.step[:, cell].tolist() if n >= 0 and grid.free[n] and dist[n] == nearer
         )
         path.append(cell)
     path.reverse()
@@ -39,7 +39,7 @@ def turn_detour(grid: Grid, start: int, heading: int) -> int | None:
     neighbouring crossing and comes back with ``W``, facing the station.
     """
     for d in (heading, (heading + 3) & 3, (heading + 1) & 3):
-        n = grid.step[d][start]
+        n = int(grid.step[d, start])
         if n >= 0 and grid.free[n]:
             return n
     return None
@@ -49,8 +49,9 @@ def seed_trips(grid: Grid, reach: Reach, start: int) -> tuple[list[Trip], list[U
     trips: list[Trip] = []
     missed: list[Unreachable] = []
     heading = NORTH
+    dist = reach.dist.tolist()
     for station in sorted(reach.reachable):
-        out = _walk_back(grid, reach.dist, station)
+        out = _walk_back(grid, dist, station)
         if len(out) == 2 and grid.direction(start, station) == back(heading):
             via = turn_detour(grid, start, heading)
             if via is None:
