@@ -47,7 +47,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         check_output("--svg", args.svg)
     try:
         course = _load_course(args)
-        result = plan(course, args.strategy, load_config(args.config).costs)
+        costs = load_config(args.config).costs
+        result = plan(course, args.strategy, costs, time_budget_s=args.time_budget)
     except (CourseError, ConfigError, PlanError) as exc:
         raise UsageError(" ".join(str(exc).split())) from exc
     if args.svg:
@@ -319,6 +320,9 @@ def build_parser() -> argparse.ArgumentParser:
     _course_arguments(plan, required=True)
     plan.add_argument("--strategy", choices=("fast", "seed"), default="fast",
                       help="fast: the planner's best order; seed: the seed program's")  # fmt: skip
+    plan.add_argument("--time-budget", type=float, metavar="S",
+                      help="at most S seconds for fast's search of the trip order "
+                      "(default: until no single move helps)")  # fmt: skip
     plan.add_argument("--config", metavar="FILE", help="robot configuration (TOML or JSON)")
     plan.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     plan.add_argument("--svg", metavar="FILE", help="also draw the course and route as SVG")

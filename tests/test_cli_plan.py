@@ -10,7 +10,7 @@ import pytest
 from conftest import SEED_CELLS
 
 from aksen_bridge.cli import main
-from aksen_bridge.courses import Course
+from aksen_bridge.courses import Course, catalogue
 from aksen_bridge.planner.checker import check_plan
 
 KEYS = {"commands", "path", "stations", "unreachable", "expected_time_s", "strategy"}
@@ -156,3 +156,14 @@ def test_console_script_runs_in_a_subprocess() -> None:
         check=False,
     )
     assert bad.returncode == 2 and len(bad.stderr.splitlines()) == 1
+
+
+def test_plan_with_a_time_budget(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["plan", "--course", "open", "--start", "B", "--json", "--time-budget"]
+    code, out, _ = _run([*argv, "0.2"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    assert check_plan(catalogue.course("open", "B"), data["commands"], data["stations"]).ok
+    code, out, err = _run([*argv, "0"], capsys)
+    assert code == 2 and not out
+    assert "time budget 0.0 s: expected a positive number of seconds" in err

@@ -60,7 +60,8 @@ def prepare(request: PlanRequest, default: Course, config: RobotConfig) -> Prepa
             source = "stations" if request.stations is not None else source
         raise Invalid(problem, field=source) from None
     try:
-        return Prepared(course, plan(course, request.strategy, config.costs))
+        chosen = plan(course, request.strategy, config.costs, time_budget_s=request.time_budget_s)
+        return Prepared(course, chosen)
     except PlanError as exc:
         raise Invalid(_one_line(exc), field="strategy") from None
 

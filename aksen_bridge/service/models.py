@@ -62,6 +62,9 @@ class PlanRequest(BaseModel):
     start: Literal["A", "B"] = "A"
     strategy: Literal["fast", "seed"] = "fast"
     stations: list[int] | None = Field(default=None, description="the stations to serve")
+    time_budget_s: float | None = Field(
+        default=None, gt=0, le=60, description="at most this long for fast's search of the order"
+    )
 
 
 class MissionRequest(PlanRequest):
