@@ -64,6 +64,30 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_calibrate_costs(args: argparse.Namespace) -> int:
+    from .config import ConfigError, load_config, write_costs
+    from .courses import CourseError, catalogue
+    from .job.calibrate import CalibrationError, calibrate, calibrate_catalogue, timed_from_record
+
+    try:
+        config = load_config(args.config)
+        if args.record:
+            result = calibrate([timed_from_record(path) for path in args.record], config.costs)
+        else:
+            names = args.courses.split(",") if args.courses else None
+            for name in names or ():
+                catalogue.template(name)
+            profile = args.profile or config.pilot.profile.value
+            seeds = range(args.seeds)
+            result = calibrate_catalogue(config=config, profile=profile, names=names, seeds=seeds)
+        if args.write:
+            write_costs(args.write, result.costs)
+    except (CalibrationError, ConfigError, CourseError) as exc:
+        raise UsageError(" ".join(str(exc).split())) from exc
+    print(json.dumps(result.to_dict()) if args.json else result.summary())
+    return 0
+
+
 def _cmd_courses(args: argparse.Namespace) -> int:
     from .courses import catalogue
 
@@ -327,6 +351,17 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     plan.add_argument("--svg", metavar="FILE", help="also draw the course and route as SVG")
     plan.set_defaults(func=_cmd_plan)
+
+    cal = sub.add_parser("calibrate-costs", help="fit the planner's costs to measured runs")
+    cal.add_argument("--record", metavar="FILE", action="append",
+                     help="fit to run records (JSONL), not emulated runs; repeatable")  # fmt: skip
+    cal.add_argument("--courses", metavar="A,B", help="catalogue courses (default: all)")
+    cal.add_argument("--profile", choices=("seed", "smooth"), help="pilot profile (default: own)")
+    cal.add_argument("--seeds", type=int, default=1, metavar="N", help="noise seeds 0..N-1 each")
+    cal.add_argument("--config", metavar="FILE", help="robot configuration to start from")
+    cal.add_argument("--write", metavar="FILE", help="write the fitted costs into this config")
+    cal.add_argument("--json", action="store_true", help="print the calibration as JSON")
+    cal.set_defaults(func=_cmd_calibrate_costs)
 
     courses = sub.add_parser("courses", help="list the courses of the catalogue")
     courses.set_defaults(func=_cmd_courses)

@@ -22,7 +22,7 @@ from .pilot.config import PilotConfig
 from .planner import CostModel
 from .wiring import Wiring
 
-__all__ = ["ConfigError", "CostModel", "RobotConfig", "load_config"]
+__all__ = ["ConfigError", "CostModel", "RobotConfig", "load_config", "write_costs"]
 
 
 class ConfigError(ValueError):
@@ -71,3 +71,39 @@ def load_config(path: str | Path | None = None) -> RobotConfig:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"])
         raise ConfigError(f"config {path or 'environment'}: {where}: {first['msg']}") from exc
+
+
+def write_costs(path: str | Path, costs: CostModel) -> None:
+    """Put ``costs`` into the robot configuration at ``path`` (TOML, or JSON by suffix), which
+    is created if missing; every other setting in it stays as it was."""
+    file = Path(path)
+    try:
+        text = file.read_text(encoding="utf-8") if file.exists() else ""
+        if file.suffix == ".json":
+            data = json.loads(text) if text.strip() else {}
+            data["costs"] = costs.model_dump()
+            file.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        else:
+            kept = _without_table(text, "costs")
+            table = "".join(f"{k} = {v!r}\n" for k, v in costs.model_dump().items())
+            gap = "\n" if kept else ""
+            file.write_text(f"{kept}{gap}[costs]\n{table}", encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"cannot write config {path}: {exc.strerror or exc}") from exc
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"config {path} is not valid: {exc}") from exc
+    load_config(file)  # what was written must read back
+
+
+def _without_table(text: str, name: str) -> str:
+    """TOML text without the table ``[name]`` (its header and its lines up to the next one)."""
+    out: list[str] = []
+    inside = False
+    for line in text.splitlines(keepends=True):
+        header = line.strip()
+        if header.startswith("["):
+            inside = header == f"[{name}]" or header.startswith(f"[{name}.")
+        if not inside:
+            out.append(line)
+    kept = "".join(out).rstrip("\n")
+    return kept + "\n" if kept else ""

@@ -104,7 +104,9 @@ def test_config_changes_the_expected_time(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     config = tmp_path / "robot.json"
-    config.write_text('{"costs": {"segment_s": 1, "turn_s": 0, "turnaround_s": 0, "claw_s": 0}}')
+    zero = ("turn_s", "approach_s", "turnaround_s", "cross_turn_s", "three_point_s", "claw_s",
+            "station_s", "pickup_s", "plan_s")  # fmt: skip
+    config.write_text(json.dumps({"costs": {"segment_s": 1, **dict.fromkeys(zero, 0)}}))
     code, out, _ = _run(
         ["plan", "--course", "single", "--start", "A", "--json", "--config", str(config)], capsys
     )

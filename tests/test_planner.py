@@ -143,7 +143,18 @@ def test_fast_prefers_fewer_turns_among_shortest_paths() -> None:
 
 
 def test_expected_time_follows_the_cost_model() -> None:
-    costs = CostModel(segment_s=1, turn_s=10, turnaround_s=100, claw_s=1000)
+    costs = CostModel(
+        segment_s=1,
+        turn_s=10,
+        approach_s=0,
+        turnaround_s=100,
+        cross_turn_s=10,
+        three_point_s=20,
+        claw_s=1000,
+        station_s=0,
+        pickup_s=0,
+        plan_s=0,
+    )
     assert command_time("F", costs) == 1
     assert command_time("LR", costs) == 22
     assert command_time("WL", costs) == 100 + 11
@@ -152,6 +163,18 @@ def test_expected_time_follows_the_cost_model() -> None:
     assert command_time("W", costs) == 120
     result = plan(Course.parse(SEED_CELLS, "A"), costs=costs)
     assert result.expected_time_s == command_time(result.commands, costs)
+
+
+def test_the_measured_figures_are_charged_where_the_time_goes() -> None:
+    costs = CostModel(
+        segment_s=1, turn_s=0, approach_s=0.5, turnaround_s=0, cross_turn_s=0, three_point_s=0,
+        claw_s=0, station_s=10, pickup_s=100, plan_s=-0.25,
+    )  # fmt: skip
+    assert command_time("FF", costs) == 2 - 0.25  # the plan's start and end, once
+    assert command_time("FL", costs) == 2 + 0.5 - 0.25  # slowing before the turn
+    assert command_time("WL", costs) == 1 - 0.25  # a crossing turn after W: standing still
+    # G alternate: a station first (the wall beyond the segment), then the depot.
+    assert command_time("FGWFGF", costs) == 3 + 10 + 100 - 0.25
 
 
 def test_the_cost_model_changes_the_fast_plan() -> None:

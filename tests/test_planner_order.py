@@ -69,7 +69,8 @@ def test_small_courses_get_the_exact_order_on_the_ground() -> None:
     reach = flood(grid, course.start, course.targets)
     tabs = _Tables(grid, reach, course.start, CostModel())
     tables = {s: [[r.cost for r in row] for row in tabs.table(s)] for s in reach.reachable}
-    pickups = (len(tables) - 1) * CostModel().claw_s
+    costs = CostModel()
+    pickups = (len(tables) - 1) * (costs.claw_s + costs.pickup_s) + costs.plan_s
     assert fast.expected_time_s == pytest.approx(_brute_force(tables, 0) + pickups)
     assert fast.expected_time_s <= seed.expected_time_s
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from itertools import pairwise
 
+import pytest
 from conftest import courses
 from hypothesis import given, settings
 
@@ -48,7 +49,17 @@ def _letters(grid: Grid, cells: list[int], heading: int, station: int) -> tuple[
 @settings(max_examples=60, deadline=None)
 @given(courses(max_side=5))
 def test_round_trip_tables_match_brute_force(course: Course) -> None:
-    costs = CostModel(turn_s=1.5, turnaround_s=0.7)
+    # Every figure its own, so a rule charged in the wrong place shows; plan_s is charged once
+    # per plan, not per trip, so it has no place in a trip's table.
+    costs = CostModel(
+        turn_s=1.5,
+        approach_s=0.25,
+        turnaround_s=0.7,
+        cross_turn_s=0.875,
+        three_point_s=2.125,
+        station_s=0.375,
+        plan_s=0.0,
+    )
     grid = Grid.of(course)
     reach = flood(grid, course.start, course.targets)
     tables = _Tables(grid, reach, course.start, costs)
@@ -67,4 +78,4 @@ def test_round_trip_tables_match_brute_force(course: Course) -> None:
                     if text[0] == "W" and not grid.free[out[1]]:
                         continue
                     best[arrive] = min(best[arrive], command_time(text, costs))
-            assert [table[h0][ha].cost for ha in range(4)] == best
+            assert [table[h0][ha].cost for ha in range(4)] == pytest.approx(best)

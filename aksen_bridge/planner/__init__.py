@@ -5,12 +5,13 @@
 in :mod:`aksen_bridge.planner.checker` runs a command string independently of this code.
 """
 
-from ._costs import CostModel
+from ._costs import COST_TERMS, CostModel, command_terms, command_time
 from ._grid import Grid, flood
 from ._plan import STRATEGIES, plan
 from ._types import Plan, PlanError, Step, Unreachable
 
 __all__ = [
+    "COST_TERMS",
     "STRATEGIES",
     "CostModel",
     "Grid",
@@ -18,6 +19,8 @@ __all__ = [
     "PlanError",
     "Step",
     "Unreachable",
+    "command_terms",
+    "command_time",
     "flood",
     "plan",
 ]

@@ -5,24 +5,51 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field
 
-__all__ = ["CostModel", "TurnCosts", "command_time"]
+__all__ = ["COST_TERMS", "CostModel", "TurnCosts", "command_terms", "command_time"]
 
 
 class CostModel(BaseModel):
     """Seconds the robot needs per manoeuvre; the planner's ``fast`` strategy minimises their sum.
 
-    The defaults are estimates for the seed's robot, to be replaced by measured figures. How each
-    command is charged (the ``W`` combinations in particular) is spelled out in docs/planner.md.
+    The defaults are fitted by ``aksen-bridge calibrate-costs`` to lockstep runs of the default
+    pilot profile on the catalogue (docs/planner.md, "Calibration"); a robot of its own is
+    measured the same way from its run records. How each command is charged (the ``W``
+    combinations in particular) is spelled out in docs/planner.md, "Cost model".
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    segment_s: float = Field(default=2.0, gt=0, description="follow the line to the next crossing")
-    turn_s: float = Field(default=1.0, ge=0, description="a quarter turn on a crossing")
+    segment_s: float = Field(
+        default=1.542, gt=0, description="follow the line to the next crossing"
+    )
+    turn_s: float = Field(default=1.113, ge=0, description="a quarter turn on a crossing")
+    approach_s: float = Field(
+        default=0.082, ge=0, description="slowing on the way to a crossing where a turn follows"
+    )
     turnaround_s: float = Field(
-        default=2.5, ge=0, description="W: drive backward onto the crossing just left"
+        default=2.546, ge=0, description="W: drive backward onto the crossing just left"
+    )
+    cross_turn_s: float = Field(
+        default=1.154, ge=0, description="L or R after W: the crossing turn on that crossing"
+    )
+    three_point_s: float = Field(
+        default=0.013, ge=0, description="F after W, or a W on its own: the three-point turn"
     )
     claw_s: float = Field(default=1.0, ge=0, description="G: stop and open or close the claw")
+    station_s: float = Field(
+        default=0.589, ge=0, description="driving into a station up to the wall, beyond a segment"
+    )
+    pickup_s: float = Field(
+        default=0.085,
+        ge=0,
+        description="stopping on the depot for the next pizza, beyond a segment",
+    )
+    plan_s: float = Field(
+        default=-0.294,
+        ge=-10,
+        le=10,
+        description="once per plan: starting on the depot and stopping at the end",
+    )
 
 
 class TurnCosts:
@@ -30,37 +57,96 @@ class TurnCosts:
 
     After a ``W`` the robot has driven backward onto the crossing and still faces the way it
     came: a quarter turn there is one cross-turn, but going on "straight" (away from where it
-    was) needs the three-point turn, two quarter turns. Hence the separate ``after_w`` figures.
+    was) needs the three-point turn. Hence the separate ``after_w`` figures. ``claw`` is what a
+    station visit costs besides its moves: driving into it up to the wall and the ``G``.
     """
 
-    __slots__ = ("claw", "lone_w", "quarter", "quarter_after_w", "segment", "straight_after_w", "w")
+    __slots__ = (
+        "claw",
+        "lone_w",
+        "quarter",
+        "quarter_after_w",
+        "segment",
+        "start_quarter",
+        "straight_after_w",
+        "w",
+    )
 
     def __init__(self, costs: CostModel) -> None:
         self.segment = costs.segment_s
-        self.quarter = costs.turn_s
-        self.straight_after_w = 2 * costs.turn_s
-        self.quarter_after_w = costs.turn_s
+        self.quarter = costs.turn_s + costs.approach_s
+        # Leaving the depot the robot stands still before the turn: nothing to slow down from.
+        self.start_quarter = costs.turn_s
+        self.straight_after_w = costs.three_point_s
+        self.quarter_after_w = costs.cross_turn_s
         self.w = costs.turnaround_s
         # A W before G or at the end backs onto the crossing and turns round there.
-        self.lone_w = costs.turnaround_s + 2 * costs.turn_s
-        self.claw = costs.claw_s
+        self.lone_w = costs.turnaround_s + costs.three_point_s
+        self.claw = costs.station_s + costs.claw_s
+
+
+COST_TERMS = (
+    "segment_s",
+    "turn_s",
+    "approach_s",
+    "turnaround_s",
+    "cross_turn_s",
+    "three_point_s",
+    "claw_s",
+    "station_s",
+    "pickup_s",
+    "plan_s",
+)
+"""The cost model's fields in the order of :func:`command_terms`' rows."""
+
+Terms = tuple[float, ...]
+
+
+def command_terms(commands: str) -> list[Terms]:
+    """How many of each of :data:`COST_TERMS` each command is charged: command i costs its row
+    times the costs. Each charge sits on the command during which the robot spends that time
+    (the slowing before a turn on the move before it), so measured per-command times fit it.
+
+    A plan's ``G`` alternate between a station (the first) and the depot, so the move before an
+    even-numbered ``G`` ends at a station wall and the move before an odd one on the depot.
+    """
+    rows: list[Terms] = []
+    previous = ""
+    claws = 0
+    last = len(commands) - 1
+    for index, command in enumerate(commands):
+        row = dict.fromkeys(COST_TERMS, 0.0)
+        following = commands[index + 1 : index + 2]
+        if command in ("F", "L", "R"):
+            row["segment_s"] = 1.0
+            if previous == "W":
+                row["three_point_s" if command == "F" else "cross_turn_s"] = 1.0
+            elif command != "F":
+                row["turn_s"] = 1.0
+            if following in ("L", "R"):
+                row["approach_s"] = 1.0
+            elif following == "G":
+                row["pickup_s" if claws % 2 else "station_s"] = 1.0
+        elif command == "W":
+            row["turnaround_s"] = 1.0
+            if following not in ("F", "L", "R"):
+                row["three_point_s"] = 1.0
+        elif command == "G":
+            row["claw_s"] = 1.0
+            claws += 1
+        if index in (0, last):  # the start and the end stop: one figure, charged half each
+            row["plan_s"] += 0.5 if last > 0 else 1.0
+        rows.append(tuple(row[t] for t in COST_TERMS))
+        previous = command
+    return rows
 
 
 def command_time(commands: str, costs: CostModel) -> float:
     """Expected seconds to run ``commands`` (see docs/planner.md, "Cost model")."""
-    tc = TurnCosts(costs)
+    values = [getattr(costs, t) for t in COST_TERMS]
     total = 0.0
-    previous = ""
-    for index, command in enumerate(commands):
-        after_w = previous == "W"
-        if command == "F":
-            total += tc.segment + (tc.straight_after_w if after_w else 0.0)
-        elif command in ("L", "R"):
-            total += tc.segment + (tc.quarter_after_w if after_w else tc.quarter)
-        elif command == "W":
-            following = commands[index + 1 : index + 2]
-            total += tc.w if following in ("F", "L", "R") else tc.lone_w
-        elif command == "G":
-            total += tc.claw
-        previous = command
+    for row in command_terms(commands):
+        for count, value in zip(row, values, strict=True):
+            if count:
+                total += count * value
     return total

@@ -81,7 +81,7 @@ class _Tables:
                     if e == back(h0):
                         cand = (tc.w + cost_w, h_w, legs_w)
                     else:
-                        cand = (tc.segment + (0.0 if e == h0 else tc.quarter) + cost, h, legs)
+                        cand = (tc.segment + (0.0 if e == h0 else tc.start_quarter) + cost, h, legs)
                     if cand[0] < going[0]:
                         going = cand
                 if going[0] == INF:
@@ -120,7 +120,7 @@ class _Tables:
             if e_s == h0:
                 going = tc.segment
             elif e_s != back(h0):
-                going = tc.quarter + tc.segment
+                going = tc.start_quarter + tc.segment
             else:
                 going = INF
                 for d in (h0, (h0 + 3) & 3, (h0 + 1) & 3):
@@ -128,7 +128,7 @@ class _Tables:
                     if n < 0 or not grid.free[n]:
                         continue
                     turn = tc.straight_after_w if e_s == back(d) else tc.quarter_after_w
-                    cost = (0.0 if d == h0 else tc.quarter) + tc.segment + tc.w + turn
+                    cost = (0.0 if d == h0 else tc.start_quarter) + tc.segment + tc.w + turn
                     if cost + tc.segment < going:
                         going, detour = cost + tc.segment, n
             if going < INF:
