@@ -15,7 +15,13 @@ from aksen_bridge.config import CostModel
 from aksen_bridge.planner import PlanError, plan
 from aksen_bridge.planner._fast import _Tables
 from aksen_bridge.planner._grid import Grid, flood
-from aksen_bridge.planner._order import best_order, exact_order, order_cost
+from aksen_bridge.planner._order import (
+    best_order,
+    exact_order,
+    greedy_order,
+    order_cost,
+    search_order,
+)
 from aksen_bridge.planner.checker import check_plan
 
 Tables = dict[int, list[list[float]]]
@@ -99,3 +105,19 @@ def test_a_longer_budget_is_never_worse() -> None:
 def test_a_budget_that_is_no_positive_time_is_refused(budget: float) -> None:
     with pytest.raises(PlanError, match="time budget"):
         plan(big_course(20, 3), time_budget_s=budget)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(9, 14), st.integers(0, 3), st.randoms(use_true_random=False))
+def test_the_search_never_loses_to_its_starts_nor_beats_the_optimum(
+    n: int, start: int, rng: random.Random
+) -> None:
+    tables = _random_tables(rng, n)
+    greedy = greedy_order(list(tables), tables, start)
+    seed = sorted(greedy)  # as the planner does: only trips some order can drive
+    found = search_order(seed, greedy, tables, start, None)
+    assert sorted(found) == sorted(seed)
+    value = order_cost(found, tables, start)
+    assert value <= min(order_cost(seed, tables, start), order_cost(greedy, tables, start))
+    if len(seed) <= 9:
+        assert value >= exact_order(seed, tables, start)[1] - 1e-9

@@ -1,16 +1,29 @@
-"""The planner on a large course: a 200 x 200 grid with 20 stations must plan within 1 s."""
+"""The planner at scale: planning time and memory on large random courses, the anytime order
+search against its time budget, and its distance from the exact order where that is known.
+
+Limits from issue 14: ``fast`` within 1 s on 200 x 200 with 100 stations, within 2 s on
+1000 x 1000 with 20, under 500 MB there.
+"""
 
 from __future__ import annotations
 
 import random
+import resource
 import statistics
 import time
+import tracemalloc
 from typing import Any
 
 from ..courses.model import Course
-from ..planner import Grid, flood, plan
+from ..planner import CostModel, Grid, flood, plan
+from ..planner._fast import _Tables
+from ..planner._grid import NORTH
+from ..planner._order import exact_order, greedy_order, order_cost, search_order
 
 __all__ = ["big_course", "run"]
+
+LIMITS_S = {(200, 100): 1.0, (1000, 20): 2.0, (200, 20): 1.0}
+MEMORY_LIMIT_MB = 500
 
 
 def big_course(size: int, stations: int, *, blocked: float = 0.2, seed: int = 4) -> Course:
@@ -40,29 +53,114 @@ def big_course(size: int, stations: int, *, blocked: float = 0.2, seed: int = 4)
     return Course(name=f"random-{size}", cells="".join(cells), columns=size, rows=size, start=start)
 
 
-def _time(course: Course, strategy: str, repeats: int) -> tuple[float, float]:
+def _median_s(course: Course, strategy: str, repeats: int, budget: float | None = None) -> float:
     runs = []
-    result = None
     for _ in range(repeats):
         started = time.perf_counter()
-        result = plan(course, strategy)
+        plan(course, strategy, time_budget_s=budget)
         runs.append(time.perf_counter() - started)
-    assert result is not None
-    return statistics.median(runs), result.expected_time_s
+    return statistics.median(runs)
+
+
+def _peak_mb(course: Course) -> float:
+    """The most memory one ``fast`` plan holds at once (numpy's arrays included)."""
+    tracemalloc.start()
+    try:
+        plan(course)
+        return tracemalloc.get_traced_memory()[1] / 2**20
+    finally:
+        tracemalloc.stop()
+
+
+def _scale(size: int, stations: int, repeats: int) -> dict[str, Any]:
+    course = big_course(size, stations)
+    fast, seed = plan(course), plan(course, "seed")
+    out: dict[str, Any] = {
+        "grid": f"{size}x{size}",
+        "stations": stations,
+        "fast_plan_s": round(_median_s(course, "fast", repeats), 3),
+        "seed_plan_s": round(_median_s(course, "seed", repeats), 3),
+        "fast_expected_s": fast.expected_time_s,
+        "seed_expected_s": seed.expected_time_s,
+        "fast_peak_mb": round(_peak_mb(course), 1),
+    }
+    if (size, stations) in LIMITS_S:
+        out["limit_s"] = LIMITS_S[(size, stations)]
+    return out
+
+
+def _anytime(size: int, stations: int, budgets: list[float | None]) -> list[dict[str, Any]]:
+    course = big_course(size, stations)
+    seed = plan(course, "seed").expected_time_s
+    out: list[dict[str, Any]] = [{"grid": f"{size}x{size}", "stations": stations}]
+    for budget in budgets:
+        started = time.perf_counter()
+        made = plan(course, time_budget_s=budget)
+        out.append(
+            {
+                "time_budget_s": budget,
+                "plan_s": round(time.perf_counter() - started, 3),
+                "expected_s": made.expected_time_s,
+                "gain_over_seed_pct": round(100 * (1 - made.expected_time_s / seed), 2),
+            }
+        )
+    return out
+
+
+def _tables(course: Course) -> dict[int, list[list[float]]]:
+    grid = Grid.of(course)
+    reach = flood(grid, course.start, course.targets)
+    tabs = _Tables(grid, reach, course.start, CostModel())
+    return {s: [[r.cost for r in row] for row in tabs.table(s)] for s in reach.reachable}
+
+
+def _gap(counts: list[int], instances: int, budget: float) -> list[dict[str, Any]]:
+    """The heuristic order against the exact one on courses small enough for the exact DP."""
+    out = []
+    for n in counts:
+        plain: list[float] = []
+        timed: list[float] = []
+        for k in range(instances):
+            tables = _tables(big_course(30, n, seed=100 + k))
+            seed = sorted(tables)
+            greedy = greedy_order(seed, tables, NORTH)
+            best = exact_order(seed, tables, NORTH)[1]
+            for budget_s, into in ((None, plain), (budget, timed)):
+                found = search_order(seed, greedy, tables, NORTH, budget_s)
+                into.append(100 * (order_cost(found, tables, NORTH) / best - 1))
+        out.append(
+            {
+                "stations": n,
+                "instances": instances,
+                "gap_pct_mean": round(statistics.fmean(plain), 3),
+                "gap_pct_max": round(max(plain), 3),
+                "exact_found": sum(g < 1e-9 for g in plain),
+                f"gap_pct_max_budget_{budget:g}s": round(max(timed), 3),
+                f"exact_found_budget_{budget:g}s": sum(g < 1e-9 for g in timed),
+            }
+        )
+    return out
 
 
 def run(quick: bool) -> dict[str, Any]:
-    size, repeats = (60, 2) if quick else (200, 5)
-    course = big_course(size, 20)
-    fast_s, fast_time = _time(course, "fast", repeats)
-    seed_s, seed_time = _time(course, "seed", repeats)
+    if quick:
+        scale = [_scale(60, 20, 2), _scale(60, 60, 2)]
+        anytime = _anytime(60, 60, [0.01, None])
+        gap = _gap([9], 3, 0.02)
+    else:
+        scale = [
+            _scale(200, 20, 5),
+            _scale(200, 100, 5),
+            _scale(200, 400, 1),
+            _scale(500, 10, 3),
+            _scale(1000, 20, 3),
+        ]
+        anytime = _anytime(200, 400, [0.05, 0.2, 1.0, None])
+        gap = _gap([9, 10, 11, 12], 10, 0.05)
     return {
-        "grid": f"{size}x{size}",
-        "stations": 20,
-        "repeats": repeats,
-        "fast_plan_s": round(fast_s, 4),
-        "seed_plan_s": round(seed_s, 4),
-        "fast_expected_time_s": fast_time,
-        "seed_expected_time_s": seed_time,
-        "limit_s": 1.0,
+        "scale": scale,
+        "anytime": anytime,
+        "gap_from_exact": gap,
+        "process_max_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        "memory_limit_mb": MEMORY_LIMIT_MB,
     }

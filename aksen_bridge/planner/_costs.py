@@ -20,32 +20,37 @@ class CostModel(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     segment_s: float = Field(
-        default=1.542, gt=0, description="follow the line to the next crossing"
+        default=1.541, gt=0, description="follow the line to the next crossing"
     )
     turn_s: float = Field(default=1.113, ge=0, description="a quarter turn on a crossing")
     approach_s: float = Field(
         default=0.082, ge=0, description="slowing on the way to a crossing where a turn follows"
     )
     turnaround_s: float = Field(
-        default=2.546, ge=0, description="W: drive backward onto the crossing just left"
+        default=2.53, ge=0, description="W: drive backward onto the crossing just left"
     )
     cross_turn_s: float = Field(
-        default=1.154, ge=0, description="L or R after W: the crossing turn on that crossing"
+        default=1.155, ge=0, description="L or R after W: the crossing turn on that crossing"
     )
     three_point_s: float = Field(
-        default=0.013, ge=0, description="F after W, or a W on its own: the three-point turn"
+        default=0.014, ge=0, description="F after W, or a W on its own: the three-point turn"
     )
     claw_s: float = Field(default=1.0, ge=0, description="G: stop and open or close the claw")
     station_s: float = Field(
-        default=0.589, ge=0, description="driving into a station up to the wall, beyond a segment"
+        default=0.588, ge=0, description="driving into a station up to the wall, beyond a segment"
     )
     pickup_s: float = Field(
-        default=0.085,
+        default=0.092,
         ge=0,
         description="stopping on the depot for the next pizza, beyond a segment",
     )
+    min_gain_s: float = Field(
+        default=0.5,
+        ge=0,
+        description="fast keeps the seed's plan unless its own is expected this much faster",
+    )
     plan_s: float = Field(
-        default=-0.294,
+        default=-0.303,
         ge=-10,
         le=10,
         description="once per plan: starting on the depot and stopping at the end",
@@ -110,43 +115,42 @@ def command_terms(commands: str) -> list[Terms]:
     A plan's ``G`` alternate between a station (the first) and the depot, so the move before an
     even-numbered ``G`` ends at a station wall and the move before an odd one on the depot.
     """
+    seg, turn, approach, w, cross, three, claw, station, pickup, whole = range(len(COST_TERMS))
     rows: list[Terms] = []
     previous = ""
     claws = 0
     last = len(commands) - 1
     for index, command in enumerate(commands):
-        row = dict.fromkeys(COST_TERMS, 0.0)
+        row = [0.0] * len(COST_TERMS)
         following = commands[index + 1 : index + 2]
         if command in ("F", "L", "R"):
-            row["segment_s"] = 1.0
+            row[seg] = 1.0
             if previous == "W":
-                row["three_point_s" if command == "F" else "cross_turn_s"] = 1.0
+                row[three if command == "F" else cross] = 1.0
             elif command != "F":
-                row["turn_s"] = 1.0
+                row[turn] = 1.0
             if following in ("L", "R"):
-                row["approach_s"] = 1.0
+                row[approach] = 1.0
             elif following == "G":
-                row["pickup_s" if claws % 2 else "station_s"] = 1.0
+                row[pickup if claws % 2 else station] = 1.0
         elif command == "W":
-            row["turnaround_s"] = 1.0
+            row[w] = 1.0
             if following not in ("F", "L", "R"):
-                row["three_point_s"] = 1.0
+                row[three] = 1.0
         elif command == "G":
-            row["claw_s"] = 1.0
+            row[claw] = 1.0
             claws += 1
         if index in (0, last):  # the start and the end stop: one figure, charged half each
-            row["plan_s"] += 0.5 if last > 0 else 1.0
-        rows.append(tuple(row[t] for t in COST_TERMS))
+            row[whole] += 0.5 if last > 0 else 1.0
+        rows.append(tuple(row))
         previous = command
     return rows
 
 
 def command_time(commands: str, costs: CostModel) -> float:
     """Expected seconds to run ``commands`` (see docs/planner.md, "Cost model")."""
-    values = [getattr(costs, t) for t in COST_TERMS]
-    total = 0.0
-    for row in command_terms(commands):
-        for count, value in zip(row, values, strict=True):
-            if count:
-                total += count * value
-    return total
+    rows = command_terms(commands)
+    if not rows:
+        return 0.0
+    counts = [sum(column) for column in zip(*rows, strict=True)]
+    return sum(n * getattr(costs, t) for n, t in zip(counts, COST_TERMS, strict=True) if n)

@@ -23,7 +23,7 @@ from collections.abc import Mapping, Sequence
 
 from ._legs import INF
 
-__all__ = ["EXACT_MAX", "best_order", "exact_order", "order_cost"]
+__all__ = ["EXACT_MAX", "best_order", "exact_order", "greedy_order", "order_cost", "search_order"]
 
 Table = Sequence[Sequence[float]]
 Flat = tuple[float, ...]  # a table row by row: T[h0][ha] at 4 * h0 + ha
@@ -99,7 +99,7 @@ def _headings(
     return out
 
 
-def _greedy(stations: Sequence[int], tables: Mapping[int, Table], start: int) -> list[int]:
+def greedy_order(stations: Sequence[int], tables: Mapping[int, Table], start: int) -> list[int]:
     """Always the cheapest next trip from the current heading; infeasible trips are left out."""
     left = list(stations)
     order: list[int] = []
@@ -223,33 +223,19 @@ def _double_bridge(order: list[int], rng: random.Random) -> list[int]:
     return order[:a] + order[b:c] + order[a:b] + order[c:]
 
 
-def best_order(
+def search_order(
+    seed: list[int],
+    greedy: list[int],
     tables: Mapping[int, Table],
-    *,
-    start_heading: int,
-    seed_order: Sequence[int],
-    time_budget_s: float | None = None,
-) -> tuple[list[int], list[tuple[int, int]], list[int]]:
-    """The trip order, each trip's (start, arrival) headings, and the stations left out.
-
-    A station is left out only when no order reaches it: it lies right behind the robot on the
-    depot and the depot has no other crossing to turn on. ``time_budget_s`` bounds the search
-    for more than ``EXACT_MAX`` trips (None: search until no single move helps, no restarts).
-    """
-    started = time.perf_counter()
-    greedy = _greedy(seed_order, tables, start_heading)
-    served = set(greedy)
-    left_out = [s for s in seed_order if s not in served]
-    seed = [s for s in seed_order if s in served]
-    if len(seed) <= EXACT_MAX:
-        # On a tie the seed's order wins, then the greedy one: the plan changes only for a gain.
-        exact, least = exact_order(seed, tables, start_heading)
-        best = next(
-            o for o in (seed, greedy, exact) if order_cost(o, tables, start_heading) <= least + _EPS
-        )
-        return best, _headings(best, tables, start_heading), left_out
-    deadline = INF if time_budget_s is None else started + time_budget_s
-    search = _Search(tables, start_heading, deadline)
+    start: int,
+    time_budget_s: float | None,
+    started: float | None = None,
+) -> list[int]:
+    """The heuristic: local search from the seed's and the greedy order, then, while the budget
+    lasts, restarts from perturbations of the best order. ``started``: when the clock began."""
+    began = time.perf_counter() if started is None else started
+    deadline = INF if time_budget_s is None else began + time_budget_s
+    search = _Search(tables, start, deadline)
     candidates = [greedy]
     if search.cost(seed) < INF:
         candidates.insert(0, seed)
@@ -266,4 +252,33 @@ def best_order(
         order, value = search.descend(_double_bridge(best, rng))
         if value < best_cost - _EPS:
             best_cost, best = value, order
+    return best
+
+
+def best_order(
+    tables: Mapping[int, Table],
+    *,
+    start_heading: int,
+    seed_order: Sequence[int],
+    time_budget_s: float | None = None,
+) -> tuple[list[int], list[tuple[int, int]], list[int]]:
+    """The trip order, each trip's (start, arrival) headings, and the stations left out.
+
+    A station is left out only when no order reaches it: it lies right behind the robot on the
+    depot and the depot has no other crossing to turn on. ``time_budget_s`` bounds the search
+    for more than ``EXACT_MAX`` trips (None: search until no single move helps, no restarts).
+    """
+    started = time.perf_counter()
+    greedy = greedy_order(seed_order, tables, start_heading)
+    served = set(greedy)
+    left_out = [s for s in seed_order if s not in served]
+    seed = [s for s in seed_order if s in served]
+    if len(seed) <= EXACT_MAX:
+        # On a tie the seed's order wins, then the greedy one: the plan changes only for a gain.
+        exact, least = exact_order(seed, tables, start_heading)
+        best = next(
+            o for o in (seed, greedy, exact) if order_cost(o, tables, start_heading) <= least + _EPS
+        )
+        return best, _headings(best, tables, start_heading), left_out
+    best = search_order(seed, greedy, tables, start_heading, time_budget_s, started)
     return best, _headings(best, tables, start_heading), left_out

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from ..courses.model import Course
 from ._assemble import Trip, assemble
 from ._costs import CostModel
 from ._fast import fast_trips
-from ._grid import Grid, flood
+from ._grid import Grid, Reach, flood
 from ._seed import seed_trips
 from ._types import Plan, PlanError, Unreachable
 
@@ -35,12 +37,28 @@ def plan(
     costs = costs or CostModel()
     grid = Grid.of(course)
     reach = flood(grid, course.start, course.targets)
-    trips: list[Trip]
-    missed: list[Unreachable]
+    seed = _assembled(grid, course, "seed", *seed_trips(grid, reach, course.start), reach, costs)
     if strategy == "seed":
-        trips, missed = seed_trips(grid, reach, course.start)
-    else:
-        trips, missed = fast_trips(grid, reach, course.start, costs, time_budget_s)
+        return seed
+    trips, missed = fast_trips(grid, reach, course.start, costs, time_budget_s)
+    fast = _assembled(grid, course, "fast", trips, missed, reach, costs)
+    # Within the model's resolution two plans are a tie in reality too, and a tie keeps the
+    # seed's plan: so fast is never slower than seed by more than the model can tell.
+    same = fast.stations and set(fast.stations) == set(seed.stations)
+    if same and fast.expected_time_s > seed.expected_time_s - costs.min_gain_s:
+        return replace(seed, strategy="fast")
+    return fast
+
+
+def _assembled(
+    grid: Grid,
+    course: Course,
+    strategy: str,
+    trips: list[Trip],
+    missed: list[Unreachable],
+    reach: Reach,
+    costs: CostModel,
+) -> Plan:
     unreachable = sorted([*reach.unreachable, *missed], key=lambda u: u.station)
     return assemble(
         grid,

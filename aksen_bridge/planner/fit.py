@@ -28,7 +28,7 @@ def fit_costs(terms: Sequence[Terms], seconds: Sequence[float], base: CostModel)
         raise ValueError("no measured commands to fit the costs to")
     x = np.asarray(terms, dtype=float)
     y = np.asarray(seconds, dtype=float)
-    values = {t: float(getattr(base, t)) for t in COST_TERMS}
+    values: dict[str, float] = base.model_dump()
     free = [i for i, t in enumerate(COST_TERMS) if np.any(x[:, i])]
     while free:
         solution = np.linalg.lstsq(x[:, free], y, rcond=None)[0]

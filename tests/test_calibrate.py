@@ -1,0 +1,136 @@
+"""Calibrating the cost model: the fit, the timing of runs and records, the command."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import random
+from pathlib import Path
+
+import pytest
+
+from aksen_bridge.cli import main
+from aksen_bridge.config import ConfigError, RobotConfig, load_config, write_costs
+from aksen_bridge.courses import catalogue
+from aksen_bridge.job import run_on_emulator
+from aksen_bridge.job.calibrate import CalibrationError, measure_run, timed_from_record
+from aksen_bridge.planner import COST_TERMS, CostModel, command_terms, plan
+from aksen_bridge.planner.fit import fit_costs
+
+KNOWN = CostModel(
+    segment_s=1.3, turn_s=0.9, approach_s=0.2, turnaround_s=2.1, cross_turn_s=1.4,
+    three_point_s=0.6, claw_s=0.8, station_s=0.4, pickup_s=0.15, plan_s=-0.4,
+)  # fmt: skip
+
+
+def _synthetic(costs: CostModel, rng: random.Random) -> tuple[list[tuple[float, ...]], list[float]]:
+    """Every catalogue plan, planned under varied costs so the plans differ, timed by ``costs``
+    with a little noise per command."""
+    terms: list[tuple[float, ...]] = []
+    seconds: list[float] = []
+    values = [getattr(costs, t) for t in COST_TERMS]
+    for name in catalogue.names():
+        for start in "AB":
+            for strategy in ("fast", "seed"):
+                course = catalogue.course(name, start)
+                made = plan(course, strategy, CostModel(turn_s=rng.uniform(0, 3)))
+                for row in command_terms(made.commands):
+                    terms.append(row)
+                    seconds.append(sum(c * v for c, v in zip(row, values, strict=True)))
+    return terms, [s + rng.gauss(0, 0.02) for s in seconds]
+
+
+def test_the_fit_recovers_known_costs_from_synthetic_timings() -> None:
+    terms, seconds = _synthetic(KNOWN, random.Random(1))
+    fitted = fit_costs(terms, seconds, CostModel())
+    for term in COST_TERMS:
+        assert getattr(fitted, term) == pytest.approx(getattr(KNOWN, term), abs=0.02), term
+
+
+def test_the_fit_keeps_what_no_command_shows_and_never_goes_negative() -> None:
+    terms, seconds = _synthetic(KNOWN.model_copy(update={"approach_s": 0.0}), random.Random(2))
+    unused = COST_TERMS.index("cross_turn_s")
+    kept = [(r, s) for r, s in zip(terms, seconds, strict=True) if not r[unused]]
+    base = CostModel(cross_turn_s=7.5)
+    fitted = fit_costs([r for r, _ in kept], [s for _, s in kept], base)
+    assert fitted.cross_turn_s == 7.5  # no L/R after W in the data: the old figure stays
+    assert fitted.approach_s >= 0  # noise around zero may not make it negative
+    with pytest.raises(ValueError, match="no measured commands"):
+        fit_costs([], [], base)
+
+
+def test_the_costs_go_into_a_config_and_the_rest_stays(tmp_path: Path) -> None:
+    toml = tmp_path / "robot.toml"
+    toml.write_text('report_period_ms = 25\n\n[costs]\nturn_s = 9.0\n\n[pilot]\nprofile = "seed"\n')
+    write_costs(toml, KNOWN)
+    config = load_config(toml)
+    assert config.costs == KNOWN and config.report_period_ms == 25
+    assert config.pilot.profile.value == "seed"
+    as_json = tmp_path / "robot.json"
+    as_json.write_text('{"report_period_ms": 30}')
+    write_costs(as_json, KNOWN)
+    assert load_config(as_json).costs == KNOWN and load_config(as_json).report_period_ms == 30
+    with pytest.raises(ConfigError, match="cannot write"):
+        write_costs(tmp_path / "no" / "such.toml", KNOWN)
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A short lockstep delivery (seed-job from B, one station) with its run record."""
+    path = tmp_path_factory.mktemp("calibrate") / "run.jsonl"
+    course = catalogue.course("seed-job", "B")
+    asyncio.run(run_on_emulator(course, lockstep=True, record=path))
+    return path
+
+
+@pytest.mark.slow
+def test_a_record_is_timed_like_the_drive_itself(recorded: Path) -> None:
+    course = catalogue.course("seed-job", "B")
+    drive = asyncio.run(
+        measure_run(course, config=RobotConfig(), profile="smooth", strategy="fast")
+    )
+    record = timed_from_record(recorded)
+    assert record.commands == drive.commands
+    # The LCD line of a command goes out at most one LCD slot (0.2 s) after the command starts.
+    for measured, seen in zip(drive.seconds, record.seconds, strict=True):
+        assert seen == pytest.approx(measured, abs=0.25)
+    assert record.drive_s == pytest.approx(drive.drive_s, abs=0.25)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "start"), [("single", "A"), ("seed-job", "B")])
+def test_the_default_costs_predict_the_default_pilot(name: str, start: str) -> None:
+    course = catalogue.course(name, start)
+    config = RobotConfig()
+    run = asyncio.run(
+        measure_run(course, config=config, profile=config.pilot.profile.value, strategy="fast")
+    )
+    # Calibrated to within 1 % on these (docs/planner.md); 10 % leaves room for a changed pilot.
+    assert abs(run.error(config.costs)) < 0.10
+
+
+@pytest.mark.slow
+def test_calibrate_costs_from_a_record_writes_the_config(
+    recorded: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "robot.toml"
+    code = main(["calibrate-costs", "--record", str(recorded), "--write", str(out), "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["runs"][0]["source"] == str(recorded)
+    assert abs(data["worst_error_pct"]) < 5
+    assert load_config(out).costs == CostModel(**data["costs"])
+
+
+def test_calibrate_costs_refuses_what_it_cannot_time(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text('{"type": "header", "version": 1}\nnot json\n')
+    assert main(["calibrate-costs", "--record", str(bad)]) == 2
+    assert "bad.jsonl:2: not a JSON line" in capsys.readouterr().err
+    empty = tmp_path / "empty.jsonl"
+    empty.write_text('{"type": "header", "version": 1}\n')
+    with pytest.raises(CalibrationError, match="no 'Cmd i/n' line"):
+        timed_from_record(empty)
+    assert main(["calibrate-costs", "--courses", "nowhere"]) == 2
+    assert "no course named 'nowhere'" in capsys.readouterr().err
