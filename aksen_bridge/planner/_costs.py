@@ -153,4 +153,5 @@ def command_time(commands: str, costs: CostModel) -> float:
     if not rows:
         return 0.0
     counts = [sum(column) for column in zip(*rows, strict=True)]
-    return sum(n * getattr(costs, t) for n, t in zip(counts, COST_TERMS, strict=True) if n)
+    values: list[float] = [getattr(costs, t) for t in COST_TERMS]
+    return sum(n * v for n, v in zip(counts, values, strict=True) if n)
