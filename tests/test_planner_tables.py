@@ -18,7 +18,7 @@ from aksen_bridge.planner._grid import Grid, flood
 _LETTER = "FRWL"
 
 
-def _shortest_paths(grid: Grid, dist: tuple[int, ...], start: int, station: int) -> list[list[int]]:
+def _shortest_paths(grid: Grid, dist: list[int], start: int, station: int) -> list[list[int]]:
     found: list[list[int]] = []
 
     def walk(path: list[int]) -> None:
@@ -67,7 +67,7 @@ def test_round_trip_tables_match_brute_force(course: Course) -> None:
         if reach.dist[station] < 2:
             continue
         table = tables.table(station)
-        paths = _shortest_paths(grid, reach.dist, course.start, station)
+        paths = _shortest_paths(grid, reach.dist.tolist(), course.start, station)
         for h0 in range(4):
             best = [math.inf] * 4
             for out in paths:

@@ -154,4 +154,4 @@ def command_time(commands: str, costs: CostModel) -> float:
         return 0.0
     counts = [sum(column) for column in zip(*rows, strict=True)]
     values: list[float] = [getattr(costs, t) for t in COST_TERMS]
-    return sum(n * v for n, v in zip(counts, values, strict=True) if n)
+    return float(sum(n * v for n, v in zip(counts, values, strict=True) if n))
