@@ -20,6 +20,7 @@ __all__ = ["BENCHMARKS", "run_benchmarks"]
 BENCHMARKS: dict[str, str] = {
     "protocol": "protocol:run",
     "planner": "planner:run",
+    "costs": "costs:run",
     "emulator": "emulator:run",
     "pilot": "pilot:run",
     "link": "link:run",

@@ -7,11 +7,13 @@ Limits from issue 14: ``fast`` within 1 s on 200 x 200 with 100 stations, within
 
 from __future__ import annotations
 
+import math
 import random
 import resource
 import statistics
 import time
 import tracemalloc
+from collections.abc import Callable
 from typing import Any
 
 from ..courses.model import Course
@@ -53,13 +55,16 @@ def big_course(size: int, stations: int, *, blocked: float = 0.2, seed: int = 4)
     return Course(name=f"random-{size}", cells="".join(cells), columns=size, rows=size, start=start)
 
 
-def _median_s(course: Course, strategy: str, repeats: int, budget: float | None = None) -> float:
-    runs = []
+def _median_s(course: Course, strategy: str, repeats: int) -> tuple[float, float]:
+    """Median wall and CPU seconds of one plan: on a shared machine the CPU time is the
+    planner's own cost, the wall time what a user waits."""
+    wall, cpu = [], []
     for _ in range(repeats):
-        started = time.perf_counter()
-        plan(course, strategy, time_budget_s=budget)
-        runs.append(time.perf_counter() - started)
-    return statistics.median(runs)
+        started, used = time.perf_counter(), time.process_time()
+        plan(course, strategy)
+        wall.append(time.perf_counter() - started)
+        cpu.append(time.process_time() - used)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def _peak_mb(course: Course) -> float:
@@ -75,11 +80,14 @@ def _peak_mb(course: Course) -> float:
 def _scale(size: int, stations: int, repeats: int) -> dict[str, Any]:
     course = big_course(size, stations)
     fast, seed = plan(course), plan(course, "seed")
+    fast_s, seed_s = _median_s(course, "fast", repeats), _median_s(course, "seed", repeats)
     out: dict[str, Any] = {
         "grid": f"{size}x{size}",
         "stations": stations,
-        "fast_plan_s": round(_median_s(course, "fast", repeats), 3),
-        "seed_plan_s": round(_median_s(course, "seed", repeats), 3),
+        "fast_plan_s": round(fast_s[0], 3),
+        "fast_plan_cpu_s": round(fast_s[1], 3),
+        "seed_plan_s": round(seed_s[0], 3),
+        "seed_plan_cpu_s": round(seed_s[1], 3),
         "fast_expected_s": fast.expected_time_s,
         "seed_expected_s": seed.expected_time_s,
         "fast_peak_mb": round(_peak_mb(course), 1),
@@ -94,12 +102,12 @@ def _anytime(size: int, stations: int, budgets: list[float | None]) -> list[dict
     seed = plan(course, "seed").expected_time_s
     out: list[dict[str, Any]] = [{"grid": f"{size}x{size}", "stations": stations}]
     for budget in budgets:
-        started = time.perf_counter()
+        started = time.process_time()
         made = plan(course, time_budget_s=budget)
         out.append(
             {
                 "time_budget_s": budget,
-                "plan_s": round(time.perf_counter() - started, 3),
+                "plan_cpu_s": round(time.process_time() - started, 3),
                 "expected_s": made.expected_time_s,
                 "gain_over_seed_pct": round(100 * (1 - made.expected_time_s / seed), 2),
             }
@@ -107,23 +115,45 @@ def _anytime(size: int, stations: int, budgets: list[float | None]) -> list[dict
     return out
 
 
-def _tables(course: Course) -> dict[int, list[list[float]]]:
+Tables = dict[int, list[list[float]]]
+
+
+def _tables(course: Course) -> Tables:
     grid = Grid.of(course)
     reach = flood(grid, course.start, course.targets)
     tabs = _Tables(grid, reach, course.start, CostModel())
     return {s: [[r.cost for r in row] for row in tabs.table(s)] for s in reach.reachable}
 
 
-def _gap(counts: list[int], instances: int, budget: float) -> list[dict[str, Any]]:
-    """The heuristic order against the exact one on courses small enough for the exact DP."""
+def _random_tables(n: int, seed: int) -> Tables:
+    """Trip tables harder than a course's: a base cost, heading extras drawn at random, 40 % of
+    the entries impossible, one way round each trip always open."""
+    rng = random.Random(seed)
+    out: Tables = {}
+    for s in range(n):
+        base = rng.uniform(10, 60)
+        extras = (0, 1, 2, 2.5, 4)
+        row = [
+            [math.inf if rng.random() < 0.4 else base + rng.choice(extras) for _ in "1234"]
+            for _ in "1234"
+        ]
+        row[rng.randrange(4)][rng.randrange(4)] = base
+        out[s] = row
+    return out
+
+
+def _gap(
+    counts: list[int], instances: int, budget: float, source: Callable[[int, int], Tables]
+) -> list[dict[str, Any]]:
+    """The heuristic order against the exact one, on instances small enough for the exact DP."""
     out = []
     for n in counts:
         plain: list[float] = []
         timed: list[float] = []
         for k in range(instances):
-            tables = _tables(big_course(30, n, seed=100 + k))
-            seed = sorted(tables)
-            greedy = greedy_order(seed, tables, NORTH)
+            tables = source(n, 100 + k)
+            greedy = greedy_order(sorted(tables), tables, NORTH)
+            seed = sorted(greedy)  # the trips some order can drive, as the planner has them
             best = exact_order(seed, tables, NORTH)[1]
             for budget_s, into in ((None, plain), (budget, timed)):
                 found = search_order(seed, greedy, tables, NORTH, budget_s)
@@ -142,11 +172,16 @@ def _gap(counts: list[int], instances: int, budget: float) -> list[dict[str, Any
     return out
 
 
+def _course_tables(n: int, seed: int) -> Tables:
+    return _tables(big_course(30, n, seed=seed))
+
+
 def run(quick: bool) -> dict[str, Any]:
     if quick:
         scale = [_scale(60, 20, 2), _scale(60, 60, 2)]
         anytime = _anytime(60, 60, [0.01, None])
-        gap = _gap([9], 3, 0.02)
+        gap = _gap([9], 3, 0.02, _course_tables)
+        gap_random = _gap([9], 3, 0.02, _random_tables)
     else:
         scale = [
             _scale(200, 20, 5),
@@ -156,11 +191,13 @@ def run(quick: bool) -> dict[str, Any]:
             _scale(1000, 20, 3),
         ]
         anytime = _anytime(200, 400, [0.05, 0.2, 1.0, None])
-        gap = _gap([9, 10, 11, 12], 10, 0.05)
+        gap = _gap([9, 10, 11, 12], 10, 0.05, _course_tables)
+        gap_random = _gap([9, 10, 11, 12], 10, 0.05, _random_tables)
     return {
         "scale": scale,
         "anytime": anytime,
-        "gap_from_exact": gap,
+        "gap_from_exact_courses": gap,
+        "gap_from_exact_random_tables": gap_random,
         "process_max_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "memory_limit_mb": MEMORY_LIMIT_MB,
     }

@@ -174,7 +174,11 @@ class Course(BaseModel):
     @property
     def stations(self) -> tuple[int, ...]:
         """Every station cell (``F``) on the course, ascending."""
-        return tuple(i for i, c in enumerate(self.cells) if c == STATION)
+        found, at = [], self.cells.find(STATION)
+        while at >= 0:  # str.find, not a loop over every cell: courses reach 10^6 cells
+            found.append(at)
+            at = self.cells.find(STATION, at + 1)
+        return tuple(found)
 
     @property
     def targets(self) -> tuple[int, ...]:

@@ -3,6 +3,8 @@ command string costs under it: the one place the charging rules live."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = ["COST_TERMS", "CostModel", "TurnCosts", "command_terms", "command_time"]
@@ -107,6 +109,36 @@ COST_TERMS = (
 Terms = tuple[float, ...]
 
 
+def _charges(commands: str) -> Iterator[tuple[int, int, float]]:
+    """(command index, index into COST_TERMS, how many): every charge of every command."""
+    seg, turn, approach, w, cross, three, claw, station, pickup, whole = range(len(COST_TERMS))
+    previous = ""
+    claws = 0
+    last = len(commands) - 1
+    for index, command in enumerate(commands):
+        following = commands[index + 1 : index + 2]
+        if command in ("F", "L", "R"):
+            yield index, seg, 1.0
+            if previous == "W":
+                yield index, three if command == "F" else cross, 1.0
+            elif command != "F":
+                yield index, turn, 1.0
+            if following in ("L", "R"):
+                yield index, approach, 1.0
+            elif following == "G":
+                yield index, pickup if claws % 2 else station, 1.0
+        elif command == "W":
+            yield index, w, 1.0
+            if following not in ("F", "L", "R"):
+                yield index, three, 1.0
+        elif command == "G":
+            yield index, claw, 1.0
+            claws += 1
+        if index in (0, last):  # the start and the end stop: one figure, charged half each
+            yield index, whole, 0.5 if last > 0 else 1.0
+        previous = command
+
+
 def command_terms(commands: str) -> list[Terms]:
     """How many of each of :data:`COST_TERMS` each command is charged: command i costs its row
     times the costs. Each charge sits on the command during which the robot spends that time
@@ -115,43 +147,16 @@ def command_terms(commands: str) -> list[Terms]:
     A plan's ``G`` alternate between a station (the first) and the depot, so the move before an
     even-numbered ``G`` ends at a station wall and the move before an odd one on the depot.
     """
-    seg, turn, approach, w, cross, three, claw, station, pickup, whole = range(len(COST_TERMS))
-    rows: list[Terms] = []
-    previous = ""
-    claws = 0
-    last = len(commands) - 1
-    for index, command in enumerate(commands):
-        row = [0.0] * len(COST_TERMS)
-        following = commands[index + 1 : index + 2]
-        if command in ("F", "L", "R"):
-            row[seg] = 1.0
-            if previous == "W":
-                row[three if command == "F" else cross] = 1.0
-            elif command != "F":
-                row[turn] = 1.0
-            if following in ("L", "R"):
-                row[approach] = 1.0
-            elif following == "G":
-                row[pickup if claws % 2 else station] = 1.0
-        elif command == "W":
-            row[w] = 1.0
-            if following not in ("F", "L", "R"):
-                row[three] = 1.0
-        elif command == "G":
-            row[claw] = 1.0
-            claws += 1
-        if index in (0, last):  # the start and the end stop: one figure, charged half each
-            row[whole] += 0.5 if last > 0 else 1.0
-        rows.append(tuple(row))
-        previous = command
-    return rows
+    rows = [[0.0] * len(COST_TERMS) for _ in commands]
+    for index, term, amount in _charges(commands):
+        rows[index][term] += amount
+    return [tuple(row) for row in rows]
 
 
 def command_time(commands: str, costs: CostModel) -> float:
     """Expected seconds to run ``commands`` (see docs/planner.md, "Cost model")."""
-    rows = command_terms(commands)
-    if not rows:
-        return 0.0
-    counts = [sum(column) for column in zip(*rows, strict=True)]
+    counts = [0.0] * len(COST_TERMS)
+    for _, term, amount in _charges(commands):
+        counts[term] += amount
     values: list[float] = [getattr(costs, t) for t in COST_TERMS]
     return float(sum(n * v for n, v in zip(counts, values, strict=True) if n))

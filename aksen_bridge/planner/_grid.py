@@ -73,9 +73,16 @@ class Grid:
 
     def direction(self, a: int, b: int) -> int:
         """The heading of the move from cell ``a`` to its neighbour ``b``."""
-        for d in range(4):
-            if self.step[d, a] == b:
-                return d
+        # Arithmetic, not the tables: this runs once per move of a plan, 10^5 times on a big one.
+        cols = self.columns
+        if b == a - cols and a >= cols:
+            return NORTH
+        if b == a + cols and b < len(self.free):
+            return SOUTH
+        if b == a + 1 and b % cols:
+            return EAST
+        if b == a - 1 and a % cols:
+            return WEST
         raise ValueError(f"cells {a} and {b} are not neighbours")
 
 

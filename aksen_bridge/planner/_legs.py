@@ -90,6 +90,8 @@ def sweep_all(
     arg = np.full((n, 4, size), -1, dtype=np.int8)
     for i, s in enumerate(starts):
         cost[i, s.first, s.p1] = 0.0
+    widest = max((len(v) for row in layers for v, _ in row), default=0)
+    came_buffer = np.empty((n, widest), dtype=np.int8)  # one allocation, not one per step
     first_straight = np.array([[s.straight_on_p1] for s in starts])
     first_quarter = np.array([[s.quarter_on_p1] for s in starts])
     for k, row in enumerate(layers):
@@ -102,7 +104,8 @@ def sweep_all(
             hl, hr = (h + 1) & 3, (h + 3) & 3
             # The same comparisons as one cell at a time: straight first, a turn only if cheaper.
             best = cost[:, h, u] + straight_extra
-            came = np.full(best.shape, h, dtype=np.int8)
+            came = came_buffer[:, : v.size]
+            came.fill(h)
             alt = cost[:, hl, u] + quarter_extra
             better = alt < best
             best[better], came[better] = alt[better], hl

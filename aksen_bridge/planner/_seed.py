@@ -8,6 +8,7 @@ the cost map finds it) and driven back the same way (getIndex2Way).
 
 from __future__ import annotations
 
+from array import array
 from collections.abc import Sequence
 
 from ._assemble import Trip
@@ -19,14 +20,23 @@ __all__ = ["BEHIND", "seed_trips", "turn_detour"]
 BEHIND = "right behind the robot at the depot, with no other crossing there to turn on"
 
 
-def _walk_back(grid: Grid, dist: Sequence[int], station: int) -> list[int]:
+def _walk_back(grid: Grid, dist: Sequence[int], free: bytes, station: int) -> list[int]:
+    # Python ints and bytes, not numpy scalars: this runs once per cell of every path. Past the
+    # station's own crossing every move is between free crossings, where the neighbours are
+    # the plain ones (the tables differ from them only next to stations).
+    cols, size = grid.columns, len(free)
     path = [station]
-    cell = station
+    cell = int(grid.step[:, station].max())  # a station's only way out, onto its crossing
+    path.append(cell)
     while dist[cell] > 0:
         nearer = dist[cell] - 1
-        cell = min(
-            n for n in grid.step[:, cell].tolist() if n >= 0 and grid.free[n] and dist[n] == nearer
-        )
+        column = cell % cols
+        near = [cell - cols, cell + cols]
+        if column + 1 < cols:
+            near.append(cell + 1)
+        if column > 0:
+            near.append(cell - 1)
+        cell = min(n for n in near if 0 <= n < size and free[n] and dist[n] == nearer)
         path.append(cell)
     path.reverse()
     return path
@@ -49,9 +59,10 @@ def seed_trips(grid: Grid, reach: Reach, start: int) -> tuple[list[Trip], list[U
     trips: list[Trip] = []
     missed: list[Unreachable] = []
     heading = NORTH
-    dist = reach.dist.tolist()
+    dist = array("i", reach.dist.tobytes())
+    free = grid.free.tobytes()
     for station in sorted(reach.reachable):
-        out = _walk_back(grid, dist, station)
+        out = _walk_back(grid, dist, free, station)
         if len(out) == 2 and grid.direction(start, station) == back(heading):
             via = turn_detour(grid, start, heading)
             if via is None:
