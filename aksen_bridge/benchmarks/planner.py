@@ -13,14 +13,22 @@ import resource
 import statistics
 import time
 import tracemalloc
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from ..courses.model import Course
-from ..planner import CostModel, Grid, flood, plan
-from ..planner._fast import _Tables
-from ..planner._grid import NORTH
-from ..planner._order import exact_order, greedy_order, order_cost, search_order
+from ..planner import (
+    NORTH,
+    CostModel,
+    Grid,
+    exact_order,
+    flood,
+    greedy_order,
+    order_cost,
+    plan,
+    search_order,
+    trip_tables,
+)
 
 __all__ = ["big_course", "run"]
 
@@ -115,14 +123,13 @@ def _anytime(size: int, stations: int, budgets: list[float | None]) -> list[dict
     return out
 
 
-Tables = dict[int, list[list[float]]]
+Tables = dict[int, Sequence[Sequence[float]]]
 
 
 def _tables(course: Course) -> Tables:
     grid = Grid.of(course)
     reach = flood(grid, course.start, course.targets)
-    tabs = _Tables(grid, reach, course.start, CostModel())
-    return {s: [[r.cost for r in row] for row in tabs.table(s)] for s in reach.reachable}
+    return trip_tables(grid, reach, course.start, CostModel())
 
 
 def _random_tables(n: int, seed: int) -> Tables:

@@ -6,12 +6,16 @@ in :mod:`aksen_bridge.planner.checker` runs a command string independently of th
 """
 
 from ._costs import COST_TERMS, CostModel, command_terms, command_time
-from ._grid import Grid, flood
+from ._fast import trip_tables
+from ._grid import NORTH, Grid, flood
+from ._order import EXACT_MAX, exact_order, greedy_order, order_cost, search_order
 from ._plan import STRATEGIES, plan
 from ._types import Plan, PlanError, Step, Unreachable
 
 __all__ = [
     "COST_TERMS",
+    "EXACT_MAX",
+    "NORTH",
     "STRATEGIES",
     "CostModel",
     "Grid",
@@ -21,6 +25,11 @@ __all__ = [
     "Unreachable",
     "command_terms",
     "command_time",
+    "exact_order",
     "flood",
+    "greedy_order",
+    "order_cost",
     "plan",
+    "search_order",
+    "trip_tables",
 ]

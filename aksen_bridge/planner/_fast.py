@@ -14,11 +14,11 @@ from ._assemble import Trip
 from ._costs import CostModel, TurnCosts
 from ._grid import NORTH, Grid, Reach, back
 from ._legs import INF, Legs, SweepStart, build_layers, sweep_all
-from ._order import best_order
+from ._order import Table, best_order
 from ._seed import BEHIND
 from ._types import Unreachable
 
-__all__ = ["fast_trips"]
+__all__ = ["fast_trips", "trip_tables"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -163,3 +163,9 @@ def fast_trips(
     for station, (h0, ha) in zip(order, headings, strict=True):
         trips.append((station, tables.cells(station, recipes[station][h0][ha])))
     return trips, [Unreachable(s, BEHIND) for s in left_out]
+
+
+def trip_tables(grid: Grid, reach: Reach, start: int, costs: CostModel) -> dict[int, Table]:
+    """Each reachable station's 4 x 4 round-trip costs, as the order search sees them."""
+    tables = _Tables(grid, reach, start, costs)
+    return {s: [[r.cost for r in row] for row in tables.table(s)] for s in reach.reachable}
