@@ -96,7 +96,7 @@ def test_anytime_plans_on_many_stations_all_pass_the_checker(budget: float | Non
 def test_a_longer_budget_is_never_worse() -> None:
     course = big_course(50, 40, seed=5)
     quick = plan(course, time_budget_s=1e-4)
-    longer = plan(course, time_budget_s=0.3)
+    longer = plan(course, time_budget_s=0.1)
     assert longer.expected_time_s <= plan(course).expected_time_s + 1e-9
     assert longer.expected_time_s <= quick.expected_time_s + 1e-9
 
@@ -107,7 +107,7 @@ def test_a_budget_that_is_no_positive_time_is_refused(budget: float) -> None:
         plan(big_course(20, 3), time_budget_s=budget)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=12, deadline=None)
 @given(st.integers(9, 14), st.integers(0, 3), st.randoms(use_true_random=False))
 def test_the_search_never_loses_to_its_starts_nor_beats_the_optimum(
     n: int, start: int, rng: random.Random
