@@ -70,6 +70,7 @@ class Calibration:
     runs: tuple[TimedRun, ...]
     before: CostModel
     checks: list[dict[str, Any]] = field(default_factory=list)
+    failed: list[str] = field(default_factory=list)  # runs left out: they did not deliver
 
     def summary(self) -> str:
         data = self.to_dict()
@@ -82,6 +83,7 @@ class Calibration:
             for r in data["runs"]
         ]
         lines.append(f"worst error: {data['worst_error_pct']:.1f} %")
+        lines += [f"left out, failed: {why}" for why in self.failed]
         for c in self.checks:
             verdict = "ok" if c["fast_not_slower"] else "SLOWER"
             lines.append(f"fast vs seed, {c['course']}: {c['fast_s']} vs {c['seed_s']} s {verdict}")
@@ -104,6 +106,7 @@ class Calibration:
             ],
             "worst_error_pct": round(max(abs(100 * r.error(self.costs)) for r in self.runs), 2),
             "fast_vs_seed": self.checks,
+            "failed_runs": self.failed,
         }
 
 
@@ -170,19 +173,27 @@ def measure_catalogue(
     names: Iterable[str] | None = None,
     strategies: Sequence[str] = ("fast", "seed"),
     seeds: Sequence[int] = (0,),
+    failed: list[str] | None = None,
 ) -> list[TimedRun]:
-    """Every catalogue course (or ``names``) from both starts, each strategy and noise seed;
-    courses that serve no station have nothing to time and are left out."""
+    """Every catalogue course (or ``names``) from both starts, each strategy and noise seed.
+    Courses that serve no station have nothing to time and are left out; so are runs that fail
+    (the seed profile loses the line on some), each named in ``failed`` with its reason."""
     runs: list[TimedRun] = []
     for name in names or catalogue.names():
         for course in _starts(name):
             for strategy in strategies:
                 for seed in seeds:
-                    run = asyncio.run(
-                        measure_run(
-                            course, config=config, profile=profile, strategy=strategy, seed=seed
+                    try:
+                        run = asyncio.run(
+                            measure_run(
+                                course, config=config, profile=profile, strategy=strategy, seed=seed
+                            )
                         )
-                    )
+                    except CalibrationError as exc:
+                        if failed is None:
+                            raise
+                        failed.append(str(exc))
+                        continue
                     if run.commands:
                         runs.append(run)
     return runs
@@ -250,7 +261,12 @@ def calibrate_catalogue(
     """Fit the costs to ``fast`` and ``seed`` runs on the catalogue, then drive ``fast`` again
     with the fitted costs: its plans change, and each must not be slower than ``seed``'s."""
     chosen = list(names or catalogue.names())
-    runs = measure_catalogue(config=config, profile=profile, names=chosen, seeds=seeds)
+    failed: list[str] = []
+    runs = measure_catalogue(
+        config=config, profile=profile, names=chosen, seeds=seeds, failed=failed
+    )
+    if not runs:
+        raise CalibrationError("no run delivered everything: " + "; ".join(failed))
     fitted = calibrate(runs, config.costs)
     again = config.model_copy(update={"costs": fitted.costs})
     by_source = {r.source: r for r in runs}
@@ -264,11 +280,15 @@ def calibrate_catalogue(
                 if seed_run is None or fast is None:
                     continue
                 if plan(course, "fast", fitted.costs).commands != fast.commands:
-                    fast = asyncio.run(
-                        measure_run(
-                            course, config=again, profile=profile, strategy="fast", seed=seed
+                    try:
+                        fast = asyncio.run(
+                            measure_run(
+                                course, config=again, profile=profile, strategy="fast", seed=seed
+                            )
                         )
-                    )
+                    except CalibrationError as exc:
+                        failed.append(str(exc))
+                        continue
                 checks.append(
                     {
                         "course": tag,
@@ -280,4 +300,4 @@ def calibrate_catalogue(
                         "fast_not_slower": fast.drive_s <= seed_run.drive_s + 1e-9,
                     }
                 )
-    return Calibration(fitted.costs, fitted.runs, fitted.before, checks)
+    return Calibration(fitted.costs, fitted.runs, fitted.before, checks, failed)
