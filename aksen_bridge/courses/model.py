@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Any, Self
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -12,6 +13,7 @@ BLOCKED = "x"
 FREE = "."
 STATION = "F"
 _SYMBOLS = (BLOCKED, FREE, STATION)
+_NOT_A_SYMBOL = re.compile(f"[^{re.escape(''.join(_SYMBOLS))}]")
 # The seed's C code keeps the map in a 71-byte array; a text file adds a newline instead.
 TERMINATORS = ("\0", "\n", "\r\n")
 
@@ -86,12 +88,14 @@ class Course(BaseModel):
                 f"({self.columns} columns x {self.rows} rows, optionally one trailing "
                 "terminator or newline)"
             )
-        for index, char in enumerate(self.cells):
-            if char not in _SYMBOLS:
-                raise CourseError(
-                    f"unknown symbol {char!r} at cell {index} (row {index // self.columns}, "
-                    f"column {index % self.columns}); expected one of 'x', '.', 'F'"
-                )
+        # Regular expressions and str.find, not a loop over every cell: courses reach 10^6 cells.
+        bad = _NOT_A_SYMBOL.search(self.cells)
+        if bad is not None:
+            index, char = bad.start(), bad.group()
+            raise CourseError(
+                f"unknown symbol {char!r} at cell {index} (row {index // self.columns}, "
+                f"column {index % self.columns}); expected one of 'x', '.', 'F'"
+            )
         if not 0 <= self.start < expected:
             raise CourseError(f"start cell {self.start} is outside the course (0..{expected - 1})")
         if self.cells[self.start] != FREE:
@@ -100,8 +104,8 @@ class Course(BaseModel):
                 f"start cell {self.start} is {what} ({self.cells[self.start]!r}), "
                 "expected a free crossing '.'"
             )
-        for index, char in enumerate(self.cells):
-            if char == STATION and self.station_side(index) is None:
+        for index in self.stations:
+            if self.station_side(index) is None:
                 raise CourseError(
                     f"station at cell {index} (row {index // self.columns}, column "
                     f"{index % self.columns}) is not on the border: a station's line must end "
