@@ -12,7 +12,8 @@ headings follow by a Viterbi pass (O(n x 16)).
   seed's ascending order and from a greedy order; the seed's order among the starts makes
   ``fast`` never worse than ``seed`` by the cost model.
 - With a time budget the search is anytime: it stops at the deadline with the best order so
-  far, and while time is left it perturbs the best order (a double bridge) and searches again.
+  far, and while time is left it perturbs the best order (a double bridge) and searches again,
+  until 50 restarts (or two per trip) in a row have found nothing better.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ Vec = list[float]
 
 EXACT_MAX = 8
 _EPS = 1e-9
+_IDLE_RESTARTS = 50
 
 
 def _flat(tables: Mapping[int, Table]) -> dict[int, Flat]:
@@ -248,10 +250,14 @@ def search_order(
         if value < best_cost - _EPS:
             best_cost, best = value, order
     rng = random.Random(len(best))
+    idle = 0  # restarts since the last gain: a search that has stopped finding gives the time back
     while time_budget_s is not None and time.perf_counter() < deadline and len(best) >= 4:
         order, value = search.descend(_double_bridge(best, rng))
+        idle += 1
         if value < best_cost - _EPS:
-            best_cost, best = value, order
+            best_cost, best, idle = value, order, 0
+        if idle >= max(_IDLE_RESTARTS, 2 * len(best)):
+            break
     return best
 
 

@@ -63,7 +63,7 @@ class PlanRequest(BaseModel):
     strategy: Literal["fast", "seed"] = "fast"
     stations: list[int] | None = Field(default=None, description="the stations to serve")
     time_budget_s: float | None = Field(
-        default=None, gt=0, le=60, description="at most this long for fast's search of the order"
+        default=None, gt=0, le=1, description="at most this long for fast's search of the order"
     )
 
 
