@@ -14,6 +14,8 @@ from aksen_bridge.config import ConfigError, RobotConfig, load_config, write_cos
 from aksen_bridge.courses import catalogue
 from aksen_bridge.job import run_on_emulator
 from aksen_bridge.job.calibrate import CalibrationError, measure_run, timed_from_record
+from aksen_bridge.link import Report
+from aksen_bridge.pilot import Decision
 from aksen_bridge.planner import COST_TERMS, CostModel, command_terms, plan
 from aksen_bridge.planner.fit import fit_costs
 
@@ -134,3 +136,32 @@ def test_calibrate_costs_refuses_what_it_cannot_time(
         timed_from_record(empty)
     assert main(["calibrate-costs", "--courses", "nowhere"]) == 2
     assert "no course named 'nowhere'" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_record_with_the_pilots_decisions_is_timed_by_them(tmp_path: Path) -> None:
+    # The host's side of a record: one decision line per report, with its board time.
+    course = catalogue.course("seed-job", "B")
+    path = tmp_path / "host.jsonl"
+    lines = ['{"type": "header", "version": 2}']
+
+    def note(decision: Decision, report: Report) -> None:
+        p = decision.progress
+        fields = {
+            "type": "decision",
+            "t": 0,
+            "board_ms": report.board_time_ms,
+            "total": p.total,
+            "phase": decision.phase.value,
+            "index": p.index,
+            "command": p.command,
+        }
+        lines.append(json.dumps(fields))
+
+    asyncio.run(run_on_emulator(course, lockstep=True, on_progress=note))
+    path.write_text("\n".join(lines) + "\n")
+    drive = asyncio.run(
+        measure_run(course, config=RobotConfig(), profile="smooth", strategy="fast")
+    )
+    record = timed_from_record(path)
+    assert record.commands == drive.commands and record.seconds == drive.seconds

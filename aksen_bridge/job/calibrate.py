@@ -2,10 +2,12 @@
 
 A measured run is its command string and the seconds each command took, from the start of that
 command to the start of the next (the last one to the end of the plan). Emulated runs are timed
-exactly, on the drive's own progress; a run record (``aksen_bridge.emulator.record``, a real
-robot's or the emulator's) is timed from the pilot's LCD lines ``Cmd i/n X`` and ``Plan done``
-on the wire, which are late by up to one LCD slot (``LCD_ROW_INTERVAL_MS``), and so are good to
-that much per command; their sum is good to one slot. ``fit_costs`` turns many runs into costs.
+exactly, on the drive's own progress. A run record, a real robot's or the emulator's, is timed
+from the pilot's ``decision`` lines where it has them (the host's side of a record: phase,
+command index and board time of every decision), as exactly; a record with the frames alone,
+from the pilot's LCD lines ``Cmd i/n X`` and ``Plan done`` on the wire, which are late by up to
+one LCD slot (``LCD_ROW_INTERVAL_MS``), so good to that much per command and in their sum.
+``fit_costs`` turns many runs into costs.
 """
 
 from __future__ import annotations
@@ -200,12 +202,18 @@ def measure_catalogue(
 
 
 def timed_from_record(path: str | Path) -> TimedRun:
-    """A run record timed from the LCD lines the pilot sent (see the module's docstring)."""
+    """A run record timed from the pilot's ``decision`` lines where the record has them (the
+    host's side of a record), else from the LCD lines the pilot sent (see the module's
+    docstring)."""
     decoder = FrameDecoder(Direction.HOST_TO_BOARD)
     letters: dict[int, str] = {}
     starts: dict[int, int] = {}
     total = 0
     end: int | None = None
+    # A record with the host's side holds the pilot's decisions, each with its board time.
+    decided, decided_end = False, None
+    decided_letters: dict[int, str] = {}
+    decided_starts: dict[int, int] = {}
     try:
         lines = Path(path).read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as exc:
@@ -220,6 +228,22 @@ def timed_from_record(path: str | Path) -> TimedRun:
             raise CalibrationError(f"{path}:{number}: not a JSON line ({exc.msg})") from None
         if not isinstance(record, dict):
             raise CalibrationError(f"{path}:{number}: a record line is a JSON object")
+        if record.get("type") == "decision":
+            try:
+                phase, at = record["phase"], int(record["board_ms"])
+                index, letter = int(record["index"]), record.get("command")
+            except (KeyError, TypeError, ValueError):
+                raise CalibrationError(
+                    f"{path}:{number}: a decision line without its fields"
+                ) from None
+            decided = True
+            if phase == Phase.DRIVING.value and isinstance(letter, str):
+                total = max(total, int(record.get("total") or 0), index + 1)
+                decided_letters.setdefault(index, letter)
+                decided_starts.setdefault(index, at)
+            elif phase == Phase.DONE.value and decided_end is None:
+                decided_end = at
+            continue
         if record.get("type") != "frame" or record.get("dir") != "to_board":
             continue
         try:
@@ -238,6 +262,8 @@ def timed_from_record(path: str | Path) -> TimedRun:
                 starts.setdefault(index, at)
             elif text.startswith("Plan done") and end is None:
                 end = at
+    if decided:  # the pilot's own decisions: exact, so they win over the LCD's lines
+        letters, starts, end = decided_letters, decided_starts, decided_end
     if not total:
         raise CalibrationError(f"{path}: no 'Cmd i/n' line on the LCD: not a driven plan")
     commands = "".join(letters.get(i, "?") for i in range(total))
