@@ -51,7 +51,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         check_output("--svg", args.svg)
     try:
         course = _load_course(args)
-        result = plan(course, args.strategy, load_config(args.config).costs)
+        costs = load_config(args.config).costs
+        result = plan(course, args.strategy, costs, time_budget_s=args.time_budget)
     except (CourseError, ConfigError, PlanError) as exc:
         raise UsageError(" ".join(str(exc).split())) from exc
     if args.svg:
@@ -64,6 +65,30 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(json.dumps(result.to_dict()))
     else:
         print(render_plan(course, result))
+    return 0
+
+
+def _cmd_calibrate_costs(args: argparse.Namespace) -> int:
+    from .config import ConfigError, load_config, write_costs
+    from .courses import CourseError, catalogue
+    from .job.calibrate import CalibrationError, calibrate, calibrate_catalogue, timed_from_record
+
+    try:
+        config = load_config(args.config)
+        if args.record:
+            result = calibrate([timed_from_record(path) for path in args.record], config.costs)
+        else:
+            names = args.courses.split(",") if args.courses else None
+            for name in names or ():
+                catalogue.template(name)
+            profile = args.profile or config.pilot.profile.value
+            seeds = range(args.seeds)
+            result = calibrate_catalogue(config=config, profile=profile, names=names, seeds=seeds)
+        if args.write:
+            write_costs(args.write, result.costs)
+    except (CalibrationError, ConfigError, CourseError) as exc:
+        raise UsageError(" ".join(str(exc).split())) from exc
+    print(json.dumps(result.to_dict()) if args.json else result.summary())
     return 0
 
 
@@ -461,10 +486,24 @@ def build_parser() -> argparse.ArgumentParser:
     _course_arguments(plan, required=True)
     plan.add_argument("--strategy", choices=("fast", "seed"), default="fast",
                       help="fast: the planner's best order; seed: the seed program's")  # fmt: skip
+    plan.add_argument("--time-budget", type=float, metavar="S",
+                      help="at most S seconds for fast's search of the trip order "
+                      "(default: until no single move helps)")  # fmt: skip
     plan.add_argument("--config", metavar="FILE", help="robot configuration (TOML or JSON)")
     plan.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     plan.add_argument("--svg", metavar="FILE", help="also draw the course and route as SVG")
     plan.set_defaults(func=_cmd_plan)
+
+    cal = sub.add_parser("calibrate-costs", help="fit the planner's costs to measured runs")
+    cal.add_argument("--record", metavar="FILE", action="append",
+                     help="fit to run records (JSONL), not emulated runs; repeatable")  # fmt: skip
+    cal.add_argument("--courses", metavar="A,B", help="catalogue courses (default: all)")
+    cal.add_argument("--profile", choices=("seed", "smooth"), help="pilot profile (default: own)")
+    cal.add_argument("--seeds", type=int, default=1, metavar="N", help="noise seeds 0..N-1 each")
+    cal.add_argument("--config", metavar="FILE", help="robot configuration to start from")
+    cal.add_argument("--write", metavar="FILE", help="write the fitted costs into this config")
+    cal.add_argument("--json", action="store_true", help="print the calibration as JSON")
+    cal.set_defaults(func=_cmd_calibrate_costs)
 
     courses = sub.add_parser("courses", help="list the courses of the catalogue")
     courses.set_defaults(func=_cmd_courses)
