@@ -1,5 +1,6 @@
 """The link's figures: reports/s against the wire limit, sensor-to-motor latency measured on the
-board's side, host CPU per control cycle, and the wall time of a lockstep delivery.
+board's side with the real pilot over a whole delivery, host CPU per control cycle, and the
+wall time of a lockstep delivery.
 
 The real-time figures run the emulator behind a real pty with the wire paced at the baud rate,
 and the host opens it with pyserial, as a USB serial adapter."""
@@ -7,7 +8,6 @@ and the host opens it with pyserial, as a USB serial adapter."""
 from __future__ import annotations
 
 import asyncio
-import statistics
 import tempfile
 import time
 from collections.abc import AsyncIterator
@@ -26,7 +26,9 @@ from ..protocol import (
     HostType,
     Received,
     SensorReport,
+    SetMotors,
     encode_board_frame,
+    encode_host_frame,
 )
 
 __all__ = ["run"]
@@ -75,46 +77,56 @@ async def _stream_rate(baud: int, seconds: float) -> dict[str, Any]:
     }
 
 
-async def _latency(seconds: float, record: Path) -> dict[str, Any]:
-    """A control loop answering each report with SetMotors, in real time at 9600 baud; the
-    latency is board-side: from the report's sampling time (its time_ms) to the arrival of the
-    first SetMotors after it, both on the board's clock (the run record has the arrivals)."""
-    cpu: list[float] = []
-    async with _emulated_board(9600, seconds, record) as board:
-        await board.configure_reports(20, SEED_CHANNELS)
-        started = time.monotonic()
-        async for report in board.reports():
-            t0 = time.process_time()
-            left = 3 if report.analog.get(0, 0) > 140 else 5
-            board.drive(left, 8 - left)
-            cpu.append(time.process_time() - t0)
-            if time.monotonic() - started >= seconds:
-                break
-    latencies = _board_side_latencies(record)
-    latencies.sort()
+async def _latency(course: str, record: Path) -> dict[str, Any]:
+    """The real pilot over a whole delivery, in real time at 9600 baud behind a pty (the job's
+    own path: planner, pilot, link, the emulated board and world). The latency is board-side:
+    from a report's sampling time (its time_ms) to the arrival of the first SetMotors after it,
+    both on the board's clock (the run record has the arrivals)."""
+    result, _ = await run_on_emulator(catalogue.course(course, "A"), seed=0, lockstep=False,
+                                      record=record)  # fmt: skip
+    cycles = _cycles(record)
+    latencies = sorted(ms for ms, _ in cycles)
+    report_bytes = SensorReport.wire_size(len(SEED_CHANNELS))
+    motors_bytes = len(encode_host_frame(SetMotors(0, 0, 0), 0))
+    slow = [ahead for ms, ahead in cycles if ms > 30]
     return {
         "baud": 9600,
+        "course": course,
+        "pilot": "the real pilot (default profile), a whole delivery",
+        "success": result.success,
+        "sim_time_s": result.sim_time_s,
         "samples": len(latencies),
         "sensor_to_motor_ms_p50": latencies[len(latencies) // 2],
         "sensor_to_motor_ms_p99": latencies[int(len(latencies) * 0.99)],
-        "wire_floor_ms": round((16 + 8) * 10 / 9600 * 1000, 1),
-        "host_loop_cpu_us_mean": round(statistics.fmean(cpu) * 1e6, 1),
+        "sensor_to_motor_ms_max": latencies[-1],
+        # A report's and a SetMotors' bytes, back to back on an idle line.
+        "wire_floor_ms": round((report_bytes + motors_bytes) * 10 / 9600 * 1000, 1),
+        "cycles_over_30_ms": len(slow),
+        "cycles_with_a_frame_before_set_motors": sum(1 for _, ahead in cycles if ahead),
+        "host_loop_cpu_us": result.cycle_cpu_us,
     }
 
 
-def _board_side_latencies(record: Path) -> list[float]:
+def _cycles(record: Path) -> list[tuple[float, tuple[int, ...]]]:
+    """Per report: (its sensor-to-motor latency in ms, the types of the host frames that
+    reached the board between the report's arrival at the host and that SetMotors)."""
     decoder = FrameDecoder(Direction.BOARD_TO_HOST)
     waiting: int | None = None
-    out: list[float] = []
+    ahead: list[int] = []
+    out: list[tuple[float, tuple[int, ...]]] = []
     for frame in Replay(record).frames():
         data = bytes.fromhex(frame["hex"])
         if frame["dir"] == "to_host":
             for event in decoder.feed(data):
                 if isinstance(event, SensorReport) and waiting is None:
-                    waiting = event.time_ms  # board ms, low 16 bits
-        elif waiting is not None and len(data) > 2 and _host_type(data) == HostType.SET_MOTORS:
-            out.append(float((frame["t"] - waiting) % 65536))
-            waiting = None
+                    waiting, ahead = event.time_ms, []  # board ms, low 16 bits
+        elif waiting is not None and len(data) > 2:
+            kind = _host_type(data)
+            if kind == HostType.SET_MOTORS:
+                out.append((float((frame["t"] - waiting) % 65536), tuple(ahead)))
+                waiting = None
+            elif kind is not None:
+                ahead.append(kind)
     return out
 
 
@@ -146,7 +158,9 @@ def _lockstep_delivery(repeats: int) -> dict[str, Any]:
 def run(quick: bool) -> dict[str, Any]:
     seconds = 1.5 if quick else 4.0
     with tempfile.TemporaryDirectory() as tmp:
-        latency = asyncio.run(_latency(seconds * 2, Path(tmp) / "latency.jsonl"))
+        # quick: a short course (one station); otherwise the seed course, about 110 s
+        course = "single" if quick else "seed"
+        latency = asyncio.run(_latency(course, Path(tmp) / "latency.jsonl"))
     return {
         "stream_9600": asyncio.run(_stream_rate(9600, seconds)),
         "stream_115200": asyncio.run(_stream_rate(115200, seconds)),

@@ -1,8 +1,8 @@
 """The control loop: board reports -> pilot -> board commands, until the plan is done.
 
 One pass per sensor report: the report becomes a Sensors snapshot, the pilot decides, and the
-decision goes out as frames: servo and LCD first when they changed, SetMotors last and every
-cycle. SetMotors every cycle refreshes the board's watchdog.
+decision goes out as frames: SetMotors first and every cycle, then servo and LCD when they
+changed. SetMotors every cycle refreshes the board's watchdog.
 
 The drive ends, besides the plan ending, in three ways that never claim what the host cannot
 know: a board reset (the robot's position is unknown, so the mission fails and nothing after
@@ -80,32 +80,41 @@ async def _stop_robot(board: Board) -> None:
     await asyncio.sleep(ttl_s)
 
 
-# A whole LCD row is a 24-byte frame, 25 ms of a 9600-baud line: at most one every this many
-# board milliseconds, so the display never crowds out the motor commands.
-LCD_ROW_INTERVAL_MS = 200
+# Characters per LcdText frame: 2 make an 11-byte frame, which fits, with the host end's slack,
+# into what a 9600-baud line has left of a 20 ms cycle after its 11-byte SetMotors. A whole row
+# (25 bytes, 26 ms) would hold up the next cycle's motors; the host end holds back a frame that
+# would, so bigger frames would only wait. What changed is sent, a few characters a cycle.
+LCD_CHARS_PER_FRAME = 2
+
+
+_UNKNOWN = "\0"  # a character whose place on the board's LCD shows what nobody knows yet
 
 
 class LcdWriter:
-    """Sends the rows the pilot wants shown: only rows that changed, padded so a shorter line
-    overwrites a longer one, one row per LCD_ROW_INTERVAL_MS, the latest wish winning."""
+    """Sends what the pilot wants shown and the board does not show yet: the first stretch of
+    changed characters, at most ``chars_per_frame`` of them a frame, rows padded so a shorter
+    line overwrites a longer one, the latest wish winning."""
 
-    def __init__(self) -> None:
-        self._shown = ["", ""]
+    def __init__(self, chars_per_frame: int = LCD_CHARS_PER_FRAME) -> None:
+        self._shown = [_UNKNOWN * LCD_COLUMNS] * 2
         self._wanted: tuple[str, str] | None = None
-        self._next_ms = 0
+        self._chars = chars_per_frame
 
     def want(self, rows: tuple[str, str]) -> None:
         self._wanted = rows
 
-    def frame(self, now_ms: int) -> LcdText | None:
-        if self._wanted is None or now_ms < self._next_ms:
+    def frame(self) -> LcdText | None:
+        if self._wanted is None:
             return None
         for row, text in enumerate(self._wanted):
-            padded = text[:LCD_COLUMNS].ljust(LCD_COLUMNS)
-            if padded != self._shown[row]:
-                self._shown[row] = padded
-                self._next_ms = now_ms + LCD_ROW_INTERVAL_MS
-                return LcdText(row, 0, padded)
+            wanted, shown = text[:LCD_COLUMNS].ljust(LCD_COLUMNS), self._shown[row]
+            changed = [i for i in range(LCD_COLUMNS) if wanted[i] != shown[i]]
+            if not changed:
+                continue
+            first = changed[0]
+            last = max(i for i in changed if i < first + self._chars)
+            self._shown[row] = shown[:first] + wanted[first : last + 1] + shown[last + 1 :]
+            return LcdText(row, first, wanted[first : last + 1])
         self._wanted = None
         return None
 
@@ -162,6 +171,7 @@ async def drive_plan(
     stopped = False
     cycle_cpu: list[float] = []
     lcd = LcdWriter()
+    lcd_sent: asyncio.Future[None] | None = None
     loss = ReportLoss(period_ms)
     try:
         async for report in board.reports():
@@ -188,14 +198,17 @@ async def drive_plan(
                     counts=report.counts,
                 )
             )
+            # The motors first: the host end sends them ahead of anything else anyway, and
+            # each submit goes to the line at once when it is free.
+            board.drive(*decision.motors)
             if decision.servo is not None:
                 board.submit(SetServo(wiring.claw_servo, decision.servo))
             if decision.lcd is not None:
                 lcd.want(decision.lcd)
-            frame = lcd.frame(report.board_time_ms)
-            if frame is not None:
-                board.submit(frame)
-            board.drive(*decision.motors)
+            if lcd_sent is None or lcd_sent.done():
+                # One LCD frame at a time: a second would only queue behind the first.
+                frame = lcd.frame()
+                lcd_sent = board.submit(frame) if frame is not None else None
             cycle_cpu.append(time.process_time() - started)
             if on_progress is not None:
                 on_progress(decision, report)

@@ -243,7 +243,7 @@ async def run_on_emulator(
 
         async def virtual() -> tuple[DriveResult, dict[str, Any], Emulator]:
             inner.append((asyncio.get_running_loop(), asyncio.current_task()))
-            port = MemoryPort()
+            port = MemoryPort(scenario.baud)  # the host paces by the timed wire's rate
             async with emulate_on(port, scenario, record=record, max_ms=limit) as emu:
                 drive, link = await _drive(
                     Board.open(opener=port.connect, settings=config.link),

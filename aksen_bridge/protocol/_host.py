@@ -12,6 +12,7 @@ caller's clock in seconds (the asyncio loop's, or a test's fake one); nothing he
 from __future__ import annotations
 
 import itertools
+import math
 import re
 from collections import deque
 from dataclasses import dataclass, field
@@ -79,7 +80,12 @@ _CLOCK_PROBE = ConfigureReports(250, ())
 _BACKWARDS_MS = 5  # board time stepping back further than this is a restarted clock
 _DRIFT_MS_PER_S = 0.2  # how far two crystals may part: 200 ppm
 _DISPLAY = (LcdText, LcdClear, SetLeds)
-_DISPLAY_PATIENCE_S = 0.2
+# While a control loop runs, a frame other than SetMotors goes only if the line has carried
+# it by the time the next cycle's SetMotors is due, give or take _HOLD_SLACK_S: an LCD row or
+# a servo and a settings frame behind the motors would otherwise hold up the next cycle's (a
+# whole LCD row is 25 ms of a 9600-baud line). Held for _HOLD_PATIENCE_S at most.
+_HOLD_SLACK_S = 0.004
+_HOLD_PATIENCE_S = 0.2
 # Reports missing for the watchdog's TTL and this long with frames unacked: a new Ping (see
 # _nudge). Long enough that a noisy line, which loses reports by the handful, does not fill the
 # window with pings.
@@ -88,6 +94,15 @@ _NUDGE_AFTER_S = 0.05
 
 def _frame_size(handle: Handle) -> int:
     return len(handle.command.pack()) + 7  # header 3, CRC 2, COBS 1, delimiter 1
+
+
+def _overwrites(new: LcdText | LcdClear, old: Command) -> bool:
+    """``new`` leaves nothing of ``old`` on the display (LcdClear wipes every text)."""
+    if isinstance(new, LcdClear):
+        return isinstance(old, LcdText | LcdClear)
+    if not isinstance(old, LcdText) or old.row != new.row:
+        return False
+    return new.column <= old.column and old.column + len(old.text) <= new.column + len(new.text)
 
 
 def nak_consumes(code: int) -> bool:
@@ -199,6 +214,13 @@ class HostEnd:
         self._timer_at: float | None = None  # the retransmit timer's start
         self._gap_at = float("-inf")
         self._blocked: int | None = None  # size of the frame pacing holds back
+        self._held_until: float | None = None  # a frame held for the motors, at most until
+        self._motors_sent_at = float("-inf")
+        self._gap_used = False  # a frame went behind the latest SetMotors
+        self._starved: Handle | None = None  # waited too long: goes at the next chance
+        # When the next report can arrive at the earliest (host time): the board's schedule,
+        # from the latest report's stamp, plus the report's time on the line.
+        self._next_report_at = float("inf")
         self._end_reason = FailReason.CLOSED
         self._end_why = "the link is closed"
         self._manual: dict[int, Outstanding] = {}
@@ -248,6 +270,7 @@ class HostEnd:
         """Run the timers; the bytes to write now (events wait in ``events()``)."""
         out = bytearray()
         self._blocked = None
+        self._held_until = None
         if self.phase in (HostPhase.IDLE, HostPhase.ENDED):
             return b""
         self._expire_motors(now)
@@ -297,6 +320,8 @@ class HostEnd:
                 times.append(self._timer_at + self.rtt.rto_s)
             if self._blocked is not None:
                 times.append(self._pacer.ready_at(self._blocked, self._pacer.at))
+            if self._held_until is not None:
+                times.append(self._held_until)
             if self._keepalive_possible():
                 times.append(self._last_tx + s.keepalive_s)
             nudge_at = self._nudge_at()
@@ -326,10 +351,27 @@ class HostEnd:
                 self._supersede(self._motors)
             self._motors = handle
             self._repeat = None  # a newer decision: the old one is not worth repeating
+        elif isinstance(command, _DISPLAY):
+            self.state.note(command)
+            self._supersede_display(command)
+            self._display.append(handle)
         else:
             self.state.note(command)
-            (self._display if isinstance(command, _DISPLAY) else self._queue).append(handle)
+            self._queue.append(handle)
         return handle
+
+    def _supersede_display(self, command: Command) -> None:
+        """Drop the unsent LCD frames ``command`` overwrites whole: only the latest text of a
+        place on the display is worth the line (what the display ends up showing is the same)."""
+        if not isinstance(command, LcdText | LcdClear):
+            return
+        kept: deque[Handle] = deque()
+        for queued in self._display:
+            if _overwrites(command, queued.command):
+                self._supersede(queued)
+            else:
+                kept.append(queued)
+        self._display = kept
 
     def estop(self, now: float) -> Handle:
         """Latch the e-stop: flush what waits, send EmergencyStop ahead of everything and again
@@ -471,6 +513,7 @@ class HostEnd:
         self._last_raw = report.time_ms
         self._last_report_at = now
         self._note_board_clock(report, now)
+        self._next_report_at = self._report_due_at(report)
         if self.phase is HostPhase.CONNECTED:
             self._acknowledge(report.ack, now)
         e = self._estop
@@ -498,7 +541,7 @@ class HostEnd:
         with the least delay), so a congested line does not make deadlines fall in the past;
         the tolerance grows slowly with the reference's age to follow the crystals' drift.
         """
-        at = now - self._pacer.byte_time_s(len(report.analog) + 11)
+        at = now - self._report_wire_s(report)
         if self._ref is not None:
             raw, ref_at = self._ref
             predicted = raw + (at - ref_at) * 1000
@@ -623,8 +666,11 @@ class HostEnd:
             self._timer_at = now
 
     def _send_due(self, now: float, out: bytearray) -> None:
-        if self._motors is not None and self._ref is None:
-            self._probe_board_clock(now)
+        if self._motors is not None:
+            if self._ref is None:
+                self._probe_board_clock(now)
+            elif not self._send_motors(self._motors, now, out):
+                return  # the line is full: nothing may go ahead of the motors
         led = False
         for frame in self._inflight:
             if not frame.resend:
@@ -641,37 +687,19 @@ class HostEnd:
             frame.sends += 1
             if frame.sends == 1:
                 frame.sent_at = now
-        while True:
-            # A full window holds back sequenced frames, never the motors: SetMotors is an
-            # unsequenced setpoint, sent once and never resent (the next cycle brings a newer).
-            if len(self._inflight) < self.settings.window:
-                handle = self._next_to_send(now)
-            else:
-                handle = self._motors if self._ref is not None else None
+        # A full window holds back sequenced frames, never the motors (above): SetMotors is an
+        # unsequenced setpoint, sent once and never resent (the next cycle brings a newer).
+        while len(self._inflight) < self.settings.window:
+            handle = self._next_to_send(now)
             if handle is None:
-                self._send_repeat(now, out)
-                return
+                break
             command = handle.command
-            if isinstance(command, SetMotors):
-                command = self._stamp(command, handle)
-                encoded = encode_host_frame(command, 0)
-                if not self._pacer.fits(len(encoded), now):
-                    self._blocked = len(encoded)
-                    return
-                self._take(handle)
-                self._last_deadline = command.deadline_ms
-                self._write(out, encoded, now)
-                self._resolve(handle, CommandAcked(handle))  # sent: the reports tell the rest
-                repeat_s = self.settings.setpoint_repeat_s
-                if repeat_s > 0 and handle.expires_at is not None:
-                    late = handle.expires_at - self._pacer.byte_time_s(len(encoded))
-                    self._repeat = (encoded, now + repeat_s, late)
-                continue
             encoded = encode_host_frame(command, self.next_seq)
             if not self._pacer.fits(len(encoded), now):
                 self._blocked = len(encoded)
                 return
             self._take(handle)
+            self._gap_used = True
             outstanding = self._outstanding(command, handle, self.next_seq)
             outstanding.sent_at, outstanding.sends = now, 1
             self._inflight.append(outstanding)
@@ -679,6 +707,27 @@ class HostEnd:
             if self._timer_at is None:
                 self._timer_at = now
             self._write(out, encoded, now)
+        self._send_repeat(now, out)
+
+    def _send_motors(self, handle: Handle, now: float, out: bytearray) -> bool:
+        """SetMotors ahead of every other frame (resends included): the wheels must not wait
+        for the claw, the display or a settings frame. False when pacing holds it back."""
+        assert isinstance(handle.command, SetMotors)
+        command = self._stamp(handle.command, handle)
+        encoded = encode_host_frame(command, 0)
+        if not self._pacer.fits(len(encoded), now):
+            self._blocked = len(encoded)
+            return False
+        self._motors = None
+        self._motors_sent_at, self._gap_used = now, False
+        self._last_deadline = command.deadline_ms
+        self._write(out, encoded, now)
+        self._resolve(handle, CommandAcked(handle))  # sent: the reports tell the rest
+        repeat_s = self.settings.setpoint_repeat_s
+        if repeat_s > 0 and handle.expires_at is not None:
+            late = handle.expires_at - self._pacer.byte_time_s(len(encoded))
+            self._repeat = (encoded, now + repeat_s, late)
+        return True
 
     def _send_repeat(self, now: float, out: bytearray) -> None:
         """The last setpoint once more, when nothing newer came and it can still arrive in time
@@ -708,30 +757,72 @@ class HostEnd:
             self._front.appendleft(Handle(_CLOCK_PROBE, now, internal=True))
 
     def _next_to_send(self, now: float) -> Handle | None:
-        """The host end's own frames, then in the order submitted; the display (LCD, LEDs)
-        only when the line is free for it, or once it has waited long enough not to starve.
-
-        Submission order keeps a control cycle together: its claw frame, then its motors,
-        which a lockstep board also takes as the end of the host's turn. A bulky LCD row held
-        back by the pacing must not delay the wheels or the claw.
-        """
+        """After the motors (``_send_due``): the host end's own frames, then the commands in
+        the order submitted, then the display (LCD, LEDs). While a control loop runs, a
+        command waits for a gap that it leaves before the next cycle's motors are due
+        (``_fits_before_motors``); one that has waited _HOLD_PATIENCE_S takes the next gap
+        whole, right behind a cycle's motors, and delays the next cycle's as little as it can."""
         if self._front:
             return self._front[0]
-        motors = self._motors if self._ref is not None else None
-        other = self._queue[0] if self._queue else None
-        if other is not None and (motors is None or other.order < motors.order):
-            return other
-        display = self._display[0] if self._display else None
-        if display is not None and (motors is None or display.order < motors.order):
-            starving = now - display.decided_at >= _DISPLAY_PATIENCE_S
-            if motors is None or starving or self._pacer.fits(_frame_size(display), now):
-                return display
-        return motors
+        queue = self._queue or self._display
+        if not queue:
+            return None
+        handle = queue[0]
+        loop = self._loop_period_s(now)
+        if loop is None or handle is self._starved or self._fits_before_motors(handle, now, loop):
+            return handle
+        patience_ends = handle.decided_at + _HOLD_PATIENCE_S
+        if now < patience_ends:
+            self._held_until = patience_ends
+            return None
+        if self._gap_begins(now, loop):
+            self._starved = handle  # the next frame, as soon as the pacing lets it go
+            return handle
+        self._held_until = self._motors_sent_at + 2 * loop + 1e-6  # (when the loop has ended)
+        return None
+
+    def _gap_begins(self, now: float, period_s: float) -> bool:
+        """The latest report is answered, nothing has gone behind its SetMotors yet, and the
+        cycle is in its first half (the next SetMotors is as far off as it gets)."""
+        answered = self._motors_sent_at >= self._last_report_at
+        early = now - self._motors_sent_at < period_s / 2
+        return answered and early and not self._gap_used
+
+    def _loop_period_s(self, now: float) -> float | None:
+        """The report period while a control loop runs on a paced line (reports flowing,
+        answered with SetMotors); None otherwise."""
+        if not self._pacer.baudrate or not self._reports_flow():
+            return None
+        assert self._stream is not None
+        period_s = self._stream.period_ms / 1000
+        return period_s if now - self._motors_sent_at <= 2 * period_s else None
+
+    def _fits_before_motors(self, handle: Handle, now: float, period_s: float) -> bool:
+        """True if ``handle``'s frame will have left the line (give or take _HOLD_SLACK_S)
+        when the next SetMotors is due: at once if the latest report has not been answered
+        yet, else when the next report can arrive."""
+        if self._motors_sent_at < self._last_report_at:
+            next_motors = self._last_report_at  # this report's answer is on its way
+        else:
+            late = max(0.0, now - self._next_report_at)
+            next_motors = self._next_report_at + math.ceil(late / period_s) * period_s
+        done = self._pacer.drained_at(now) + self._pacer.byte_time_s(_frame_size(handle))
+        return done <= next_motors + _HOLD_SLACK_S
+
+    def _report_due_at(self, report: SensorReport) -> float:
+        """The host time at which the report after ``report`` arrives at the earliest."""
+        assert self._ref is not None
+        raw, at = self._ref
+        stamped = at + ((report.time_ms - raw + 32768) % 65536 - 32768) / 1000
+        stream = self._stream
+        period_s = stream.period_ms / 1000 if stream is not None else 0.0
+        return stamped + period_s + self._report_wire_s(report)
+
+    def _report_wire_s(self, report: SensorReport) -> float:
+        return self._pacer.byte_time_s(len(report.analog) + 11)  # header, payload, CRC, COBS
 
     def _take(self, handle: Handle) -> None:
-        if handle is self._motors:
-            self._motors = None
-        elif self._front and handle is self._front[0]:
+        if self._front and handle is self._front[0]:
             self._front.popleft()
         elif self._queue and handle is self._queue[0]:
             self._queue.popleft()

@@ -45,6 +45,13 @@ class WirePacer:
         # again at once, and on a virtual clock the same instant would come round for ever.
         return now + excess * 10 / self.baudrate + 1e-6
 
+    def drained_at(self, now: float) -> float:
+        """When the line will have carried everything written so far."""
+        if not self.baudrate:
+            return now
+        self._drain(now)
+        return now + self.level * 10 / self.baudrate
+
     def put(self, size: int, now: float) -> None:
         if self.baudrate:
             self._drain(now)

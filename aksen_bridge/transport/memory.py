@@ -14,7 +14,10 @@ _EOF = b""
 class MemoryTransport:
     """One end of a memory pipe. Writes appear, in order and whole, at the other end's read."""
 
-    def __init__(self) -> None:
+    def __init__(self, baudrate: int | None = None) -> None:
+        # The baud rate of the wire it stands for (a lockstep emulator's): the link paces its
+        # writes by it as on a serial port. None: an instant pipe.
+        self.baudrate = baudrate
         self._inbox: asyncio.Queue[bytes] = asyncio.Queue()
         self._peer: MemoryTransport | None = None
         self._closed = False
@@ -55,8 +58,8 @@ class MemoryTransport:
         return self._closed
 
 
-def memory_pipe() -> tuple[MemoryTransport, MemoryTransport]:
+def memory_pipe(baudrate: int | None = None) -> tuple[MemoryTransport, MemoryTransport]:
     """Two connected ends: (host side, board side)."""
-    host, board = MemoryTransport(), MemoryTransport()
+    host, board = MemoryTransport(baudrate), MemoryTransport(baudrate)
     host._peer, board._peer = board, host
     return host, board

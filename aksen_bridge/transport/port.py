@@ -35,7 +35,8 @@ class Port(Protocol):
 
 
 class MemoryPort:
-    def __init__(self) -> None:
+    def __init__(self, baudrate: int | None = None) -> None:
+        self.baudrate = baudrate  # of the emulated wire: the host paces its writes by it
         self._host: MemoryTransport | None = None
         self._board: MemoryTransport | None = None
         self.on_reopen: Callable[[Transport], None] | None = None  # the emulator's new end
@@ -50,7 +51,7 @@ class MemoryPort:
 
     def open(self) -> MemoryTransport:
         """The cable goes in: a new pipe; returns the emulator's end."""
-        self._host, self._board = memory_pipe()
+        self._host, self._board = memory_pipe(self.baudrate)
         return self._board
 
     def close(self) -> None:
