@@ -51,12 +51,12 @@ def _why(run: dict[str, Any]) -> str:
 # Known regression, open: since lockstep models the wire's byte time (link safety, protocol
 # v2), the faithful seed profile loses the line after a delivery and collides on the catalogue
 # courses; the default smooth profile delivers everywhere. Strict: a fix makes these fail.
+# Motors first on the wire (SetMotors no longer waits behind an LCD row) fixed seven of the
+# eleven cases; these four still fail (seed 0).
 SEED_PROFILE_REGRESSION = pytest.mark.xfail(
     reason="seed profile under the timed wire: loses the line, collides (open)", strict=True
 )
-REGRESSED = {
-    (course, start) for course in ("seed", "beside-start", "maze", "open", "wide") for start in "AB"
-} | {("split", "A")}
+REGRESSED = {("seed", "A"), ("beside-start", "A"), ("open", "B"), ("wide", "B")}
 CASES = [
     pytest.param(c, s, p, marks=SEED_PROFILE_REGRESSION)
     if p == "seed" and (c, s) in REGRESSED

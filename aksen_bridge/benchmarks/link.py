@@ -77,12 +77,13 @@ async def _stream_rate(baud: int, seconds: float) -> dict[str, Any]:
     }
 
 
-async def _latency(course: str, record: Path) -> dict[str, Any]:
-    """The real pilot over a whole delivery, in real time at 9600 baud behind a pty (the job's
-    own path: planner, pilot, link, the emulated board and world). The latency is board-side:
-    from a report's sampling time (its time_ms) to the arrival of the first SetMotors after it,
-    both on the board's clock (the run record has the arrivals)."""
-    result, _ = await run_on_emulator(catalogue.course(course, "A"), seed=0, lockstep=False,
+async def _latency(course: str, record: Path, *, lockstep: bool = False) -> dict[str, Any]:
+    """The real pilot over a whole delivery at 9600 baud (the job's own path: planner, pilot,
+    link, the emulated board and world), in real time behind a pty, or in lockstep on the
+    timed wire (no scheduling noise: what the protocol and the host end's order cost). The
+    latency is board-side: from a report's sampling time (its time_ms) to the arrival of the
+    first SetMotors after it, both on the board's clock (the run record has the arrivals)."""
+    result, _ = await run_on_emulator(catalogue.course(course, "A"), seed=0, lockstep=lockstep,
                                       record=record)  # fmt: skip
     cycles = _cycles(record)
     latencies = sorted(ms for ms, _ in cycles)
@@ -91,6 +92,7 @@ async def _latency(course: str, record: Path) -> dict[str, Any]:
     slow = [ahead for ms, ahead in cycles if ms > 30]
     return {
         "baud": 9600,
+        "clock": "lockstep" if lockstep else "realtime",
         "course": course,
         "pilot": "the real pilot (default profile), a whole delivery",
         "success": result.success,
@@ -161,9 +163,11 @@ def run(quick: bool) -> dict[str, Any]:
         # quick: a short course (one station); otherwise the seed course, about 110 s
         course = "single" if quick else "seed"
         latency = asyncio.run(_latency(course, Path(tmp) / "latency.jsonl"))
+        modelled = asyncio.run(_latency("seed", Path(tmp) / "modelled.jsonl", lockstep=True))
     return {
         "stream_9600": asyncio.run(_stream_rate(9600, seconds)),
         "stream_115200": asyncio.run(_stream_rate(115200, seconds)),
         "latency_9600": latency,
+        "latency_9600_lockstep": modelled,
         "lockstep_delivery": _lockstep_delivery(1 if quick else 3),
     }
