@@ -1,7 +1,7 @@
 """Lockstep speed of the emulator on the virtual clock: world, board and the full byte path
 (encode, paced pipe, decode on both ends) against real time, on the seed course, driven by a
 scripted host in the same process; and a whole seed-course delivery job (planner, pilot, link,
-board, world).
+board, world); and a sweep of noisy seed-course missions on two processes, extrapolated to 1,000.
 """
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from __future__ import annotations
 import asyncio
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -77,6 +78,38 @@ def _job(repeats: int) -> dict[str, Any]:
     return best
 
 
+def _mission(seed: int) -> tuple[float, bool, float]:
+    """One noisy seed-course delivery in lockstep (a sweep's unit): sim s, success, CPU s."""
+    from ..courses import catalogue
+    from ..job import run_on_emulator
+
+    cpu = time.process_time()
+    result, _ = asyncio.run(run_on_emulator(catalogue.course("seed", "A"), seed=seed))
+    return result.sim_time_s, result.success, time.process_time() - cpu
+
+
+def _sweep(missions: int, workers: int = 2) -> dict[str, Any]:
+    """``missions`` seed-course deliveries (seeds 0.., the emulator's default noise) on
+    ``workers`` processes, one per core; extrapolated to a sweep of 1,000."""
+    started = time.perf_counter()
+    with ProcessPoolExecutor(workers) as pool:
+        runs = list(pool.map(_mission, range(missions)))
+    wall = time.perf_counter() - started
+    cpu = sum(r[2] for r in runs)
+    return {
+        "missions": missions,
+        "workers": workers,
+        "succeeded": sum(1 for r in runs if r[1]),
+        "sim_s_per_mission": round(sum(r[0] for r in runs) / missions, 2),
+        "wall_s": round(wall, 2),
+        "cpu_s_per_mission": round(cpu / missions, 3),
+        "sweep_1000_wall_min": round(wall / missions * 1000 / 60, 1),
+        # What two otherwise idle cores would take: the CPU time split over the workers.
+        "sweep_1000_cpu_bound_min": round(cpu / missions * 1000 / workers / 60, 1),
+        "target_sweep_1000_min": 10,
+    }
+
+
 def run(quick: bool) -> dict[str, Any]:
     world_ms = 10_000 if quick else 60_000
     repeats = 1 if quick else 3
@@ -91,5 +124,6 @@ def run(quick: bool) -> dict[str, Any]:
         "period_40ms": _best(40, world_ms, repeats),
         "period_20ms_recorded": recorded,
         "job_seed_course": _job(1 if quick else 3),
+        "sweep": _sweep(4 if quick else 40),
         "target_speedup": 200,
     }

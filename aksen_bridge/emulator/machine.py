@@ -96,6 +96,7 @@ class Machine:
         # The last run_until stopped short of its target: the board, on a clock of its own
         # that lags (the uCsim build on a busy machine), holds the world (world_hold_ms).
         self.held = False
+        self._hold: Callable[[], int | None] | None = getattr(self.board, "world_hold_ms", None)
         if hasattr(self.board, "on_frame"):
             self.board.on_frame = self.audit.board_accepted
 
@@ -167,7 +168,7 @@ class Machine:
         """Advance to ``target_ms``: everything due on the way at its millisecond. Physics is
         lazy: the world catches up (in substeps) only when something touches it (a sensor
         read, an actuator change, an event), so a wake-up that only moves bytes costs none."""
-        hold = getattr(self.board, "world_hold_ms", None)
+        hold = self._hold
         cap = hold() if hold is not None else None
         self.held = cap is not None and cap < target_ms
         if cap is not None and self.held:

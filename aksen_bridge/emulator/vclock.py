@@ -54,9 +54,11 @@ class _VirtualSelector(selectors.BaseSelector):
 
     def select(self, timeout: float | None = None) -> list[tuple[selectors.SelectorKey, int]]:
         real = self._real
-        if timeout == 0 and len(real.get_map()) == len(self._own):
-            # Callbacks are ready and only the self-pipe is watched: a thread's wake-up byte
-            # can wait (its callback is queued already), the syscall is not worth it.
+        if len(real.get_map()) == len(self._own) and timeout is not None:
+            # Only the self-pipe is watched: a thread's wake-up byte can wait (its callback
+            # is queued already), the system call is not worth it. On a loaded machine a call
+            # costs more than the call: it is a chance to lose the core.
+            self._loop.advance(timeout)
             return []
         ready = real.select(0)
         if ready or timeout == 0:

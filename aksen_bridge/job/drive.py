@@ -44,7 +44,7 @@ class DriveResult:
     commands_done: int
     commands_total: int
     board_time_ms: int
-    cycle_cpu_s: list[float] = field(default_factory=list, repr=False)
+    cycle_cpu_s: list[float] = field(default_factory=list, repr=False)  # every 8th cycle
 
     @property
     def success(self) -> bool:
@@ -79,6 +79,8 @@ async def _stop_robot(board: Board) -> None:
         log.warning("e-stop not confirmed (%s); waiting out the watchdog", exc)
     await asyncio.sleep(ttl_s)
 
+
+CPU_SAMPLE_EVERY = 8  # control cycles per one whose CPU time is measured
 
 # Characters per LcdText frame: 2 make an 11-byte frame, which fits, with the host end's slack,
 # into what a 9600-baud line has left of a 20 ms cycle after its 11-byte SetMotors. A whole row
@@ -170,6 +172,7 @@ async def drive_plan(
     failure: str | None = None
     stopped = False
     cycle_cpu: list[float] = []
+    cycles = 0
     lcd = LcdWriter()
     lcd_sent: asyncio.Future[None] | None = None
     loss = ReportLoss(period_ms)
@@ -178,7 +181,11 @@ async def drive_plan(
             if resets:
                 failure = _reset_failure(decision)
                 break
-            started = time.process_time()
+            # The CPU clock is a system call (tens of us on a loaded machine, where a call is
+            # also a chance to lose the core): every CPU_SAMPLE_EVERY-th cycle is timed.
+            timed = cycles % CPU_SAMPLE_EVERY == 0
+            cycles += 1
+            started = time.process_time() if timed else 0.0
             noisy = loss.note(report.board_time_ms, board.link.host.counters["reports"])
             if noisy is not None:
                 failure = noisy
@@ -209,7 +216,8 @@ async def drive_plan(
                 # One LCD frame at a time: a second would only queue behind the first.
                 frame = lcd.frame()
                 lcd_sent = board.submit(frame) if frame is not None else None
-            cycle_cpu.append(time.process_time() - started)
+            if timed:
+                cycle_cpu.append(time.process_time() - started)
             if on_progress is not None:
                 on_progress(decision, report)
             if decision.finished:

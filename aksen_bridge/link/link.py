@@ -279,12 +279,18 @@ class Link:
             if not events:
                 break
             self._handle(events)
-        if self._timer is not None:
-            self._timer.cancel()
-            self._timer = None
         deadline = self._host.next_deadline()
         if deadline is not None and not self._closing:
-            self._timer = loop.call_at(max(deadline, loop.time()), self._on_timer)
+            when = max(deadline, loop.time())
+            timer = self._timer
+            if timer is not None and timer.when() == when:
+                return  # armed for that time already: a new handle would cost as much again
+            if timer is not None:
+                timer.cancel()
+            self._timer = loop.call_at(when, self._on_timer)
+        elif self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
 
     def _on_timer(self) -> None:
         self._timer = None

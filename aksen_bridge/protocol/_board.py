@@ -101,6 +101,7 @@ class BoardEnd:
     # under the sensors when it was configured is not an edge.
     _armed: list[bool] = field(default_factory=lambda: [False] * COUNTERS)
     _report_asap: bool = False
+    _counting: bool = False  # any counter with channels: asked several times a board tick
     _last_rx_ms: int = 0
     _next_report_ms: int = 0
     _out: bytearray = field(default_factory=bytearray)
@@ -108,6 +109,7 @@ class BoardEnd:
 
     def __post_init__(self) -> None:
         self.ttl_ms = self.ttl_ms or self.info.watchdog_ttl_ms
+        self._counting = any(c.channels for c in self.counters)
 
     # --- output ----------------------------------------------------------------------------
 
@@ -225,6 +227,7 @@ class BoardEnd:
             self._next_report_ms = now_ms
         elif isinstance(command, ConfigureCounters):
             self.counters = command.counters
+            self._counting = any(c.channels for c in command.counters)
             self.counts = [0] * COUNTERS
             self._armed = [False] * COUNTERS
         elif isinstance(command, SetWatchdog):
@@ -315,7 +318,7 @@ class BoardEnd:
     @property
     def counting(self) -> bool:
         """True while an edge counter is configured: the caller should ``sample`` often."""
-        return any(c.channels for c in self.counters)
+        return self._counting
 
     def sample(self, analog: Sequence[int]) -> None:
         """Run the edge counters over one set of readings (indexed by channel). The C stub does
