@@ -124,6 +124,6 @@ def run(quick: bool) -> dict[str, Any]:
         "period_40ms": _best(40, world_ms, repeats),
         "period_20ms_recorded": recorded,
         "job_seed_course": _job(1 if quick else 3),
-        "sweep": _sweep(4 if quick else 40),
+        "sweep": _sweep(2 if quick else 40),
         "target_speedup": 200,
     }
