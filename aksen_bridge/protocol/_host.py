@@ -4,15 +4,14 @@ The driver (link/) feeds received bytes with ``receive(data, now)``, writes what
 ``poll(now)`` returns, calls ``poll`` again at ``next_deadline()``, and acts on the events.
 Everything the protocol decides lives here: the handshake and its retries, sequence numbers,
 the in-flight window, pacing to the board's receive ring, retransmits (RFC 6298 with Karn's
-rule), priorities and supersession of motor commands, their deadlines, the latched e-stop,
+rule), priorities (motors first, and no frame that would hold up the next cycle's motors),
+supersession of motor commands and LCD texts, the motors' deadlines, the latched e-stop,
 reset detection with the settings put back, silence, keepalive and giving up. ``now`` is the
 caller's clock in seconds (the asyncio loop's, or a test's fake one); nothing here reads a clock.
 """
 
 from __future__ import annotations
 
-import itertools
-import math
 import re
 from collections import deque
 from dataclasses import dataclass, field
@@ -25,6 +24,7 @@ from ._constants import (
     SEQ_MODULO,
     NakCode,
 )
+from ._cycle import ControlCycle
 from ._errors import FrameError, FrameErrorKind
 from ._framing import DELIMITER, Direction, FrameDecoder, encode_host_frame, host_frame_crc
 from ._host_types import (
@@ -80,12 +80,6 @@ _CLOCK_PROBE = ConfigureReports(250, ())
 _BACKWARDS_MS = 5  # board time stepping back further than this is a restarted clock
 _DRIFT_MS_PER_S = 0.2  # how far two crystals may part: 200 ppm
 _DISPLAY = (LcdText, LcdClear, SetLeds)
-# While a control loop runs, a frame other than SetMotors goes only if the line has carried
-# it by the time the next cycle's SetMotors is due, give or take _HOLD_SLACK_S: an LCD row or
-# a servo and a settings frame behind the motors would otherwise hold up the next cycle's (a
-# whole LCD row is 25 ms of a 9600-baud line). Held for _HOLD_PATIENCE_S at most.
-_HOLD_SLACK_S = 0.004
-_HOLD_PATIENCE_S = 0.2
 # Reports missing for the watchdog's TTL and this long with frames unacked: a new Ping (see
 # _nudge). Long enough that a noisy line, which loses reports by the handful, does not fill the
 # window with pings.
@@ -204,7 +198,6 @@ class HostEnd:
         self._estop = _Estop()
         self._hs: _Handshake | None = None
         self._answered_seq: int | None = None
-        self._orders = itertools.count(1)
         self._last_report_at = 0.0
         self._nudged_at = float("-inf")
         self._reset_seen = False
@@ -215,12 +208,7 @@ class HostEnd:
         self._gap_at = float("-inf")
         self._blocked: int | None = None  # size of the frame pacing holds back
         self._held_until: float | None = None  # a frame held for the motors, at most until
-        self._motors_sent_at = float("-inf")
-        self._gap_used = False  # a frame went behind the latest SetMotors
-        self._starved: Handle | None = None  # waited too long: goes at the next chance
-        # When the next report can arrive at the earliest (host time): the board's schedule,
-        # from the latest report's stamp, plus the report's time on the line.
-        self._next_report_at = float("inf")
+        self._cycle = ControlCycle()
         self._end_reason = FailReason.CLOSED
         self._end_why = "the link is closed"
         self._manual: dict[int, Outstanding] = {}
@@ -339,7 +327,7 @@ class HostEnd:
             return self.release(now)
         if isinstance(command, IdentifyRequest):
             raise ValueError("the host end handshakes by itself; IdentifyRequest is not submitted")
-        handle = Handle(command, now, order=next(self._orders))
+        handle = Handle(command, now)
         if self.phase is HostPhase.ENDED:
             self._fail(handle, self._end_reason, self._end_why)
         elif isinstance(command, SetMotors):
@@ -513,7 +501,7 @@ class HostEnd:
         self._last_raw = report.time_ms
         self._last_report_at = now
         self._note_board_clock(report, now)
-        self._next_report_at = self._report_due_at(report)
+        self._cycle.reported(now, self._report_due_at(report))
         if self.phase is HostPhase.CONNECTED:
             self._acknowledge(report.ack, now)
         e = self._estop
@@ -699,7 +687,7 @@ class HostEnd:
                 self._blocked = len(encoded)
                 return
             self._take(handle)
-            self._gap_used = True
+            self._cycle.gap_used = True
             outstanding = self._outstanding(command, handle, self.next_seq)
             outstanding.sent_at, outstanding.sends = now, 1
             self._inflight.append(outstanding)
@@ -719,7 +707,7 @@ class HostEnd:
             self._blocked = len(encoded)
             return False
         self._motors = None
-        self._motors_sent_at, self._gap_used = now, False
+        self._cycle.motors_sent(now)
         self._last_deadline = command.deadline_ms
         self._write(out, encoded, now)
         self._resolve(handle, CommandAcked(handle))  # sent: the reports tell the rest
@@ -758,35 +746,20 @@ class HostEnd:
 
     def _next_to_send(self, now: float) -> Handle | None:
         """After the motors (``_send_due``): the host end's own frames, then the commands in
-        the order submitted, then the display (LCD, LEDs). While a control loop runs, a
-        command waits for a gap that it leaves before the next cycle's motors are due
-        (``_fits_before_motors``); one that has waited _HOLD_PATIENCE_S takes the next gap
-        whole, right behind a cycle's motors, and delays the next cycle's as little as it can."""
+        the order submitted, then the display (LCD, LEDs); while a control loop runs, only
+        what does not hold up the next cycle's motors (``ControlCycle``)."""
         if self._front:
             return self._front[0]
         queue = self._queue or self._display
         if not queue:
             return None
         handle = queue[0]
-        loop = self._loop_period_s(now)
-        if loop is None or handle is self._starved or self._fits_before_motors(handle, now, loop):
+        period_s = self._loop_period_s(now)
+        if period_s is None:
             return handle
-        patience_ends = handle.decided_at + _HOLD_PATIENCE_S
-        if now < patience_ends:
-            self._held_until = patience_ends
-            return None
-        if self._gap_begins(now, loop):
-            self._starved = handle  # the next frame, as soon as the pacing lets it go
-            return handle
-        self._held_until = self._motors_sent_at + 2 * loop + 1e-6  # (when the loop has ended)
-        return None
-
-    def _gap_begins(self, now: float, period_s: float) -> bool:
-        """The latest report is answered, nothing has gone behind its SetMotors yet, and the
-        cycle is in its first half (the next SetMotors is as far off as it gets)."""
-        answered = self._motors_sent_at >= self._last_report_at
-        early = now - self._motors_sent_at < period_s / 2
-        return answered and early and not self._gap_used
+        done_at = self._pacer.drained_at(now) + self._pacer.byte_time_s(_frame_size(handle))
+        go, self._held_until = self._cycle.choose(handle, now, period_s, done_at)
+        return handle if go else None
 
     def _loop_period_s(self, now: float) -> float | None:
         """The report period while a control loop runs on a paced line (reports flowing,
@@ -795,19 +768,7 @@ class HostEnd:
             return None
         assert self._stream is not None
         period_s = self._stream.period_ms / 1000
-        return period_s if now - self._motors_sent_at <= 2 * period_s else None
-
-    def _fits_before_motors(self, handle: Handle, now: float, period_s: float) -> bool:
-        """True if ``handle``'s frame will have left the line (give or take _HOLD_SLACK_S)
-        when the next SetMotors is due: at once if the latest report has not been answered
-        yet, else when the next report can arrive."""
-        if self._motors_sent_at < self._last_report_at:
-            next_motors = self._last_report_at  # this report's answer is on its way
-        else:
-            late = max(0.0, now - self._next_report_at)
-            next_motors = self._next_report_at + math.ceil(late / period_s) * period_s
-        done = self._pacer.drained_at(now) + self._pacer.byte_time_s(_frame_size(handle))
-        return done <= next_motors + _HOLD_SLACK_S
+        return period_s if self._cycle.running(now, period_s) else None
 
     def _report_due_at(self, report: SensorReport) -> float:
         """The host time at which the report after ``report`` arrives at the earliest."""

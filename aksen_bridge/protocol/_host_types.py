@@ -69,7 +69,6 @@ class Handle:
     internal: bool = False
     expires_at: float | None = None  # SetMotors: decided_at + max age, on the host's clock
     done: bool = False
-    order: int = 0  # submission order
 
 
 class FailReason(StrEnum):
