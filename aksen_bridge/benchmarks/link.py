@@ -104,7 +104,7 @@ async def _latency(course: str, record: Path, *, lockstep: bool = False) -> dict
         # A report's and a SetMotors' bytes, back to back on an idle line.
         "wire_floor_ms": round((report_bytes + motors_bytes) * 10 / 9600 * 1000, 1),
         "cycles_over_30_ms": len(slow),
-        "cycles_with_a_frame_before_set_motors": sum(1 for _, ahead in cycles if ahead),
+        "cycles_with_a_frame_arriving_first": sum(1 for _, ahead in cycles if ahead),
         "host_loop_cpu_us": result.cycle_cpu_us,
     }
 
