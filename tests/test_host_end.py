@@ -332,7 +332,8 @@ def test_frames_go_one_at_a_time_small_ones_too() -> None:
     line.send = watched  # type: ignore[method-assign]
     for n in range(12):
         sim.host.submit(SetServo(0, n), sim.now)
-        sim.host.submit(LcdText(n % 2, 0, f"row {n:<12}"), sim.now)
+        # Each text on cells of its own: a newer text supersedes an unsent one it overwrites.
+        sim.host.submit(LcdText(n % 2, n, f"{n:x}"), sim.now)
     sim._host_turn()
     sim.run(1.0, until=lambda: len(sim.applied(LcdText)) == 12)
     assert sim.host.waiting == 0 and len(sim.applied(LcdText)) == 12

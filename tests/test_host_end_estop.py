@@ -10,6 +10,7 @@ from aksen_bridge.protocol import (
     EmergencyStop,
     LcdText,
     Release,
+    SetLeds,
     SetMotors,
     SetServo,
 )
@@ -68,7 +69,8 @@ def test_an_estop_behind_a_long_queue_is_the_next_frame_after_the_one_in_progres
         sim = connected(FakeClockSim(), period_ms=20)
         for n in range(60):
             sim.host.submit(SetServo(0, 10 + n % 30), sim.now)
-            sim.host.submit(LcdText(n % 2, 0, f"queued frame {n:>3}".ljust(16)), sim.now)
+            # (not LCD texts: a newer one supersedes an unsent one it overwrites)
+            sim.host.submit(SetLeds(0xFF, n & 0xFF), sim.now)
         sim.run(0.1 + offset * 0.0013)
         assert sim.host.waiting > 90
         before = len(sim.board.applied)

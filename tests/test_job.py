@@ -51,6 +51,8 @@ def _why(run: dict[str, Any]) -> str:
 # Known regression, open: since lockstep models the wire's byte time (link safety, protocol
 # v2), the faithful seed profile loses the line after a delivery and collides on the catalogue
 # courses; the default smooth profile delivers everywhere. Strict: a fix makes these fail.
+# Motors first on the wire (SetMotors no longer waits behind an LCD row) fixed seven of the
+# eleven cases; these four still fail (seed 0).
 SEED_PROFILE_REGRESSION = pytest.mark.xfail(
     reason="seed profile under the timed wire: loses the line, collides (open)", strict=True
 )

@@ -229,7 +229,7 @@ async def run_on_emulator(
 
         async def virtual() -> tuple[DriveResult, dict[str, Any], Emulator]:
             inner.append((asyncio.get_running_loop(), asyncio.current_task()))
-            port = MemoryPort()
+            port = MemoryPort(scenario.baud)  # the host paces by the timed wire's rate
             async with emulate_on(port, scenario, record=target, max_ms=limit) as emu:
                 if recorder is not None:
                     recorder.clock = emu.world_ms

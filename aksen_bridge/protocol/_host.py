@@ -4,14 +4,14 @@ The driver (link/) feeds received bytes with ``receive(data, now)``, writes what
 ``poll(now)`` returns, calls ``poll`` again at ``next_deadline()``, and acts on the events.
 Everything the protocol decides lives here: the handshake and its retries, sequence numbers,
 the in-flight window, pacing to the line (one frame at a time), retransmits (RFC 6298 with Karn's
-rule), priorities and supersession of motor commands, their deadlines, the latched e-stop,
+rule), priorities (motors first, and no frame that would hold up the next cycle's motors),
+supersession of motor commands and LCD texts, the motors' deadlines, the latched e-stop,
 reset detection with the settings put back, silence, keepalive and giving up. ``now`` is the
 caller's clock in seconds (the asyncio loop's, or a test's fake one); nothing here reads a clock.
 """
 
 from __future__ import annotations
 
-import itertools
 import re
 from collections import deque
 from dataclasses import dataclass, field
@@ -24,6 +24,7 @@ from ._constants import (
     SEQ_MODULO,
     NakCode,
 )
+from ._cycle import ControlCycle
 from ._errors import FrameError, FrameErrorKind
 from ._framing import DELIMITER, Direction, FrameDecoder, encode_host_frame, host_frame_crc
 from ._host_types import (
@@ -79,7 +80,6 @@ _CLOCK_PROBE = ConfigureReports(250, ())
 _BACKWARDS_MS = 5  # board time stepping back further than this is a restarted clock
 _DRIFT_MS_PER_S = 0.2  # how far two crystals may part: 200 ppm
 _DISPLAY = (LcdText, LcdClear, SetLeds)
-_DISPLAY_PATIENCE_S = 0.2
 # Reports missing for the watchdog's TTL and this long with frames unacked: a new Ping (see
 # _nudge). Long enough that a noisy line, which loses reports by the handful, does not fill the
 # window with pings.
@@ -88,6 +88,15 @@ _NUDGE_AFTER_S = 0.05
 
 def _frame_size(handle: Handle) -> int:
     return len(handle.command.pack()) + 7  # header 3, CRC 2, COBS 1, delimiter 1
+
+
+def _overwrites(new: LcdText | LcdClear, old: Command) -> bool:
+    """``new`` leaves nothing of ``old`` on the display (LcdClear wipes every text)."""
+    if isinstance(new, LcdClear):
+        return isinstance(old, LcdText | LcdClear)
+    if not isinstance(old, LcdText) or old.row != new.row:
+        return False
+    return new.column <= old.column and old.column + len(old.text) <= new.column + len(new.text)
 
 
 def nak_consumes(code: int) -> bool:
@@ -189,7 +198,6 @@ class HostEnd:
         self._estop = _Estop()
         self._hs: _Handshake | None = None
         self._answered_seq: int | None = None
-        self._orders = itertools.count(1)
         self._last_report_at = 0.0
         self._nudged_at = float("-inf")
         self._reset_seen = False
@@ -199,6 +207,8 @@ class HostEnd:
         self._timer_at: float | None = None  # the retransmit timer's start
         self._gap_at = float("-inf")
         self._blocked = False  # a frame waits for the line to be free
+        self._held_until: float | None = None  # a frame held for the motors, at most until
+        self._cycle = ControlCycle()
         self._end_reason = FailReason.CLOSED
         self._end_why = "the link is closed"
         self._manual: dict[int, Outstanding] = {}
@@ -247,6 +257,7 @@ class HostEnd:
         """Run the timers; the bytes to write now (events wait in ``events()``)."""
         out = bytearray()
         self._blocked = False
+        self._held_until = None
         if self.phase in (HostPhase.IDLE, HostPhase.ENDED):
             return b""
         self._expire_motors(now)
@@ -296,6 +307,8 @@ class HostEnd:
                 times.append(self._timer_at + self.rtt.rto_s)
             if self._blocked:
                 times.append(self._pacer.ready_at(self._pacer.at))
+            if self._held_until is not None:
+                times.append(self._held_until)
             if self._keepalive_possible():
                 times.append(self._last_tx + s.keepalive_s)
             nudge_at = self._nudge_at()
@@ -313,7 +326,7 @@ class HostEnd:
             return self.release(now)
         if isinstance(command, IdentifyRequest):
             raise ValueError("the host end handshakes by itself; IdentifyRequest is not submitted")
-        handle = Handle(command, now, order=next(self._orders))
+        handle = Handle(command, now)
         if self.phase is HostPhase.ENDED:
             self._fail(handle, self._end_reason, self._end_why)
         elif isinstance(command, SetMotors):
@@ -325,10 +338,27 @@ class HostEnd:
                 self._supersede(self._motors)
             self._motors = handle
             self._repeat = None  # a newer decision: the old one is not worth repeating
+        elif isinstance(command, _DISPLAY):
+            self.state.note(command)
+            self._supersede_display(command)
+            self._display.append(handle)
         else:
             self.state.note(command)
-            (self._display if isinstance(command, _DISPLAY) else self._queue).append(handle)
+            self._queue.append(handle)
         return handle
+
+    def _supersede_display(self, command: Command) -> None:
+        """Drop the unsent LCD frames ``command`` overwrites whole: only the latest text of a
+        place on the display is worth the line (what the display ends up showing is the same)."""
+        if not isinstance(command, LcdText | LcdClear):
+            return
+        kept: deque[Handle] = deque()
+        for queued in self._display:
+            if _overwrites(command, queued.command):
+                self._supersede(queued)
+            else:
+                kept.append(queued)
+        self._display = kept
 
     def estop(self, now: float) -> Handle:
         """Latch the e-stop: flush what waits, send EmergencyStop ahead of everything and again
@@ -478,6 +508,7 @@ class HostEnd:
         self._last_raw = report.time_ms
         self._last_report_at = now
         self._note_board_clock(report, now)
+        self._cycle.reported(now, self._report_due_at(report))
         if self.phase is HostPhase.CONNECTED:
             self._acknowledge(report.ack, now)
         e = self._estop
@@ -505,7 +536,7 @@ class HostEnd:
         with the least delay), so a congested line does not make deadlines fall in the past;
         the tolerance grows slowly with the reference's age to follow the crystals' drift.
         """
-        at = now - self._pacer.byte_time_s(len(report.analog) + 11)
+        at = now - self._report_wire_s(report)
         if self._ref is not None:
             raw, ref_at = self._ref
             predicted = raw + (at - ref_at) * 1000
@@ -630,8 +661,11 @@ class HostEnd:
             self._timer_at = now
 
     def _send_due(self, now: float, out: bytearray) -> None:
-        if self._motors is not None and self._ref is None:
-            self._probe_board_clock(now)
+        if self._motors is not None:
+            if self._ref is None:
+                self._probe_board_clock(now)
+            elif not self._send_motors(self._motors, now, out):
+                return  # the line is full: nothing may go ahead of the motors
         led = False
         for frame in self._inflight:
             if not frame.resend:
@@ -648,37 +682,19 @@ class HostEnd:
             frame.sends += 1
             if frame.sends == 1:
                 frame.sent_at = now
-        while True:
-            # A full window holds back sequenced frames, never the motors: SetMotors is an
-            # unsequenced setpoint, sent once and never resent (the next cycle brings a newer).
-            if len(self._inflight) < self.settings.window:
-                handle = self._next_to_send(now)
-            else:
-                handle = self._motors if self._ref is not None else None
+        # A full window holds back sequenced frames, never the motors (above): SetMotors is an
+        # unsequenced setpoint, sent once and never resent (the next cycle brings a newer).
+        while len(self._inflight) < self.settings.window:
+            handle = self._next_to_send(now)
             if handle is None:
-                self._send_repeat(now, out)
-                return
+                break
             command = handle.command
-            if isinstance(command, SetMotors):
-                command = self._stamp(command, handle)
-                encoded = encode_host_frame(command, 0)
-                if not self._pacer.free(now):
-                    self._blocked = True
-                    return
-                self._take(handle)
-                self._last_deadline = command.deadline_ms
-                self._write(out, encoded, now)
-                self._resolve(handle, CommandAcked(handle))  # sent: the reports tell the rest
-                repeat_s = self.settings.setpoint_repeat_s
-                if repeat_s > 0 and handle.expires_at is not None:
-                    late = handle.expires_at - self._pacer.byte_time_s(len(encoded))
-                    self._repeat = (encoded, now + repeat_s, late)
-                continue
             encoded = encode_host_frame(command, self.next_seq)
             if not self._pacer.free(now):
                 self._blocked = True
                 return
             self._take(handle)
+            self._cycle.gap_used = True
             outstanding = self._outstanding(command, handle, self.next_seq)
             outstanding.sent_at, outstanding.sends = now, 1
             self._inflight.append(outstanding)
@@ -686,6 +702,27 @@ class HostEnd:
             if self._timer_at is None:
                 self._timer_at = now
             self._write(out, encoded, now)
+        self._send_repeat(now, out)
+
+    def _send_motors(self, handle: Handle, now: float, out: bytearray) -> bool:
+        """SetMotors ahead of every other frame (resends included): the wheels must not wait
+        for the claw, the display or a settings frame. False when pacing holds it back."""
+        assert isinstance(handle.command, SetMotors)
+        command = self._stamp(handle.command, handle)
+        encoded = encode_host_frame(command, 0)
+        if not self._pacer.free(now):
+            self._blocked = True
+            return False
+        self._motors = None
+        self._cycle.motors_sent(now)
+        self._last_deadline = command.deadline_ms
+        self._write(out, encoded, now)
+        self._resolve(handle, CommandAcked(handle))  # sent: the reports tell the rest
+        repeat_s = self.settings.setpoint_repeat_s
+        if repeat_s > 0 and handle.expires_at is not None:
+            late = handle.expires_at - self._pacer.byte_time_s(len(encoded))
+            self._repeat = (encoded, now + repeat_s, late)
+        return True
 
     def _send_repeat(self, now: float, out: bytearray) -> None:
         """The last setpoint once more, when nothing newer came and it can still arrive in time
@@ -715,32 +752,44 @@ class HostEnd:
             self._front.appendleft(Handle(_CLOCK_PROBE, now, internal=True))
 
     def _next_to_send(self, now: float) -> Handle | None:
-        """The host end's own frames, then in the order submitted; on a paced line the display
-        (LCD, LEDs) only when no setpoint waits, or once it has waited long enough to starve.
-
-        Submission order keeps a control cycle together: its claw frame, then its motors,
-        which a lockstep board also takes as the end of the host's turn. A bulky LCD row held
-        back by the pacing must not delay the wheels or the claw.
-        """
+        """After the motors (``_send_due``): the host end's own frames, then the commands in
+        the order submitted, then the display (LCD, LEDs); while a control loop runs, only
+        what does not hold up the next cycle's motors (``ControlCycle``)."""
         if self._front:
             return self._front[0]
-        motors = self._motors if self._ref is not None else None
-        other = self._queue[0] if self._queue else None
-        if other is not None and (motors is None or other.order < motors.order):
-            return other
-        display = self._display[0] if self._display else None
-        if display is not None and (motors is None or display.order < motors.order):
-            starving = now - display.decided_at >= _DISPLAY_PATIENCE_S
-            # On a paced line one frame goes at a time: a row ahead would hold the wheels for
-            # a whole frame, so it waits for a gap between setpoints (or until it starves).
-            if motors is None or starving or not self._pacer.baudrate:
-                return display
-        return motors
+        queue = self._queue or self._display
+        if not queue:
+            return None
+        handle = queue[0]
+        period_s = self._loop_period_s(now)
+        if period_s is None:
+            return handle
+        done_at = self._pacer.drained_at(now) + self._pacer.byte_time_s(_frame_size(handle))
+        go, self._held_until = self._cycle.choose(handle, now, period_s, done_at)
+        return handle if go else None
+
+    def _loop_period_s(self, now: float) -> float | None:
+        """The report period while a control loop runs on a paced line (reports flowing,
+        answered with SetMotors); None otherwise."""
+        if not self._pacer.baudrate or not self._reports_flow():
+            return None
+        assert self._stream is not None
+        period_s = self._stream.period_ms / 1000
+        return period_s if self._cycle.running(now, period_s) else None
+
+    def _report_due_at(self, report: SensorReport) -> float:
+        """The host time at which the report after ``report`` arrives at the earliest."""
+        stamped = self.stamped_at(report.time_ms)
+        assert stamped is not None
+        stream = self._stream
+        period_s = stream.period_ms / 1000 if stream is not None else 0.0
+        return stamped + period_s + self._report_wire_s(report)
+
+    def _report_wire_s(self, report: SensorReport) -> float:
+        return self._pacer.byte_time_s(len(report.analog) + 11)  # header, payload, CRC, COBS
 
     def _take(self, handle: Handle) -> None:
-        if handle is self._motors:
-            self._motors = None
-        elif self._front and handle is self._front[0]:
+        if self._front and handle is self._front[0]:
             self._front.popleft()
         elif self._queue and handle is self._queue[0]:
             self._queue.popleft()
