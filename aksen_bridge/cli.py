@@ -342,7 +342,9 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: real time, behind a pty at the configured baud)",
     )
     run.add_argument("--seed", type=int, help="the emulator's noise seed (default 0)")
-    run.add_argument("--profile", choices=("seed", "smooth"), help="pilot profile (default smooth)")
+    run.add_argument(
+        "--profile", choices=("seed", "smooth", "brisk"), help="pilot profile (default brisk)"
+    )
     run.add_argument("--strategy", choices=("fast", "seed"), default="fast",
                      help="fast: the planner's best order; seed: the seed program's")  # fmt: skip
     run.add_argument("--config", metavar="FILE", help="robot configuration (TOML or JSON)")

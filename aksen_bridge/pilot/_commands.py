@@ -15,7 +15,7 @@ where the plan expects it.
 
 from __future__ import annotations
 
-from ._motion import BACKWARD, FORWARD, STOP, Side, drive, spin, turn
+from ._motion import BACKWARD, FORWARD, STOP, Side, cross_turn, drive, spin, turn
 from ._steps import Claw, Context, End, Follow, Hold, Step, Turn, Until
 
 __all__ = ["COMMANDS", "CommandError", "build"]
@@ -35,7 +35,7 @@ def build(plan: str, index: int, ctx: Context) -> list[Step]:
     if letter == "G":
         # The claw moves first so it has the whole stop to open or close before the robot
         # drives on (the seed: stop the motors one second and change the claw).
-        return [Claw(), Hold(STOP, ctx.config.claw_stop_ms, label="stop")]
+        return [Claw(), Hold(STOP, ctx.config.stop_ms, label="stop")]
     if letter not in COMMANDS:
         raise CommandError(f"unknown command {letter!r}")
     if letter == "W" and plan[index - 1 : index] == "W" and index > 0:
@@ -101,9 +101,23 @@ def _back_to_crossing_behind(ctx: Context) -> Follow:
 
 
 def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
-    s = ctx.config.smooth
+    s = ctx.config.tuning
     if letter == "F":
         return [arrive]
+    if letter in _TURNS and s.arc_turns:
+        # Begun the moment the side sensors see the crossing, the axle a row's length short of
+        # it: standing on the inner wheel, the axle swings round the corner's inside and comes
+        # out near the new line, which the follow then pulls in (docs/pilot.md, brisk).
+        side = _TURNS[letter]
+        return [
+            Turn(
+                cross_turn(side, FORWARD, s.turn_speed, s.arc_inner_speed),
+                s.spin_blind_ms,
+                label=f"turn-{side.label}",
+                timeout_ms=s.turn_timeout_ms,
+            ),
+            arrive,
+        ]
     if letter in _TURNS:
         side = _TURNS[letter]
         # Drive on until the axle rather than the sensor row is over the crossing, then spin on

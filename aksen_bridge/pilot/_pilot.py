@@ -51,7 +51,9 @@ class Pilot:
         self._track = track
         self._fixed_start = start
         self._wait_for_start = wait_for_start
-        self._ctx = Context(self.config, self.wiring, smooth=self.config.profile is Profile.SMOOTH)
+        self._ctx = Context(
+            self.config, self.wiring, smooth=self.config.profile is not Profile.SEED
+        )
         self._cache: dict[str, str] = {}
         self._phase = Phase.WAITING
         self._plan = ""

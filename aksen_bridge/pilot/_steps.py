@@ -207,6 +207,11 @@ class Follow(Step):
         self._prev_ms = view.now
         self._prev_position = view.position
         self._started_on_crossing = ctx.ended_by is End.CROSSING
+        if not ctx.smooth and ctx.motors == STOP:
+            # The seed drives off (drive(dir)) before it follows: its followLine only changes
+            # the motors when a sensor sees black, so a robot standing where no sensor does
+            # (past the end of the depot's line after a G) would otherwise never move.
+            ctx.motors = drive(self.direction, ctx.config.motor_speed)
 
     def tick(self, ctx: Context, view: View) -> bool:
         cfg = ctx.config
@@ -269,7 +274,7 @@ class Follow(Step):
         ctx.segment_ms = took if ctx.segment_ms is None else 0.7 * ctx.segment_ms + 0.3 * took
 
     def _smooth(self, ctx: Context, view: View) -> bool:
-        s = ctx.config.smooth
+        s = ctx.config.tuning
         if view.seen:
             self._lost_since = None
             ctx.last_position = view.position
@@ -306,7 +311,7 @@ class Follow(Step):
         return False
 
     def _speed(self, ctx: Context, view: View) -> int:
-        s = ctx.config.smooth
+        s = ctx.config.tuning
         since = view.now - self._began
         if self.until is Until.TIME:
             return s.approach_speed
@@ -325,14 +330,14 @@ def _lossy_factor(ctx: Context) -> float:
     interval over the one measured."""
     gap = ctx.report_gap_ms
     return (
-        1.0 if gap <= ctx.config.smooth.sensing_gap_ms else ctx.config.smooth.sensing_gap_ms / gap
+        1.0 if gap <= ctx.config.tuning.sensing_gap_ms else ctx.config.tuning.sensing_gap_ms / gap
     )
 
 
 def _lossy_cap(ctx: Context) -> int:
     """The fastest follow the report rate allows: full speed while reports come often enough,
     slower in proportion beyond, never below ``min_lossy_speed``."""
-    s = ctx.config.smooth
+    s = ctx.config.tuning
     return max(s.min_lossy_speed, int(s.cruise_speed * _lossy_factor(ctx)))
 
 

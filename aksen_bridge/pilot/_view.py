@@ -77,7 +77,7 @@ def look(
     vm = analog.get(wiring.line_middle, 0)
     vr = analog.get(wiring.line_right, 0)
     side = analog.get(wiring.cross_left, 0) > black or analog.get(wiring.cross_right, 0) > black
-    white = config.smooth.white
+    white = config.tuning.white
     dl = max(0, vl - white)
     dm = max(0, vm - white)
     dr = max(0, vr - white)
@@ -92,7 +92,7 @@ def look(
         right=vr > black,
         side=side,
         button=bool(sensors.digital >> wiring.claw_button & 1),
-        seen=max(vl, vm, vr) >= config.smooth.seen,
+        seen=max(vl, vm, vr) >= config.tuning.seen,
         position=position,
         counted=sensors.counts is not None,
         side_edges=new_edges[COUNTER_CROSSING],

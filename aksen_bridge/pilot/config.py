@@ -13,17 +13,21 @@ from enum import StrEnum
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-__all__ = ["PilotConfig", "Profile", "SmoothConfig"]
+__all__ = ["BRISK", "PilotConfig", "Profile", "SmoothConfig"]
 
 _FROZEN = ConfigDict(frozen=True, extra="forbid")
 
 
 class Profile(StrEnum):
     """``seed``: the seed's bang-bang control, faithfully. ``smooth``: proportional steering,
-    slowing for crossings and turns, recovery when the line is lost."""
+    slowing for crossings and turns, recovery when the line is lost. ``brisk``: the smooth
+    profile's steering and recovery driven as close to the physical limit as the sensors allow
+    (full speed throughout, pivot turns begun the moment the crossing is seen, claw stops as
+    long as the servo needs)."""
 
     SEED = "seed"
     SMOOTH = "smooth"
+    BRISK = "brisk"
 
 
 class SmoothConfig(BaseModel):
@@ -69,6 +73,30 @@ class SmoothConfig(BaseModel):
     # measure a distance by time).
     sensing_gap_ms: int = Field(default=30, ge=1)
     min_lossy_speed: int = Field(default=5, ge=1, le=10)
+    # Quarter turns as arcs begun where the crossing is seen (outer wheel at ``turn_speed``,
+    # inner at ``arc_inner_speed``; at or below the dead band a pivot on the standing wheel),
+    # instead of an advance and a spin on the spot.
+    arc_turns: bool = False
+    arc_inner_speed: int = Field(default=0, ge=0, le=10)
+    # The G stop; None: the pilot's ``claw_stop_ms``.
+    claw_stop_ms: int | None = Field(default=None, ge=0)
+
+
+# The brisk profile's tuning: no slowing down anywhere (the robot stops by the station wall or
+# within 3 cm past the depot's crossing from full speed), pivots at full speed, a turnaround at
+# full spin speed, and a G stop of the servo's 30 degrees at about 0.15 s per 60 plus a report.
+BRISK = SmoothConfig(
+    approach_speed=10,
+    turn_speed=10,
+    settle_ms=0,
+    turn_advance_ms=0,
+    arc_turns=True,
+    arc_inner_speed=0,
+    spin_blind_ms=300,
+    uturn_backoff_ms=150,
+    uturn_blind_ms=550,
+    claw_stop_ms=100,
+)
 
 
 class PilotConfig(BaseModel):
@@ -76,7 +104,7 @@ class PilotConfig(BaseModel):
 
     model_config = _FROZEN
 
-    profile: Profile = Profile.SMOOTH
+    profile: Profile = Profile.BRISK
     motor_speed: int = Field(default=10, ge=1, le=10, description="the seed's motorSpeed")
     crossing_debounce_ms: int = Field(default=500, ge=0)
     # Besides the time rule, a crossing counts only after both side sensors were seen on white
@@ -91,11 +119,26 @@ class PilotConfig(BaseModel):
     # Safety net for both profiles: a command that runs longer than this fails the plan.
     command_timeout_ms: int = Field(default=30_000, ge=1000)
     smooth: SmoothConfig = SmoothConfig()
+    brisk: SmoothConfig = BRISK
 
     @model_validator(mode="after")
     def _check(self) -> PilotConfig:
-        if self.smooth.seen <= self.smooth.white:
-            raise ValueError(
-                f"smooth.seen ({self.smooth.seen}) must be above smooth.white ({self.smooth.white})"
-            )
+        for name in ("smooth", "brisk"):
+            tuning: SmoothConfig = getattr(self, name)
+            if tuning.seen <= tuning.white:
+                raise ValueError(
+                    f"{name}.seen ({tuning.seen}) must be above {name}.white ({tuning.white})"
+                )
         return self
+
+    @property
+    def tuning(self) -> SmoothConfig:
+        """The gains and bounds of the profile in use (the smooth ones for ``seed``, whose
+        follow does not use them, but whose view of the line does)."""
+        return self.brisk if self.profile is Profile.BRISK else self.smooth
+
+    @property
+    def stop_ms(self) -> int:
+        """How long a G holds the motors stopped in this profile."""
+        own = self.tuning.claw_stop_ms if self.profile is not Profile.SEED else None
+        return self.claw_stop_ms if own is None else own
