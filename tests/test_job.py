@@ -18,7 +18,8 @@ from aksen_bridge.courses import catalogue
 from aksen_bridge.emulator import BoardReset, ByteFaults, FaultPlan
 from aksen_bridge.job import JobResult, run_on_emulator
 
-CASES = [(c, s, p) for c in catalogue.names() for s in "AB" for p in ("smooth", "seed")]
+PROFILES = ("brisk", "smooth", "seed")
+CASES = [(c, s, p) for c in catalogue.names() for s in "AB" for p in PROFILES]
 # 20 noise seeds per profile here; the 100-seed figures are the pilot benchmark's
 # (docs/benchmarks.md), so no test comes near its timeout.
 SEEDS = range(20)
@@ -34,8 +35,8 @@ def _job(case: tuple[str, str, str, int]) -> dict[str, Any]:
 
 @cache
 def _runs() -> dict[tuple[str, str, str, int], dict[str, Any]]:
-    cases = [(c, s, p, 0) for c in catalogue.names() for s in "AB" for p in ("smooth", "seed")] + [
-        ("seed", "A", p, s) for p in ("smooth", "seed") for s in SEEDS
+    cases = [(c, s, p, 0) for c in catalogue.names() for s in "AB" for p in PROFILES] + [
+        ("seed", "A", p, s) for p in PROFILES for s in SEEDS
     ]
     with ProcessPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
         return dict(zip(cases, pool.map(_job, cases, chunksize=4), strict=True))
@@ -65,7 +66,10 @@ CASES = [
 ]
 
 
+# The first of these tests computes every run of the module (a process pool, _runs): on a
+# loaded two-core machine that is more than the default 300 s.
 @pytest.mark.slow
+@pytest.mark.timeout(900)
 @pytest.mark.parametrize(("course", "start", "profile"), CASES)
 def test_every_catalogue_course_both_starts_both_profiles(
     course: str, start: str, profile: str
@@ -84,6 +88,28 @@ def test_smooth_succeeds_on_at_least_19_of_20_noisy_seeds() -> None:
     runs = {s: _runs()[("seed", "A", "smooth", s)] for s in SEEDS}
     failed = {s: _why(r) for s, r in runs.items() if not r["success"]}
     assert len(failed) <= 1, failed
+
+
+@pytest.mark.slow
+def test_brisk_succeeds_on_every_one_of_20_noisy_seeds() -> None:
+    runs = {s: _runs()[("seed", "A", "brisk", s)] for s in SEEDS}
+    failed = {s: _why(r) for s, r in runs.items() if not r["success"]}
+    assert not failed, failed
+
+
+@pytest.mark.slow
+def test_no_run_beats_the_physical_limit() -> None:
+    # Every finished mission of the catalogue (both starts, every profile) and of the noisy
+    # seeds takes at least the bound of its plan (docs/pilot.md, "The physical limit").
+    finished = [(case, r) for case, r in _runs().items() if r["mission_time_s"] is not None]
+    assert len(finished) >= 60, len(finished)
+    profiles = {case[2] for case, _ in finished}
+    assert profiles == set(PROFILES), profiles
+    for case, run in finished:
+        assert run["bound_s"] is not None
+        assert run["mission_time_s"] >= run["bound_s"], (case, run["mission_time_s"], run["bound"])
+        # No ratio where the plan is empty (sealed: no station to drive to, a zero bound).
+        assert run["time_over_bound"] is None or run["time_over_bound"] >= 1.0
 
 
 @pytest.mark.slow

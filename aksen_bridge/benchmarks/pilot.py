@@ -1,54 +1,178 @@
 """The pilot in closed loop over the whole stack (planner, pilot, Board API, link, bytes,
-emulator), in lockstep: success rates of both profiles over noisy seeds on the seed course,
-simulated and wall time per delivery, and the CPU of one control cycle."""
+emulator), in lockstep: success rates and mission times of the three profiles over noisy seeds,
+their distance from the physical limit (pilot.mission_bound), the catalogue and generated
+courses against ``seed`` + ``seed``, and the robustness sweep (sensor noise, wheel noise,
+gain mismatch) up to where each profile breaks. docs/pilot.md and docs/benchmarks.md have the
+tables."""
 
 from __future__ import annotations
 
 import asyncio
 import os
+import random
 import statistics
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-from ..courses import catalogue
+from ..courses import Course, catalogue
+from ..emulator import NoiseLevels, RobotSpec
 from ..job import run_on_emulator
 
-__all__ = ["run"]
+__all__ = ["generated_course", "run"]
+
+PROFILES = ("brisk", "smooth", "seed")
+# docs/emulator.md's harsh setting: sensor noise 8 counts, wheel noise 8 %, 6 % gain mismatch.
+HARSH = {"sensor_sd": 8.0, "wheel_sd": 0.08, "gain_mismatch": 0.06}
+DEFAULT = {"sensor_sd": 3.0, "wheel_sd": 0.03, "gain_mismatch": 0.02}
+# The sweep: one figure at a time raised from the default, the others at their defaults.
+SWEEP = {
+    "sensor_sd": (3.0, 8.0, 15.0, 25.0, 40.0),
+    "wheel_sd": (0.03, 0.08, 0.15, 0.25, 0.4),
+    "gain_mismatch": (0.02, 0.06, 0.12, 0.2, 0.3),
+}
+
+Job = tuple[str, str, str, str, int, tuple[tuple[str, float], ...]]
 
 
-def _one(job: tuple[str, int]) -> dict[str, Any]:
-    profile, seed = job
+def generated_course(seed: int) -> Course:
+    """A 7 x 10 course of the seed's kind: a fifth of the inner crossings blocked, three to
+    five stations on the border, start A; its unreachable stations are the planner's to say."""
+    rng = random.Random(seed)
+    columns, rows = 7, 10
+    cells = []
+    for row in range(rows):
+        for col in range(columns):
+            border = row == 0 or col in (0, columns - 1)
+            inner = not border and row < rows - 1
+            cells.append("x" if border or (inner and rng.random() < 0.2) else ".")
+    start = (rows - 1) * columns + 1
+    cells[start - columns] = "."
+    border_cells = [c for c in range(1, columns - 1)] + [
+        row * columns + col for row in range(1, rows - 1) for col in (0, columns - 1)
+    ]
+    for cell in rng.sample(border_cells, rng.randint(3, 5)):
+        cells[cell] = "F"
+    return Course(name=f"generated-{seed}", cells="".join(cells), start=start)
+
+
+def _course(name: str, start: str) -> Course:
+    if name.startswith("generated-"):
+        return generated_course(int(name.removeprefix("generated-")))
+    return catalogue.course(name, start)
+
+
+def _one(job: Job) -> dict[str, Any]:
+    name, start, profile, strategy, seed, levels = job
+    figures = {**DEFAULT, **dict(levels)}
     result, _ = asyncio.run(
-        run_on_emulator(catalogue.course("seed", "A"), profile=profile, seed=seed)
+        run_on_emulator(
+            _course(name, start),
+            profile=profile,
+            strategy=strategy,
+            seed=seed,
+            noise=NoiseLevels(sensor_sd=figures["sensor_sd"], wheel_sd=figures["wheel_sd"]),
+            robot=RobotSpec(gain_mismatch=figures["gain_mismatch"]),
+        )
     )
     return {
         "success": result.success,
-        "sim_s": result.sim_time_s,
+        "mission_s": result.mission_time_s,
+        "bound_s": result.bound_s,
+        "over_bound": result.time_over_bound,
+        "bound": result.bound,
         "wall_s": result.wall_time_s,
         "cycle_p50_us": result.cycle_cpu_us.get("p50", 0.0),
         "cycle_p99_us": result.cycle_cpu_us.get("p99", 0.0),
-        "failure": None if result.success else (result.failure or "")[:300],
+        "failure": None if result.success else (result.failure or "")[:200],
     }
 
 
-def run(quick: bool) -> dict[str, Any]:
-    """Both profiles on the seed course from A over the same noisy seeds (the emulator's default
-    sensor, wheel and gain noise, a different draw per seed)."""
-    seeds = range(10 if quick else 100)
-    jobs = [(profile, seed) for profile in ("smooth", "seed") for seed in seeds]
-    with ProcessPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-        rows = list(pool.map(_one, jobs, chunksize=4))
-    out: dict[str, Any] = {"course": "seed", "start": "A", "seeds": len(seeds)}
-    for profile in ("smooth", "seed"):
-        mine = [(seed, r) for (p, seed), r in zip(jobs, rows, strict=True) if p == profile]
-        good = [r for _, r in mine if r["success"]]
-        out[profile] = {
-            "success": len(good),
-            "of": len(mine),
-            "sim_s_mean": round(statistics.fmean(r["sim_s"] for r in good), 1) if good else None,
-            "wall_s_mean": round(statistics.fmean(r["wall_s"] for _, r in mine), 3),
-            "control_cycle_p50_us": round(statistics.median(r["cycle_p50_us"] for _, r in mine), 1),
-            "control_cycle_p99_us": round(max(r["cycle_p99_us"] for _, r in mine), 1),
-            "failures": {seed: r["failure"] for seed, r in mine if not r["success"]},
+def _mean(values: list[float]) -> float | None:
+    return round(statistics.fmean(values), 2) if values else None
+
+
+def _rate(rows: list[tuple[Job, dict[str, Any]]]) -> dict[str, Any]:
+    good = [r for _, r in rows if r["success"]]
+    return {
+        "success": len(good),
+        "of": len(rows),
+        "mission_s_mean": _mean([r["mission_s"] for r in good]),
+        "over_bound_mean": _mean([r["over_bound"] for r in good]),
+        "wall_s_mean": _mean([r["wall_s"] for _, r in rows]),
+        "control_cycle_p50_us": round(statistics.median(r["cycle_p50_us"] for _, r in rows), 1),
+        "control_cycle_p99_us": round(max(r["cycle_p99_us"] for _, r in rows), 1),
+        "failures": {job[4]: r["failure"] for job, r in rows if not r["success"]},
+    }
+
+
+def _courses(rows: dict[Job, dict[str, Any]], names: list[tuple[str, str]]) -> dict[str, Any]:
+    """Each course: ``seed`` + ``seed`` at seed 0, and ``brisk`` + ``fast`` over the seeds,
+    mission times, the bound and the ratios."""
+    out: dict[str, Any] = {}
+    for name, start in names:
+        ref = rows[(name, start, "seed", "seed", 0, ())]
+        mine = [r for job, r in rows.items() if job[:4] == (name, start, "brisk", "fast")]
+        good = [r for r in mine if r["success"]]
+        time_s = _mean([r["mission_s"] for r in good])
+        ref_s = ref["mission_s"] if ref["success"] else None
+        out[f"{name} {start}"] = {
+            "seed_seed_s": ref_s,
+            "seed_seed_failure": ref["failure"],
+            "brisk_fast_s": time_s,
+            "brisk_success": f"{len(good)}/{len(mine)}",
+            "brisk_over_seed_seed": round(time_s / ref_s, 3) if time_s and ref_s else None,
+            "bound_s": mine[0]["bound_s"] if mine else None,
+            "brisk_over_bound": _mean([r["over_bound"] for r in good]),
+            "seed_seed_over_bound": ref["over_bound"],
         }
+    return out
+
+
+def run(quick: bool) -> dict[str, Any]:
+    n = 10 if quick else 100
+    sweep_n = 4 if quick else 10
+    course_seeds = range(2 if quick else 5)
+    jobs: list[Job] = []
+    for profile in PROFILES:
+        jobs += [("seed", "A", profile, "fast", s, ()) for s in range(n)]
+    for profile in ("brisk", "smooth"):
+        jobs += [("seed", "A", profile, "fast", s, tuple(HARSH.items())) for s in range(n)]
+    catalogue_names = [
+        (c, s) for c in catalogue.names() if c != "sealed" for s in "AB"
+    ]  # sealed has no station to drive to
+    generated = [(f"generated-{g}", "A") for g in range(4 if quick else 10)]
+    for name, start in catalogue_names + generated:
+        jobs.append((name, start, "seed", "seed", 0, ()))
+        jobs += [(name, start, "brisk", "fast", s, ()) for s in course_seeds]
+    # The sweep on the seed-job course, which every profile delivers at the default noise.
+    for figure, values in SWEEP.items():
+        for value in values[1:]:
+            for profile in PROFILES:
+                jobs += [
+                    ("seed-job", "A", profile, "fast", s, ((figure, value),))
+                    for s in range(sweep_n)
+                ]
+    with ProcessPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        results = dict(zip(jobs, pool.map(_one, jobs, chunksize=4), strict=True))
+    out: dict[str, Any] = {"seeds": n}
+    for profile in PROFILES:
+        rows = [(j, r) for j, r in results.items() if j[:4] == ("seed", "A", profile, "fast")]
+        out[f"seed A {profile}"] = _rate([(j, r) for j, r in rows if not j[5]])
+        if profile != "seed":
+            out[f"seed A {profile} harsh"] = _rate([(j, r) for j, r in rows if j[5]])
+    out["courses"] = _courses(results, catalogue_names + generated)
+    sweep: dict[str, Any] = {}
+    for figure, values in SWEEP.items():
+        for value in values[1:]:
+            for profile in PROFILES:
+                rows = [
+                    (j, r)
+                    for j, r in results.items()
+                    if j[0] == "seed-job" and j[2] == profile and j[5] == ((figure, value),)
+                ]
+                rate = _rate(rows)
+                sweep[f"{figure}={value} {profile}"] = {
+                    k: rate[k] for k in ("success", "of", "mission_s_mean", "failures")
+                }
+    out["sweep seed-job A"] = sweep
     return out

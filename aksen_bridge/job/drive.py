@@ -45,6 +45,9 @@ class DriveResult:
     commands_total: int
     board_time_ms: int
     cycle_cpu_s: list[float] = field(default_factory=list, repr=False)
+    # Board time from the first driving cycle (the start signal) to the plan's end: the
+    # mission time the physical limit bounds (docs/pilot.md). None when it never drove.
+    mission_ms: int | None = None
 
     @property
     def success(self) -> bool:
@@ -157,6 +160,7 @@ async def drive_plan(
     await board.configure_reports(period_ms, wiring.analog_channels)
     decision: Decision | None = None
     first_ms: int | None = None
+    driving_ms: int | None = None
     last_ms = 0
     failure: str | None = None
     stopped = False
@@ -188,6 +192,8 @@ async def drive_plan(
                     counts=report.counts,
                 )
             )
+            if driving_ms is None and decision.phase is not Phase.WAITING:
+                driving_ms = report.board_time_ms
             if decision.servo is not None:
                 board.submit(SetServo(wiring.claw_servo, decision.servo))
             if decision.lcd is not None:
@@ -234,6 +240,7 @@ async def drive_plan(
         commands_total=decision.progress.total,
         board_time_ms=last_ms - (first_ms or 0),
         cycle_cpu_s=cycle_cpu,
+        mission_ms=None if driving_ms is None else last_ms - driving_ms,
     )
 
 

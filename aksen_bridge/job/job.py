@@ -22,16 +22,18 @@ from ..emulator import (
     Emulator,
     FaultPlan,
     NoiseLevels,
+    RobotSpec,
     Scenario,
     World,
     emulate_on,
     emulate_on_pty,
     run_virtual_in_thread,
 )
-from ..pilot import Pilot, PilotConfig, Profile
+from ..pilot import Phase, Pilot, PilotConfig, Profile
 from ..planner import Plan, plan
 from ..transport import MemoryPort
 from .drive import DriveResult, ProgressListener, StopRequest, drive_plan
+from .limit import limit_fields
 from .progress import ProgressPrinter, deliveries_done
 from .result import JobResult
 
@@ -196,6 +198,7 @@ async def run_on_emulator(
     board: Literal["python", "c-host", "ucsim"] = "python",
     record: str | Path | None = None,
     noise: NoiseLevels | None = None,
+    robot: RobotSpec | None = None,
     faults: FaultPlan | None = None,
     pty_link: str | None = None,
     time_limit_ms: int = 15 * 60_000,
@@ -216,6 +219,8 @@ async def run_on_emulator(
         extra["noise"] = noise
     if faults is not None:
         extra["faults"] = faults
+    if robot is not None:
+        extra["robot"] = robot
     scenario = Scenario(
         course=course,
         seed=seed,
@@ -291,6 +296,10 @@ async def run_on_emulator(
         link=link,
         audit=dict(getattr(world, "audit", None) or {}),
     )
+    if chosen is not None:
+        mission_ms = drive.mission_ms if drive.phase is Phase.DONE else None
+        for name, value in limit_fields(chosen.commands, scenario, mission_ms).items():
+            setattr(result, name, value)
     return result, emulator
 
 

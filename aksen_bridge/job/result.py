@@ -39,6 +39,14 @@ class JobResult:
     # that the host never sent, frames applied twice, the oldest motor command it applied, the
     # e-stop latency and the faults injected. Empty on a real robot.
     audit: dict[str, Any] = field(default_factory=dict)
+    # Board time from the start signal to the plan's end, the physical limit of the plan on
+    # this robot (docs/pilot.md, "The physical limit": ``bound["total_s"]`` and where it comes
+    # from) and the ratio of the two (>= 1: no pilot beats the bound). None without a bound
+    # (a real robot, whose kinematics the host does not know) or without a mission.
+    mission_time_s: float | None = None
+    bound: dict[str, float | int] | None = None
+    bound_s: float | None = None
+    time_over_bound: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -57,6 +65,12 @@ class JobResult:
             lines.append(f"missed: {self.missed}")
         for item in self.unreachable:
             lines.append(f"unreachable {item['station']}: {item['reason']}")
+        if self.bound_s is not None and self.mission_time_s is not None:
+            ratio = f", {self.time_over_bound:.2f} x" if self.time_over_bound else ""
+            lines.append(
+                f"mission time {self.mission_time_s:.1f} s, physical limit {self.bound_s:.1f} s"
+                + ratio
+            )
         if self.failure:
             lines.append(f"failure: {self.failure}")
         return "\n".join(lines)

@@ -6,18 +6,23 @@ motors every cycle, the servo and the LCD when they are given. Nothing here does
 clock; docs/pilot.md describes the behaviour, the profiles and the configuration.
 """
 
+from ._bound import SERVO_DEG_PER_S, Kinematics, MissionBound, mission_bound
 from ._commands import COMMANDS, CommandError
 from ._pilot import Pilot, PlanSource
 from ._types import Decision, Phase, Progress, Sensors
 from ._view import COUNTER_CROSSING, COUNTER_MIDDLE, edge_counters
-from .config import PilotConfig, Profile, SmoothConfig
+from .config import BRISK, PilotConfig, Profile, SmoothConfig
 
 __all__ = [
+    "BRISK",
     "COMMANDS",
     "COUNTER_CROSSING",
     "COUNTER_MIDDLE",
+    "SERVO_DEG_PER_S",
     "CommandError",
     "Decision",
+    "Kinematics",
+    "MissionBound",
     "Phase",
     "Pilot",
     "PilotConfig",
@@ -27,4 +32,5 @@ __all__ = [
     "Sensors",
     "SmoothConfig",
     "edge_counters",
+    "mission_bound",
 ]

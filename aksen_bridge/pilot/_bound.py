@@ -15,7 +15,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["Kinematics", "MissionBound", "mission_bound"]
+__all__ = ["SERVO_DEG_PER_S", "Kinematics", "MissionBound", "mission_bound"]
+
+# A hobby servo's speed unloaded (0.15 s per 60 degrees at 4.8 V): the claw's travel time.
+SERVO_DEG_PER_S = 400.0
 
 # The deficit of the first-order wheel lag, in lag times: starting from rest (the wheel reaches
 # V only asymptotically, 1 - e^(-t/tau)), braking to rest at full reverse drive (2 ln 2 - 1)
@@ -43,7 +46,7 @@ class Kinematics:
     lead: float = 0.08 + 0.0095 + 0.005
     band: float = 0.018 + 0.0095 + 0.005
     wall_offset: float = 0.12 - 0.13
-    claw_s: float = 0.075
+    claw_s: float = 30 / SERVO_DEG_PER_S
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,6 +139,7 @@ def mission_bound(commands: str, k: Kinematics) -> MissionBound:
                 lags += _BRAKE_LAGS
         else:
             offset = 0.0
+        path += offset
         previous = letter
     turnaround_s, spins = min(best.values())
     rotation_s = turns * (math.pi / 2) * (k.track / 2) / k.max_speed

@@ -77,21 +77,23 @@ class SmoothConfig(BaseModel):
     # inner at ``arc_inner_speed``; at or below the dead band a pivot on the standing wheel),
     # instead of an advance and a spin on the spot.
     arc_turns: bool = False
-    arc_inner_speed: int = Field(default=0, ge=0, le=10)
+    arc_inner_speed: int = Field(default=0, ge=-10, le=10)
     # The G stop; None: the pilot's ``claw_stop_ms``.
     claw_stop_ms: int | None = Field(default=None, ge=0)
 
 
 # The brisk profile's tuning: no slowing down anywhere (the robot stops by the station wall or
-# within 3 cm past the depot's crossing from full speed), pivots at full speed, a turnaround at
-# full spin speed, and a G stop of the servo's 30 degrees at about 0.15 s per 60 plus a report.
+# within 3 cm past the depot's crossing from full speed), quarter turns about a point just
+# inside the axle (outer wheel at full speed, the inner one slightly backward) begun where the
+# crossing is seen, a turnaround at full spin speed, and a G stop of the servo's 30 degrees at
+# about 0.15 s per 60 plus a report.
 BRISK = SmoothConfig(
     approach_speed=10,
     turn_speed=10,
     settle_ms=0,
     turn_advance_ms=0,
     arc_turns=True,
-    arc_inner_speed=0,
+    arc_inner_speed=-5,
     spin_blind_ms=300,
     uturn_backoff_ms=150,
     uturn_blind_ms=550,

@@ -65,7 +65,7 @@ class PlanRequest(BaseModel):
 
 
 class MissionRequest(PlanRequest):
-    profile: Literal["seed", "smooth"] = "smooth"
+    profile: Literal["seed", "smooth", "brisk"] = "brisk"
     mission_id: str | None = Field(
         default=None,
         min_length=1,
