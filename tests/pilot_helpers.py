@@ -27,6 +27,7 @@ def snap(
     estop: bool = False,
     watchdog: bool = False,
     counts: tuple[int, int] | None = None,
+    claw_pending: bool = False,
 ) -> Sensors:
     """A snapshot; a bool sensor reads BLACK or WHITE, an int is the raw reading."""
 
@@ -51,6 +52,7 @@ def snap(
         estop=estop,
         watchdog=watchdog,
         counts=counts,
+        claw_pending=claw_pending,
     )
 
 

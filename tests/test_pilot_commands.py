@@ -9,6 +9,7 @@ from aksen_bridge.pilot import Phase, Pilot, PilotConfig, Profile
 
 SEED = PilotConfig(profile=Profile.SEED)
 SMOOTH = PilotConfig(profile=Profile.SMOOTH)
+BRISK = PilotConfig(profile=Profile.BRISK)
 
 
 def _run(plan: str, config: PilotConfig) -> Scripted:
@@ -148,15 +149,35 @@ def test_the_way_to_the_depot_ends_at_its_crossing() -> None:
     assert script.decisions[-1].phase is Phase.DONE
 
 
-def test_g_stops_for_one_second_of_board_time_and_toggles_the_claw() -> None:
-    for config in (SEED, SMOOTH):
-        script = _run("FGWFG", config)
-        assert [angle for _, angle in script.servo] == [40, 10]  # open at the station, close
-        stops = [d for d in script.decisions if d.progress.command == "G"]
-        assert all(d.motors == (0, 0) for d in stops)
-        first_g = [d for d in stops if d.progress.index == 1]
-        # One decision a report from the claw on; the next command's first comes 1000 ms later.
-        assert len(first_g) * script.period_ms == 1000
+@pytest.mark.parametrize(
+    ("config", "stop_ms"),
+    [(SEED, 1000), (SMOOTH, 1000 + 20), (BRISK, 100 + 20)],
+    ids=["seed", "smooth", "brisk"],
+)
+def test_g_stops_the_robot_while_the_claw_moves_and_toggles_it(
+    config: PilotConfig, stop_ms: int
+) -> None:
+    script = _run("FGWFG", config)
+    assert [angle for _, angle in script.servo] == [40, 10]  # open at the station, close
+    stops = [d for d in script.decisions if d.progress.command == "G"]
+    assert all(d.motors == (0, 0) for d in stops)
+    first_g = [d for d in stops if d.progress.index == 1]
+    # One decision a report from the claw on. The seed stops one second of board time; smooth
+    # and brisk count their stop from the first report that can confirm the claw command (the
+    # next one: here every claw command is confirmed at once), brisk only the servo's travel.
+    assert len(first_g) * script.period_ms == stop_ms
+
+
+def test_brisk_holds_the_g_stop_until_the_board_has_confirmed_the_claw() -> None:
+    pilot = Pilot({"A": "G", "B": "G"}, BRISK)
+    assert pilot.step(snap(0, dips=GO)).servo == 40
+    # The SetServo was lost on the wire and is being resent: the robot stays where it is.
+    for t in range(20, 1000, 20):
+        d = pilot.step(snap(t, claw_pending=True))
+        assert d.phase is Phase.DRIVING and d.motors == (0, 0)
+    assert pilot.step(snap(1000)).phase is Phase.DRIVING  # confirmed: the servo's 100 ms now
+    assert pilot.step(snap(1080)).phase is Phase.DRIVING
+    assert pilot.step(snap(1100)).phase is Phase.DONE
 
 
 def test_g_stop_is_timed_by_board_time_alone() -> None:

@@ -167,6 +167,7 @@ async def drive_plan(
     cycle_cpu: list[float] = []
     lcd = LcdWriter()
     loss = ReportLoss(period_ms)
+    claw: asyncio.Future[None] | None = None  # the last SetServo, until the board acks it
     try:
         async for report in board.reports():
             if resets:
@@ -190,12 +191,13 @@ async def drive_plan(
                     estop=report.estop_hold,
                     watchdog=report.watchdog_hold,
                     counts=report.counts,
+                    claw_pending=claw is not None and not claw.done(),
                 )
             )
             if driving_ms is None and decision.phase is not Phase.WAITING:
                 driving_ms = report.board_time_ms
             if decision.servo is not None:
-                board.submit(SetServo(wiring.claw_servo, decision.servo))
+                claw = board.submit(SetServo(wiring.claw_servo, decision.servo))
             if decision.lcd is not None:
                 lcd.want(decision.lcd)
             frame = lcd.frame(report.board_time_ms)

@@ -35,7 +35,7 @@ def build(plan: str, index: int, ctx: Context) -> list[Step]:
     if letter == "G":
         # The claw moves first so it has the whole stop to open or close before the robot
         # drives on (the seed: stop the motors one second and change the claw).
-        return [Claw(), Hold(STOP, ctx.config.stop_ms, label="stop")]
+        return [Claw(), Hold(STOP, ctx.config.stop_ms, label="stop", after_claw=ctx.smooth)]
     if letter not in COMMANDS:
         raise CommandError(f"unknown command {letter!r}")
     if letter == "W" and plan[index - 1 : index] == "W" and index > 0:

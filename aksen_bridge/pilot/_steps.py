@@ -71,13 +71,22 @@ class Hold(Step):
     motors: Motors
     ms: int
     label: str = "hold"
-    _began: int = 0
+    # Count ``ms`` only from the cycle in which the board has confirmed the claw command (the
+    # G stop of smooth and brisk: a claw command lost on a noisy wire and resent must still
+    # find the robot at the station).
+    after_claw: bool = False
+    _began: int | None = None
+    _asked: int = 0
 
     def begin(self, ctx: Context, view: View) -> None:
-        self._began = view.now
+        self._began = None if self.after_claw else view.now
+        self._asked = view.now
 
     def tick(self, ctx: Context, view: View) -> bool:
-        if view.now - self._began >= self.ms:
+        # The claw command goes out after this step's first cycle: its report cannot say yet.
+        if self._began is None and view.now > self._asked and not view.claw_pending:
+            self._began = view.now
+        if self._began is not None and view.now - self._began >= self.ms:
             return True
         ctx.motors = self.motors
         return False

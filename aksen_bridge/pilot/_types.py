@@ -30,6 +30,10 @@ class Sensors:
     # The board's edge counters (crossing, middle line sensor; mod 16, see ``edge_counters``),
     # or None from a source without them: then only the levels in ``analog`` count.
     counts: tuple[int, ...] | None = None
+    # The last claw command the pilot gave is not yet confirmed by the board (the link's ack):
+    # smooth and brisk hold the G stop until it is, then as long as the servo needs. False
+    # from a source that cannot tell.
+    claw_pending: bool = False
 
 
 class Phase(StrEnum):

@@ -27,6 +27,7 @@ class View:
     # met by the middle one), including those the lost reports in between would have shown.
     # ``counted`` is False when the reports carry no counts: then only the levels above count.
     counted: bool = False
+    claw_pending: bool = False
     side_edges: int = 0
     middle_edges: int = 0
 
@@ -95,6 +96,7 @@ def look(
         seen=max(vl, vm, vr) >= config.tuning.seen,
         position=position,
         counted=sensors.counts is not None,
+        claw_pending=sensors.claw_pending,
         side_edges=new_edges[COUNTER_CROSSING],
         middle_edges=new_edges[COUNTER_MIDDLE],
     )
