@@ -122,28 +122,15 @@ class Turn(Step):
     _began: int = 0
     _left_line: bool = False
     _met: bool = False  # the middle sensor has met the new line
-    _scale: float = 1.0  # the lossy link's slowdown, fixed for the whole turn
-    _motors: Motors = STOP
 
     def begin(self, ctx: Context, view: View) -> None:
         self._began = view.now
         self._left_line = False
         self._met = False
         ctx.debounce_from = view.now
-        # On a lossy link (smooth, brisk) the turn slows as the follow does, so the row sweeps
-        # no further between two readings than at full rate; its blind time stretches alike.
-        self._scale = _turn_scale(ctx, self.motors) if ctx.smooth else 1.0
-        self._motors = (
-            self.motors
-            if self._scale == 1.0
-            else (
-                clamp_motor(self.motors[0] * self._scale),
-                clamp_motor(self.motors[1] * self._scale),
-            )
-        )
 
     def tick(self, ctx: Context, view: View) -> bool:
-        elapsed = (view.now - self._began) * self._scale
+        elapsed = view.now - self._began
         if not view.middle or view.middle_edges:
             self._left_line = True
         if elapsed >= self.blind_ms:
@@ -161,9 +148,9 @@ class Turn(Step):
                 # is behind the turn now. Stop; the follow steers (or searches) back to it.
                 ctx.last_position = view.position if view.seen else -self._toward()
                 return True
-        if self.timeout_ms is not None and view.now - self._began > self.timeout_ms:
+        if self.timeout_ms is not None and elapsed > self.timeout_ms:
             return ctx.fail(f"{self.label}: no line found within {self.timeout_ms} ms of turning")
-        ctx.motors = self._motors
+        ctx.motors = self.motors
         return False
 
     def _toward(self) -> float:
@@ -354,16 +341,6 @@ def _lossy_factor(ctx: Context) -> float:
     return (
         1.0 if gap <= ctx.config.tuning.sensing_gap_ms else ctx.config.tuning.sensing_gap_ms / gap
     )
-
-
-def _turn_scale(ctx: Context, motors: Motors) -> float:
-    """The lossy link's factor for a turn's wheels, never so small that the faster wheel drops
-    below ``min_lossy_speed``."""
-    factor = _lossy_factor(ctx)
-    fastest = max(abs(motors[0]), abs(motors[1]))
-    if factor >= 1.0 or not fastest:
-        return 1.0
-    return min(1.0, max(factor, ctx.config.tuning.min_lossy_speed / fastest))
 
 
 def _lossy_cap(ctx: Context) -> int:
