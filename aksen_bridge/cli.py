@@ -448,7 +448,7 @@ def _record_parsers(sub: Any) -> None:
     )
     replay.add_argument(
         "--profile",
-        choices=("seed", "smooth"),
+        choices=("brisk", "smooth", "seed"),
         help="replay the pilot with this profile instead (implies --pilot)",
     )
     replay.add_argument("--limit", type=int, default=20, metavar="N",
@@ -498,7 +498,9 @@ def build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--record", metavar="FILE", action="append",
                      help="fit to run records (JSONL), not emulated runs; repeatable")  # fmt: skip
     cal.add_argument("--courses", metavar="A,B", help="catalogue courses (default: all)")
-    cal.add_argument("--profile", choices=("seed", "smooth"), help="pilot profile (default: own)")
+    cal.add_argument(
+        "--profile", choices=("brisk", "smooth", "seed"), help="pilot profile (default: own)"
+    )
     cal.add_argument("--seeds", type=int, default=1, metavar="N", help="noise seeds 0..N-1 each")
     cal.add_argument("--config", metavar="FILE", help="robot configuration to start from")
     cal.add_argument("--write", metavar="FILE", help="write the fitted costs into this config")
@@ -525,7 +527,9 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: real time, behind a pty at the configured baud)",
     )
     run.add_argument("--seed", type=int, help="the emulator's noise seed (default 0)")
-    run.add_argument("--profile", choices=("seed", "smooth"), help="pilot profile (default smooth)")
+    run.add_argument(
+        "--profile", choices=("seed", "smooth", "brisk"), help="pilot profile (default brisk)"
+    )
     run.add_argument("--strategy", choices=("fast", "seed"), default="fast",
                      help="fast: the planner's best order; seed: the seed program's")  # fmt: skip
     run.add_argument("--config", metavar="FILE", help="robot configuration (TOML or JSON)")

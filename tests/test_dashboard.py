@@ -23,6 +23,7 @@ from service_support import ServeProcess, Service, eventually, running_service
 from aksen_bridge.config import RobotConfig
 from aksen_bridge.courses import catalogue
 from aksen_bridge.emulator import Scenario, emulate_on_pty
+from aksen_bridge.planner import plan
 from aksen_bridge.service.app import AppSettings
 from aksen_bridge.service.site import PortSite
 from aksen_bridge.service.ws import WsSettings
@@ -168,7 +169,7 @@ async def test_a_pasted_map_is_checked_planned_run_to_done_and_the_page_outlives
             await page.fill("#map", SEED_CELLS)
             await page.wait_for_selector("[data-route='planned']")
             await page.wait_for_function("!document.querySelector('#plan-error').textContent")
-            assert await page.locator(".route-order").count() == 3  # stations 56, 2, 14
+            assert await page.locator(".route-order").count() == 3  # the three stations
             assert await page.locator("[data-cell='2']").get_attribute("class") == "cell station"
 
             await page.click("[data-cell='2']")  # F -> x: station 2 blocked, out of the plan
@@ -194,8 +195,10 @@ async def test_a_pasted_map_is_checked_planned_run_to_done_and_the_page_outlives
             await tab.shot("running")
             done = page.locator(".mission[data-state='done']")
             await done.wait_for(timeout=90_000)
-            assert "deliveries 3 of 3: 56, 2, 14" in await done.inner_text()
-            assert "delivered 56, 2, 14" in await done.inner_text()
+            # In the order the planner (with the configured costs) chose, as the page drew it.
+            order = ", ".join(map(str, plan(catalogue.course("seed", "A")).stations))
+            assert f"deliveries 3 of 3: {order}" in await done.inner_text()
+            assert f"delivered {order}" in await done.inner_text()
             seen = await page.evaluate("[...window.seenDeliveries]")
             assert {1, 2} <= set(seen), seen  # they appeared one by one while it ran
             await page.wait_for_selector('#status[data-mode="idle"]')

@@ -51,6 +51,9 @@ class DriveResult:
     board_time_ms: int
     cycle_cpu_s: list[float] = field(default_factory=list, repr=False)  # every 8th cycle
     late_reports: int = 0  # reports too old to move the robot on: it was stopped instead
+    # Board time from the first driving cycle (the start signal) to the plan's end: the
+    # mission time the physical limit bounds (docs/pilot.md). None when it never drove.
+    mission_ms: int | None = None
 
     @property
     def success(self) -> bool:
@@ -174,6 +177,7 @@ async def drive_plan(
     await board.configure_reports(period_ms, wiring.analog_channels)
     decision: Decision | None = None
     first_ms: int | None = None
+    driving_ms: int | None = None
     last_ms = 0
     failure: str | None = None
     stopped = False
@@ -183,6 +187,7 @@ async def drive_plan(
     lcd_sent: asyncio.Future[None] | None = None
     loss = ReportLoss(period_ms)
     too_old = LateReports(board.link.settings.max_report_age_ms)
+    claw: asyncio.Future[None] | None = None  # the last SetServo, until the board acks it
     try:
         async for report in board.reports():
             if resets:
@@ -210,13 +215,16 @@ async def drive_plan(
                     estop=report.estop_hold,
                     watchdog=report.watchdog_hold,
                     counts=report.counts,
+                    claw_pending=claw is not None and not claw.done(),
                 )
             )
+            if driving_ms is None and decision.phase is not Phase.WAITING:
+                driving_ms = report.board_time_ms
             # The motors first: the host end sends them ahead of anything else anyway, and
             # each submit goes to the line at once when it is free.
             board.drive(*wiring.motor_ports(*too_old.motors(report, decision.motors)))
             if decision.servo is not None:
-                board.submit(SetServo(wiring.claw_servo, decision.servo))
+                claw = board.submit(SetServo(wiring.claw_servo, decision.servo))
             if decision.lcd is not None:
                 lcd.want(decision.lcd)
             if lcd_sent is None or lcd_sent.done():
@@ -262,6 +270,7 @@ async def drive_plan(
         board_time_ms=last_ms - (first_ms or 0),
         cycle_cpu_s=cycle_cpu,
         late_reports=too_old.count,
+        mission_ms=None if driving_ms is None else last_ms - driving_ms,
     )
 
 

@@ -21,6 +21,7 @@ from ..emulator import (
     Emulator,
     FaultPlan,
     NoiseLevels,
+    RobotSpec,
     Scenario,
     World,
     emulate_on,
@@ -29,10 +30,11 @@ from ..emulator import (
     run_virtual_in_thread,
 )
 from ..link import Report
-from ..pilot import Decision, Pilot
+from ..pilot import Decision, Phase, Pilot
 from ..planner import Plan
 from ..transport import MemoryPort
 from .drive import DriveResult, ProgressListener, StopRequest, drive_plan
+from .limit import limit_fields
 from .pilots import make_pilot, plan_commands, plans_and_start, start_letter
 from .progress import ProgressPrinter, deliveries_done
 from .recording import JobRecorder, run_header
@@ -171,13 +173,14 @@ async def run_on_emulator(
     course: Course,
     *,
     config: RobotConfig | None = None,
-    profile: str = "smooth",
+    profile: str = "brisk",
     strategy: str = "fast",
     seed: int = 0,
     lockstep: bool = True,
     board: Literal["python", "c-host", "ucsim"] = "python",
     record: str | Path | None = None,
     noise: NoiseLevels | None = None,
+    robot: RobotSpec | None = None,
     faults: FaultPlan | None = None,
     pty_link: str | None = None,
     time_limit_ms: int = 15 * 60_000,
@@ -196,6 +199,8 @@ async def run_on_emulator(
         extra["noise"] = noise
     if faults is not None:
         extra["faults"] = faults
+    if robot is not None:
+        extra["robot"] = robot
     scenario = Scenario(
         course=course,
         seed=seed,
@@ -281,6 +286,10 @@ async def run_on_emulator(
         link=link,
         audit=dict(getattr(world, "audit", None) or {}),
     )
+    if chosen is not None:
+        mission_ms = drive.mission_ms if drive.phase is Phase.DONE else None
+        for name, value in limit_fields(chosen.commands, scenario, mission_ms).items():
+            setattr(result, name, value)
     if recorder is not None:
         recorder.finish(result, world.world_ms)
     return result, emulator
@@ -291,7 +300,7 @@ async def run_on_board(
     course: Course,
     *,
     config: RobotConfig | None = None,
-    profile: str = "smooth",
+    profile: str = "brisk",
     strategy: str = "fast",
     start: str | None = None,
     record: str | Path | None = None,
@@ -360,7 +369,7 @@ async def drive_mission(
     chosen: Plan,
     *,
     config: RobotConfig,
-    profile: str = "smooth",
+    profile: str = "brisk",
     world: World | None = None,
     board_name: str = "",
     time_limit_ms: int = 15 * 60_000,
