@@ -88,9 +88,7 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.mark.slow
 def test_a_record_is_timed_like_the_drive_itself(recorded: Path) -> None:
     course = catalogue.course("seed-job", "B")
-    drive = asyncio.run(
-        measure_run(course, config=RobotConfig(), profile="smooth", strategy="fast")
-    )
+    drive = asyncio.run(measure_run(course, config=RobotConfig(), profile="brisk", strategy="fast"))
     record = timed_from_record(recorded)
     assert record.commands == drive.commands
     # The LCD line of a command goes out at most one LCD slot (0.2 s) after the command starts.
@@ -160,8 +158,6 @@ def test_a_record_with_the_pilots_decisions_is_timed_by_them(tmp_path: Path) -> 
 
     asyncio.run(run_on_emulator(course, lockstep=True, on_progress=note))
     path.write_text("\n".join(lines) + "\n")
-    drive = asyncio.run(
-        measure_run(course, config=RobotConfig(), profile="smooth", strategy="fast")
-    )
+    drive = asyncio.run(measure_run(course, config=RobotConfig(), profile="brisk", strategy="fast"))
     record = timed_from_record(path)
     assert record.commands == drive.commands and record.seconds == drive.seconds

@@ -127,7 +127,7 @@ def test_station_behind_with_nowhere_to_turn_is_unreachable() -> None:
 def test_fast_orders_trips_to_turn_without_w_on_the_depot() -> None:
     # On the beside-start course fast saves the turn-arounds the seed's order forces.
     course = catalogue.course("beside-start", "A")
-    every_gain = CostModel(min_gain_s=0)  # the gain is a tenth of a second
+    every_gain = CostModel(min_gain_s=0, min_gain_fraction=0)  # the gain is a tenth of a second
     assert plan(course, costs=every_gain).expected_time_s < plan(course, "seed").expected_time_s
 
 
@@ -135,10 +135,10 @@ def test_fast_keeps_the_seed_plan_for_a_gain_the_model_cannot_resolve() -> None:
     course = catalogue.course("beside-start", "A")
     seed = plan(course, "seed")
     for margin, same in ((0.0, False), (0.5, True)):
-        fast = plan(course, costs=CostModel(min_gain_s=margin))
+        fast = plan(course, costs=CostModel(min_gain_s=margin, min_gain_fraction=0))
         assert fast.strategy == "fast"
         assert (fast.commands == seed.commands) is same
-    large_gain = catalogue.course("seed", "A")  # 4.6 s of 114 s
+    large_gain = catalogue.course("seed", "A")  # 1.4 s of 83 s: over 1 %
     assert plan(large_gain).commands != plan(large_gain, "seed").commands
 
 

@@ -67,7 +67,8 @@ def test_the_exact_order_is_the_brute_force_optimum(n: int, start: int, rng: ran
 
 def test_small_courses_get_the_exact_order_on_the_ground() -> None:
     course = big_course(24, 7, seed=11)
-    fast = plan(course)
+    # Every gain counts here (no tie rule): the test is the order search, not the tie-break.
+    fast = plan(course, costs=CostModel(min_gain_s=0, min_gain_fraction=0))
     seed = plan(course, "seed")
     assert check_plan(course, fast.commands).ok
     # Every order of the seven trips, each with its own best trips: none is cheaper than fast's.

@@ -22,27 +22,27 @@ class CostModel(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     segment_s: float = Field(
-        default=1.541, gt=0, description="follow the line to the next crossing"
+        default=1.537, gt=0, description="follow the line to the next crossing"
     )
-    turn_s: float = Field(default=1.113, ge=0, description="a quarter turn on a crossing")
+    turn_s: float = Field(default=0.204, ge=0, description="a quarter turn on a crossing")
     approach_s: float = Field(
-        default=0.082, ge=0, description="slowing on the way to a crossing where a turn follows"
+        default=0.0, ge=0, description="slowing on the way to a crossing where a turn follows"
     )
     turnaround_s: float = Field(
-        default=2.53, ge=0, description="W: drive backward onto the crossing just left"
+        default=2.125, ge=0, description="W: drive backward onto the crossing just left"
     )
     cross_turn_s: float = Field(
-        default=1.155, ge=0, description="L or R after W: the crossing turn on that crossing"
+        default=0.209, ge=0, description="L or R after W: the crossing turn on that crossing"
     )
     three_point_s: float = Field(
         default=0.014, ge=0, description="F after W, or a W on its own: the three-point turn"
     )
-    claw_s: float = Field(default=1.0, ge=0, description="G: stop and open or close the claw")
+    claw_s: float = Field(default=0.14, ge=0, description="G: stop and open or close the claw")
     station_s: float = Field(
-        default=0.588, ge=0, description="driving into a station up to the wall, beyond a segment"
+        default=0.413, ge=0, description="driving into a station up to the wall, beyond a segment"
     )
     pickup_s: float = Field(
-        default=0.092,
+        default=0.0,
         ge=0,
         description="stopping on the depot for the next pizza, beyond a segment",
     )
@@ -51,8 +51,14 @@ class CostModel(BaseModel):
         ge=0,
         description="fast keeps the seed's plan unless its own is expected this much faster",
     )
+    min_gain_fraction: float = Field(
+        default=0.01,
+        ge=0,
+        le=1,
+        description="... and faster by this fraction of the seed plan's expected time",
+    )
     plan_s: float = Field(
-        default=-0.303,
+        default=-0.363,
         ge=-10,
         le=10,
         description="once per plan: starting on the depot and stopping at the end",

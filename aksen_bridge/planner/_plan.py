@@ -43,9 +43,12 @@ def plan(
     trips, missed = fast_trips(grid, reach, course.start, costs, time_budget_s)
     fast = _assembled(grid, course, "fast", trips, missed, reach, costs)
     # Within the model's resolution two plans are a tie in reality too, and a tie keeps the
-    # seed's plan: so fast is never slower than seed by more than the model can tell.
+    # seed's plan: so fast is never slower than seed by more than the model can tell. The
+    # resolution grows with the mission (on open, brisk: 1.55 s, 0.55 %, predicted, 0.4 s
+    # slower in reality), hence a fraction of it besides the fixed floor.
     same = fast.stations and set(fast.stations) == set(seed.stations)
-    if same and fast.expected_time_s > seed.expected_time_s - costs.min_gain_s:
+    gain = max(costs.min_gain_s, costs.min_gain_fraction * seed.expected_time_s)
+    if same and fast.expected_time_s > seed.expected_time_s - gain:
         return replace(seed, strategy="fast")
     return fast
 
