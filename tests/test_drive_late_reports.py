@@ -2,56 +2,37 @@
 
 from __future__ import annotations
 
-import asyncio
 import time
 
 from aksen_bridge.board import Board
 from aksen_bridge.job.drive import LateReports
-from aksen_bridge.link import LinkSettings, Report
+from aksen_bridge.link import LinkSettings
 from aksen_bridge.testing import EmulatorThread, quiet
 
 
-def _report(stamped_at: float | None) -> Report:
-    return Report(
-        board_time_ms=0,
-        analog={},
-        digital=0,
-        dips=0,
-        watchdog_hold=False,
-        estop_hold=False,
-        board_rx_error=False,
-        ack=0,
-        received_at=0.0,
-        stamped_at=stamped_at,
-    )
-
-
-async def test_a_report_past_the_age_stops_the_motors_and_a_fresh_one_does_not() -> None:
-    now = asyncio.get_running_loop().time()
+def test_a_report_past_the_age_stops_the_motors_and_a_fresh_one_does_not() -> None:
     guard = LateReports(80)
-    assert guard.motors(_report(now - 0.02), (6, 6)) == (6, 6)
-    assert guard.motors(_report(now - 0.2), (6, 6)) == (0, 0)
-    assert guard.motors(_report(now - 0.2), (0, 0)) == (0, 0)  # a stop is no late motion
-    assert guard.motors(_report(None), (6, 6)) == (6, 6)  # no clock yet: nothing to judge by
+    assert guard.motors(0.02, (6, 6)) == (6, 6)
+    assert guard.motors(0.2, (6, 6)) == (0, 0)
+    assert guard.motors(0.2, (0, 0)) == (0, 0)  # a stop is no late motion
     assert guard.count == 1
 
 
 async def test_a_stalled_host_sees_the_true_age_of_the_reports_queued_behind_it() -> None:
     # Real time over a pty: the host blocks its loop for 250 ms (a busy laptop) while the
-    # board goes on reporting every 20 ms. The reports read after the stall carry the board's
-    # stamps, so their age is the stall's, not the moment the link happened to read them.
+    # board goes on reporting every 20 ms. The reports read after the stall come in one batch;
+    # their board times say how old each is against the newest, not the moment the link
+    # happened to read them.
     with EmulatorThread(quiet(clock="realtime")) as bg:
         async with Board.open(bg.port.path, settings=LinkSettings()) as board:
             await board.configure_reports(20, (0, 1, 2))
             guard = LateReports(board.link.settings.max_report_age_ms)
-            loop = asyncio.get_running_loop()
             ages: list[float] = []
             wanted: list[tuple[int, int]] = []
             stalled_at: int | None = None
             async for report in board.reports():
-                assert report.stamped_at is not None
-                ages.append(loop.time() - report.stamped_at)
-                wanted.append(guard.motors(report, (3, 3)))
+                ages.append(board.link.report_age_s(report))
+                wanted.append(guard.motors(ages[-1], (3, 3)))
                 if len(ages) == 15:
                     stalled_at = len(ages)
                     time.sleep(0.25)

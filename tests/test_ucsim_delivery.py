@@ -36,10 +36,11 @@ ROOT = Path(__file__).resolve().parent.parent
 COURSE = "single"  # one station, about 42 s of world time from start A
 
 
-def _delivered(result: dict[str, object]) -> None:
+def _delivered(result: dict[str, object], *, world: bool = True) -> None:
     assert result["success"], result.get("failure")
     assert result["delivered"] == [3]
-    assert result["collisions"] == []
+    # A job on a port knows no world (collisions None); the emulator's own output says the rest.
+    assert result["collisions"] == ([] if world else None)
 
 
 def test_the_default_scenario_has_sensor_noise() -> None:
@@ -133,9 +134,10 @@ def test_ucsim_board_behind_a_pty_delivers_a_short_course(tmp_path: Path) -> Non
         emulator.send_signal(2)  # SIGINT: the emulator ends cleanly and prints its events
         out, err = emulator.communicate(timeout=30)
     assert result.to_dict()["success"], (result.to_dict().get("failure"), out, err)
-    _delivered(result.to_dict())
+    _delivered(result.to_dict(), world=False)
     assert result.to_dict()["link"]["handshakes"] == 1
     assert "delivery  3" in out, out + err
+    assert "collision" not in out, out
 
 
 @pytest.mark.slow

@@ -222,7 +222,8 @@ async def drive_plan(
                 driving_ms = report.board_time_ms
             # The motors first: the host end sends them ahead of anything else anyway, and
             # each submit goes to the line at once when it is free.
-            board.drive(*wiring.motor_ports(*too_old.motors(report, decision.motors)))
+            age_s = board.link.report_age_s(report)
+            board.drive(*wiring.motor_ports(*too_old.motors(age_s, decision.motors)))
             if decision.servo is not None:
                 claw = board.submit(SetServo(wiring.claw_servo, decision.servo))
             if decision.lcd is not None:
@@ -275,16 +276,14 @@ async def drive_plan(
 
 
 class LateReports:
-    """Stops the motors on a report older than ``max_age_ms`` (board stamp to now)."""
+    """Stops the motors on a report older than ``max_age_ms`` (``Link.report_age_s``)."""
 
     def __init__(self, max_age_ms: int) -> None:
         self.max_age_s = max_age_ms / 1000
         self.count = 0
 
-    def motors(self, report: Report, wanted: tuple[int, int]) -> tuple[int, int]:
-        if report.stamped_at is None or wanted == (0, 0):
-            return wanted
-        if asyncio.get_running_loop().time() - report.stamped_at <= self.max_age_s:
+    def motors(self, age_s: float, wanted: tuple[int, int]) -> tuple[int, int]:
+        if wanted == (0, 0) or age_s <= self.max_age_s:
             return wanted
         self.count += 1
         return (0, 0)

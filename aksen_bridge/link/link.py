@@ -76,9 +76,6 @@ class Report:
     received_at: float  # the event loop's clock, for latency figures only
     # The board's edge counters (mod 16): a crossing counted there survives lost reports.
     counts: tuple[int, ...] = (0, 0)
-    # When the board took it, on the event loop's clock (the link's estimate of the board's):
-    # the control loop's measure of how old the sensor picture is when it acts on it.
-    stamped_at: float | None = None
 
 
 class Link:
@@ -93,6 +90,7 @@ class Link:
         self._stats = LinkStats()
         self._futures: dict[Handle, asyncio.Future[None]] = {}
         self._reports: asyncio.Queue[Report | None] = asyncio.Queue(_REPORT_QUEUE)
+        self._newest = (0, 0.0)  # (board ms, arrival) of the newest report handed up
         self._transport: Transport | None = None
         self._supervisor: asyncio.Task[None] | None = None
         self._timer: asyncio.TimerHandle | None = None
@@ -211,6 +209,15 @@ class Link:
         await self.submit(Release())
 
     # --- reports ---------------------------------------------------------------------------
+
+    def report_age_s(self, report: Report) -> float:
+        """How old ``report`` is now: the time since the newest report arrived plus how much
+        earlier the board took this one (board milliseconds, a difference: a board clock at
+        another rate than the host's, as a simulator's, does not skew it). A control loop that
+        fell behind sees the reports queued in the link, and a batch the OS held while the host
+        was busy, as old as they are."""
+        board_ms, at = self._newest
+        return asyncio.get_running_loop().time() - at + (board_ms - report.board_time_ms) / 1000
 
     async def reports(self) -> AsyncIterator[Report]:
         """Reports as they arrive, across resets and reconnects, until the link ends."""
@@ -409,8 +416,8 @@ class Link:
             ack=r.ack,
             received_at=asyncio.get_running_loop().time(),
             counts=r.counts,
-            stamped_at=self._host.stamped_at(r.time_ms),
         )
+        self._newest = (item.board_time_ms, item.received_at)
         if self._reports.full():
             # A slow consumer gets the freshest reports: the oldest one is the least useful.
             self._reports.get_nowait()
