@@ -50,20 +50,13 @@ def _why(run: dict[str, Any]) -> str:
 
 
 # Known regression, open: since lockstep models the wire's byte time (link safety, protocol
-# v2), the faithful seed profile loses the line after a delivery and collides on the catalogue
-# courses; the default smooth profile delivers everywhere. Strict: a fix makes these fail.
-# Motors first on the wire (SetMotors no longer waits behind an LCD row) fixed seven of the
-# eleven cases; these four still fail (seed 0).
+# v2), the faithful seed profile lost the line after a delivery and collided on the catalogue
+# courses. Motors first on the wire, the drive off the depot after a G (pilot) and plans made
+# with brisk's costs cleared it but for these three (seed 0). Strict: a fix makes these fail.
 SEED_PROFILE_REGRESSION = pytest.mark.xfail(
     reason="seed profile under the timed wire: loses the line, collides (open)", strict=True
 )
-# split from B joined when the costs were calibrated (to the smooth profile, whose W is a quick
-# spin): fast's plan from B now turns round on the depot with W, as the one from A does.
-REGRESSED = {
-    (course, start)
-    for course in ("seed", "beside-start", "maze", "open", "wide", "split")
-    for start in "AB"
-}
+REGRESSED = {("beside-start", "B"), ("open", "A"), ("open", "B")}
 CASES = [
     pytest.param(c, s, p, marks=SEED_PROFILE_REGRESSION)
     if p == "seed" and (c, s) in REGRESSED
@@ -119,7 +112,6 @@ def test_no_run_beats_the_physical_limit() -> None:
 
 
 @pytest.mark.slow
-@SEED_PROFILE_REGRESSION
 def test_seed_profile_rate_on_the_same_seeds_is_measured() -> None:
     # Its rate is a figure (docs/pilot.md, the pilot benchmark), not a promise; the floor only
     # catches a regression that breaks it outright.

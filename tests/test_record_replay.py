@@ -79,7 +79,7 @@ def test_replay_with_another_configuration_shows_where_the_pilot_would_differ(
 ) -> None:
     record = lockstep_record
     config = tmp_path / "slow.toml"
-    config.write_text("[pilot.smooth]\ncruise_speed = 4\n", encoding="utf-8")
+    config.write_text("[pilot.brisk]\ncruise_speed = 4\n", encoding="utf-8")
     capsys.readouterr()
     out = _replay(["replay", str(record), "--config", str(config), "--limit", "3"], capsys)
     summary = next(line for line in out.splitlines() if line.startswith("replayed "))

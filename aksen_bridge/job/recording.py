@@ -141,4 +141,6 @@ def decision_fields(decision: Decision) -> dict[str, Any]:
         out["lcd"] = list(decision.lcd)
     if decision.failure is not None:
         out["failure"] = decision.failure
+    if decision.claw_pending:
+        out["claw_pending"] = True
     return out

@@ -211,7 +211,7 @@ def replay_pilot(
         if kind == "report":
             report = line
         elif kind == "decision" and report is not None:
-            decision = pilot.step(_sensors(report))
+            decision = pilot.step(_sensors(report, bool(line.get("claw_pending"))))
             out.reports += 1
             wanted = {k: v for k, v in line.items() if k not in ("type", "t", "board_ms")}
             got = decision_fields(decision)
@@ -227,7 +227,7 @@ def replay_pilot(
     return out
 
 
-def _sensors(report: dict[str, Any]) -> Sensors:
+def _sensors(report: dict[str, Any], claw_pending: bool) -> Sensors:
     return Sensors(
         time_ms=report["board_ms"],
         analog={int(ch): v for ch, v in report["analog"].items()},
@@ -236,4 +236,5 @@ def _sensors(report: dict[str, Any]) -> Sensors:
         estop=report["estop"],
         watchdog=report["watchdog"],
         counts=tuple(report["counts"]),
+        claw_pending=claw_pending,
     )

@@ -65,6 +65,7 @@ class Pilot:
         self._command_began = 0
         self._paused_ms = 0  # board time spent in e-stop or watchdog hold, not counted
         self._paused_at: int | None = None
+        self._claw_pending = False
         self._shown: Rows | None = None
         self._rows_key: tuple[object, ...] = ()
         self._rows_cached: Rows = ("", "")
@@ -104,6 +105,7 @@ class Pilot:
         ctx = self._ctx
         ctx.servo = None
         wiring = self.wiring
+        self._claw_pending = sensors.claw_pending  # echoed in the decision, for run records
         # Counted from every report, also while held (the watchdog or the e-stop), and kept
         # until a driving cycle takes them: a crossing passed just before a hold still counts.
         new = edges(sensors.counts, self._counts)
@@ -252,6 +254,7 @@ class Pilot:
             progress=Progress(self._done, len(self._plan), self._index, letter, self._label),
             start=self._start,
             failure=ctx.failure,
+            claw_pending=self._claw_pending,
         )
 
     def _rows(self, letter: str | None) -> Rows:

@@ -69,6 +69,9 @@ class Decision:
     progress: Progress
     start: str | None = None
     failure: str | None = None
+    # The input it was decided on that no report shows: the board had not yet confirmed the
+    # claw command (Sensors.claw_pending). A run record keeps it so a replay sees it too.
+    claw_pending: bool = False
 
     @property
     def finished(self) -> bool:
