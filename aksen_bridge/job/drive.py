@@ -7,7 +7,7 @@ changed. SetMotors every cycle refreshes the board's watchdog.
 A report older than ``max_report_age_ms`` when the loop takes it (the host was busy, reports
 queued up) still goes through the pilot, so its state and the edge counts stay whole, but the
 motors get a stop instead of its decision: the robot never moves on a picture of the course
-that old. Fresh reports behind it supersede the stop before it reaches the wire.
+that old. The fresh reports behind it replace the stop, on the wire already or not yet.
 
 The drive ends, besides the plan ending, in three ways that never claim what the host cannot
 know: a board reset (the robot's position is unknown, so the mission fails and nothing after

@@ -425,15 +425,6 @@ class HostEnd:
         raw, at = self._ref
         return (raw + int((now - at) * 1000)) % 65536
 
-    def stamped_at(self, raw_ms: int) -> float | None:
-        """When, on the host's clock, the board stamped ``raw_ms`` (mod 65536, within 32 s of
-        the reference); None before the first report. The reference is the least lagging
-        report, so a report read late (the host busy, the line queued) shows its true age."""
-        if self._ref is None:
-            return None
-        raw, at = self._ref
-        return at + ((raw_ms - raw + 32768) % 65536 - 32768) / 1000
-
     # --- receiving -------------------------------------------------------------------------
 
     def _on_error(self, error: FrameError) -> None:
@@ -779,8 +770,9 @@ class HostEnd:
 
     def _report_due_at(self, report: SensorReport) -> float:
         """The host time at which the report after ``report`` arrives at the earliest."""
-        stamped = self.stamped_at(report.time_ms)
-        assert stamped is not None
+        assert self._ref is not None
+        raw, at = self._ref
+        stamped = at + ((report.time_ms - raw + 32768) % 65536 - 32768) / 1000
         stream = self._stream
         period_s = stream.period_ms / 1000 if stream is not None else 0.0
         return stamped + period_s + self._report_wire_s(report)
