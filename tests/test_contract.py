@@ -47,6 +47,9 @@ class CuttableTransport:
         if not self.cut:
             self.inner.write(data)
 
+    def discard_output(self) -> None:
+        self.inner.discard_output()
+
     def close(self) -> None:
         self.inner.close()
 

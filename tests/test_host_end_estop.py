@@ -61,9 +61,11 @@ def test_estop_goes_first_and_is_applied_within_one_frame_time_and_5_ms() -> Non
     assert worst <= FRAME_S + 0.005, f"worst e-stop latency {worst * 1000:.1f} ms"
 
 
-def test_an_estop_behind_a_long_queue_is_the_next_frame_after_the_one_in_progress() -> None:
-    """Bytes handed to the OS cannot be recalled: the host hands over one frame at a time, so
-    the e-stop waits behind the frame the line is carrying and nothing else of the queue."""
+def test_an_estop_behind_a_long_queue_cuts_the_frame_in_progress() -> None:
+    """The host hands over one frame at a time and has the frame in progress discarded: the
+    e-stop waits behind no frame of the queue, only behind the byte on the line (the cut
+    frame's last byte: then that frame is applied first). Whole without the discard:
+    tests/test_host_end_estop_cut.py."""
     ahead = set()
     for offset in range(15):
         sim = connected(FakeClockSim(), period_ms=20)
@@ -80,9 +82,9 @@ def test_an_estop_behind_a_long_queue_is_the_next_frame_after_the_one_in_progres
         arrived = [type(c) for _, c in sim.board.applied[before:]]
         ahead.add(arrived.index(EmergencyStop))
         ((applied_at, _),) = sim.applied(EmergencyStop)[:1]
-        assert applied_at - asked <= FRAME_S + 10 * 10 / 9600 + 1e-6
+        assert applied_at - asked <= 9 * 10 / 9600 + 1e-6  # its own 8 bytes and one more
         assert sim.board.motors == (0, 0) and sim.host.waiting == 0
-    assert ahead == {1}  # only the frame the line was carrying; never two frames first
+    assert 0 in ahead and ahead <= {0, 1}  # never two frames first
 
 
 def test_estop_flushes_what_waits_and_refuses_motors_while_latched() -> None:

@@ -74,6 +74,11 @@ class Machine:
         self.faults_to_board = ByteFaultInjector(plan.to_board, random.Random(f"{seed}:to_board"))
         self.faults_to_host = ByteFaultInjector(plan.to_host, random.Random(f"{seed}:to_host"))
         self.recorder = recorder
+        # Bytes the host's UART or USB adapter still sends after the host discarded its output
+        # (beyond the byte on the line): a 16550 holds 16, a USB adapter's chip often a whole
+        # frame. 0 models a driver that keeps nothing the discard cannot reach.
+        self.host_fifo_bytes = 0
+        self.discarded_by_host = 0  # bytes the host's discards kept off the wire
         self.now = 0
         self.cable_in = True
         self.on_cable: Callable[[bool], None] | None = None  # the runner closes/reopens a pty
@@ -144,6 +149,13 @@ class Machine:
             self._to_board(data)  # an unpaced wire, nothing held back: the board has it now
         else:
             self.to_board.push(data, at)
+
+    def host_discarded(self, at_ms: float | None = None) -> None:
+        """The host discarded its output at ``at_ms`` (tcflush): what the wire had not
+        carried yet, beyond the host's FIFO, never arrives."""
+        at = float(self.now) if at_ms is None else max(at_ms, float(self.now))
+        self._due = None
+        self.discarded_by_host += self.to_board.discard(at, self.host_fifo_bytes)
 
     def _to_board(self, data: bytes) -> None:
         if self.recorder:

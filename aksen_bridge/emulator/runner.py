@@ -25,7 +25,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..transport import MemoryPort, Port, PtyPort, Transport, TransportClosed, memory_pipe
+from ..transport import (
+    MemoryPort,
+    MemoryTransport,
+    Port,
+    PtyPort,
+    PtyTransport,
+    Transport,
+    TransportClosed,
+    memory_pipe,
+)
 from .emulated_board import EmulatedBoard
 from .events import Event, EventLog
 from .machine import Machine
@@ -217,6 +226,8 @@ class Emulator:
         assert self._loop is not None
         if self._reader is not None:
             self._reader.cancel()
+        if isinstance(transport, PtyTransport | MemoryTransport):
+            transport.on_peer_discard = self._host_discarded
         self._reader = self._loop.create_task(self._read_loop(transport))
 
     def _attach(self, transport: Transport) -> None:
@@ -239,6 +250,16 @@ class Emulator:
             m.from_host(data, loop_ms)
             if self._done is not None and not self._done.done():
                 self._schedule()  # the next frame to the board may be due before the timer
+
+    def _host_discarded(self) -> None:
+        """The host discarded its output: the wire loses what it had not carried by now."""
+        m = self.machine
+        loop_ms = self._loop_ms()
+        m.run_until(min(int(loop_ms + 1e-6), self._limit))
+        m.host_discarded(loop_ms)
+        self._flush()
+        if self._done is not None and not self._done.done():
+            self._schedule()
 
     def _on_cable(self, plugged: bool) -> None:
         if self.port is None:

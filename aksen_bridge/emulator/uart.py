@@ -8,6 +8,7 @@ completely at t + 10 / baud s; bytes written while the line is busy queue behind
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 __all__ = ["PacedLine"]
@@ -66,6 +67,31 @@ class PacedLine:
         zero = data.find(0, first)
         last = zero if zero >= 0 else len(data) - 1
         return begin + (last + 1) * self.byte_ms
+
+    def discard(self, now_ms: float, fifo: int = 0) -> int:
+        """The sender discarded what it had not sent (tcflush): the byte on the line at
+        ``now_ms`` still arrives, and ``fifo`` bytes more (what a UART's or adapter's own FIFO
+        holds); the rest never leaves. Returns how many bytes were dropped."""
+        kept: deque[tuple[float, bytes]] = deque()
+        budget = fifo
+        dropped = 0
+        for begin, data in self._chunks:
+            started = len(data)
+            if self.byte_ms and now_ms < begin + len(data) * self.byte_ms:
+                started = max(0, math.ceil((now_ms - begin) / self.byte_ms - 1e-9))
+            take = min(len(data), started + budget)
+            budget -= take - started
+            dropped += len(data) - take
+            if take:
+                kept.append((begin, data[:take]))
+        self._chunks = kept
+        if kept:
+            begin, data = kept[-1]
+            self._free_at = begin + len(data) * self.byte_ms
+        else:
+            self._free_at = min(self._free_at, now_ms)
+            self._sent = 0
+        return dropped
 
     def backlog(self) -> int:
         """Bytes written but not yet arrived."""

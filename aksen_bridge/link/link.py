@@ -295,6 +295,8 @@ class Link:
             transport = self._transport
             if data and transport is not None and not transport.closed:
                 try:
+                    if self._host.take_discard():  # a new e-stop cuts the frame in progress
+                        transport.discard_output()
                     transport.write(data)
                     self._tell_bytes("to_board", data, now)
                 except TransportClosed as exc:

@@ -31,6 +31,7 @@ class LinkStats:
     superseded: int = 0  # SetMotors replaced by a newer one before they went out
     setpoint_repeats: int = 0  # SetMotors sent a second time: no newer one came in time
     estops_sent: int = 0
+    line_cuts: int = 0  # e-stops that had the OS discard the frame in progress
     keepalives: int = 0
     rtt_ms: float | None = None
     rto_ms: float = 0.0

@@ -1,11 +1,13 @@
 """The host's side of protocol v2 as a pure state machine that owns its timing, like BoardEnd.
 
 The driver (link/) feeds received bytes with ``receive(data, now)``, writes what
-``poll(now)`` returns, calls ``poll`` again at ``next_deadline()``, and acts on the events.
+``poll(now)`` returns (first discarding what the OS still holds for the line when
+``take_discard()`` says so), calls ``poll`` again at ``next_deadline()``, and acts on the events.
 Everything the protocol decides lives here: the handshake and its retries, sequence numbers,
 the in-flight window, pacing to the line (one frame at a time), retransmits (RFC 6298 with Karn's
 rule), priorities (motors first, and no frame that would hold up the next cycle's motors),
-supersession of motor commands and LCD texts, the motors' deadlines, the latched e-stop,
+supersession of motor commands and LCD texts, the motors' deadlines, the latched e-stop (which
+cuts the frame in progress short),
 reset detection with the settings put back, silence, keepalive and giving up. ``now`` is the
 caller's clock in seconds (the asyncio loop's, or a test's fake one); nothing here reads a clock.
 """
@@ -142,6 +144,7 @@ class _Estop:
     latched: bool = False
     confirmed: bool = False
     due_at: float | None = None
+    cut: bool = False  # a new e-stop: the frame on the line is cut short before it goes
     releasing: Handle | None = None
     waiters: list[Handle] = field(default_factory=list)
 
@@ -177,6 +180,7 @@ class HostEnd:
                 "estops_sent",
                 "keepalives",
                 "setpoint_repeats",
+                "line_cuts",
             ),
             0,
         )
@@ -207,6 +211,9 @@ class HostEnd:
         self._timer_at: float | None = None  # the retransmit timer's start
         self._gap_at = float("-inf")
         self._blocked = False  # a frame waits for the line to be free
+        self._discard = False  # the driver is to discard what the OS holds (take_discard)
+        # The last sequenced frame handed over and when the line will have carried it.
+        self._on_line: tuple[Outstanding, float] | None = None
         self._held_until: float | None = None  # a frame held for the motors, at most until
         self._cycle = ControlCycle()
         self._end_reason = FailReason.CLOSED
@@ -221,6 +228,7 @@ class HostEnd:
             return
         self._decoder = FrameDecoder(Direction.BOARD_TO_HOST)
         self._pacer = WirePacer(baudrate, at=now)
+        self._discard, self._on_line = False, None  # a new transport holds nothing of ours
         self._last_tx = now
         if self._last_rx is None:
             self._last_rx = now  # giving up counts from the first try
@@ -266,6 +274,9 @@ class HostEnd:
         e = self._estop
         if e.latched and e.releasing is None and e.due_at is not None and now >= e.due_at:
             # Ahead of everything and past the pacing: it is the one frame that must not wait.
+            if e.cut:
+                e.cut = False
+                self._cut_line(now)
             self._write(out, _ESTOP_FRAME, now)
             self.counters["estops_sent"] += 1
             e.due_at = now + self.settings.estop_resend_s
@@ -383,8 +394,16 @@ class HostEnd:
             self._resolve(handle, CommandAcked(handle))
         else:
             e.waiters.append(handle)
-            e.due_at = now
+            e.due_at, e.cut = now, True
         return handle
+
+    def take_discard(self) -> bool:
+        """True once after a ``poll`` that cut the line short: before writing what that poll
+        returned (the e-stop), the driver discards what the OS still holds for the line
+        (``Transport.discard_output``). What of the cut frame still leaves (a USB adapter's
+        FIFO) ends at the e-stop's leading delimiter, and the board drops it as damaged."""
+        discard, self._discard = self._discard, False
+        return discard
 
     def release(self, now: float) -> Handle:
         """Send Release (sequenced); the e-stop unlatches when it is acked."""
@@ -666,7 +685,7 @@ class HostEnd:
                 self._blocked = True
                 return
             led = True
-            self._write(out, data, now)
+            self._write(out, data, now, frame)
             frame.resend = False
             if frame.sends or frame.renumbered:
                 self.counters["retransmits"] += 1
@@ -692,7 +711,7 @@ class HostEnd:
             self.next_seq = (self.next_seq + 1) % SEQ_MODULO
             if self._timer_at is None:
                 self._timer_at = now
-            self._write(out, encoded, now)
+            self._write(out, encoded, now, outstanding)
         self._send_repeat(now, out)
 
     def _send_motors(self, handle: Handle, now: float, out: bytearray) -> bool:
@@ -835,12 +854,32 @@ class HostEnd:
         window_open = len(self._inflight) < self.settings.window
         return not self._reports_flow() and self.waiting == 0 and window_open
 
-    def _write(self, out: bytearray, data: bytes, now: float) -> None:
+    def _write(
+        self, out: bytearray, data: bytes, now: float, frame: Outstanding | None = None
+    ) -> None:
         out += data
         self._pacer.put(len(data), now)
+        if frame is not None:
+            self._on_line = (frame, self._pacer.drained_at(now))
         self._last_tx = now
         self.counters["frames_tx"] += data.count(0) - data.startswith(DELIMITER)
         self.counters["bytes_tx"] += len(data)
+
+    def _cut_line(self, now: float) -> None:
+        """A new e-stop while the line still carries a frame: the driver discards the rest
+        (``take_discard``) and the pacing starts afresh. A sequenced frame cut short goes again
+        (its number unchanged: a board that got it whole after all, through an adapter's FIFO,
+        acks the repeat without applying it); the cut one cannot have been acked yet."""
+        if self._pacer.free(now):
+            return  # the line is idle: nothing to discard
+        self._discard = True
+        self.counters["line_cuts"] += 1
+        on_line, self._on_line = self._on_line, None
+        if on_line is not None and on_line[1] > now:
+            frame = on_line[0]
+            if any(f is frame for f in self._inflight):
+                frame.resend = True
+        self._pacer.restart(now)
 
     # --- state changes ---------------------------------------------------------------------
 

@@ -14,13 +14,14 @@ class WirePacer:
     """Bytes written that the line has not carried yet, draining at 10 bits a byte.
 
     One frame at a time: the next frame is handed over only once the line has carried the one
-    before. A byte handed to the OS cannot be taken back, so an e-stop (written past the pacing)
-    waits behind the frame in progress and nothing else; whatever else waits stays in the host
-    end's own queues, where the e-stop jumps or flushes it. Letting frames stack up to a byte
-    budget instead put the e-stop behind a frame and a half on average (35 ms at 9600 baud
-    behind a queue of LCD rows). The price is the driver's wake-up latency as a gap between
-    frames. Any single frame fits the board's receive ring (MAX_WIRE_FRAME) with the e-stop's
-    ten bytes behind it. Without a baud rate (the in-process pipe) nothing is ever held back.
+    before, so an e-stop (written past the pacing) has at most the frame in progress ahead of
+    it, which the host end has the driver discard (``restart``); whatever else waits stays in
+    the host end's own queues, where the e-stop jumps or flushes it. Letting frames stack up
+    to a byte budget instead put the e-stop behind a frame and a half on average (35 ms at
+    9600 baud behind a queue of LCD rows). The price is the driver's wake-up latency as a gap
+    between frames. Any single frame fits the board's receive ring (MAX_WIRE_FRAME) with the
+    e-stop's ten bytes behind it. Without a baud rate (the in-process pipe) nothing is ever
+    held back.
     """
 
     baudrate: int | None = None
@@ -58,6 +59,11 @@ class WirePacer:
         if self.baudrate:
             self._drain(now)
             self.level += size
+
+    def restart(self, now: float) -> None:
+        """The driver discarded what the OS held for the line: nothing is on it from ``now``
+        (a USB adapter's own FIFO still sends a few bytes; the model does not count them)."""
+        self.level, self.at = 0.0, max(self.at, now)
 
     def byte_time_s(self, size: int) -> float:
         return size * 10 / self.baudrate if self.baudrate else 0.0

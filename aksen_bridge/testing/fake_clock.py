@@ -55,6 +55,17 @@ class Line:
                 self._bytes.append((t, byte))
         self._busy_until = t
 
+    def discard(self, now: float, fifo: int = 0) -> int:
+        """The sender discarded its output: the byte on the line and ``fifo`` more still
+        arrive, the rest never does. Returns how many bytes were dropped."""
+        byte_s = 10 / self.baudrate if self.baudrate else 0.0
+        started = sum(1 for t, _ in self._bytes if t - byte_s < now - 1e-12)  # a prefix
+        kept = list(self._bytes)[: started + fifo]
+        dropped = len(self._bytes) - len(kept)
+        self._bytes = deque(kept)
+        self._busy_until = kept[-1][0] if kept else min(self._busy_until, now)
+        return dropped
+
     def arrived(self, now: float) -> bytes:
         out = bytearray()
         while self._bytes and self._bytes[0][0] <= now + 1e-12:
@@ -107,6 +118,9 @@ class FakeClockSim:
         self.step_s = board_period_ms
         self.on_event: Callable[[FakeClockSim, HostEvent], None] | None = None
         self.polls = 0
+        self.honour_discards = True  # False: a driver that never discards (a planted fault)
+        self.host_fifo = 0  # bytes the host's UART still sends after a discard
+        self.discarded = 0
         self.board.end.boot()
 
     # --- actions -------------------------------------------------------------------------
@@ -156,6 +170,8 @@ class FakeClockSim:
     def _host_turn(self) -> None:
         self.polls += 1
         out = self.host.poll(self.now)
+        if self.host.take_discard() and self.honour_discards:
+            self.discarded += self.up.discard(self.now, self.host_fifo)
         if out:
             self.up.send(out, self.now)
         self._record(self.host.events())

@@ -25,6 +25,10 @@ class Transport(Protocol):
 
     def write(self, data: bytes) -> None: ...
 
+    def discard_output(self) -> None:
+        """Drop the bytes written that have not left yet, as far as the carrier can (what a
+        UART's or USB adapter's own FIFO holds still leaves)."""
+
     def close(self) -> None: ...
 
     @property

@@ -1,6 +1,10 @@
 """A pseudo-terminal that the host opens like a USB serial adapter (``serial.Serial(path)``).
 
-The emulator keeps the master end; both ends are in raw mode, so no byte is translated. With
+The emulator keeps the master end; both ends are in raw mode, so no byte is translated, and the
+master is in packet mode (TIOCPKT), so it hears when the host discards its output (``tcflush``
+TCOFLUSH, pyserial's ``reset_output_buffer``): a pty hands every byte written to the master's
+side at once, so the discard itself drops almost nothing; the emulator's wire, which carries
+those bytes at the baud rate, drops what it had not sent (see ``on_peer_discard``). With
 ``link``, a symlink at that path points at the slave (as Klipper's /tmp/klipper_host_mcu does),
 so the host's port name stays the same when the cable is pulled and the pty is made anew.
 The emulator also holds the slave open itself, so the master never reads EIO just because the
@@ -11,11 +15,16 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import fcntl
 import os
+import struct
+import termios
 import tty
+from collections.abc import Callable
 from pathlib import Path
 
 from .base import TransportClosed
+from .inbox import Inbox
 
 __all__ = ["PtyPort", "PtyTransport"]
 
@@ -28,8 +37,10 @@ class PtyTransport:
 
     def __init__(self, master_fd: int) -> None:
         self._fd = master_fd
-        self._queue: asyncio.Queue[bytes] = asyncio.Queue()
+        self._inbox = Inbox()
         self._closed = False
+        # Called when the host discarded its output, after the bytes read before the discard.
+        self.on_peer_discard: Callable[[], None] | None = None
         self.overflow = 0
         self._loop = asyncio.get_running_loop()
         self._loop.add_reader(self._fd, self._readable)
@@ -40,24 +51,20 @@ class PtyTransport:
         except BlockingIOError:
             return
         except OSError:
-            data = b""  # EIO: the slave side hung up
-        if data:
-            self._queue.put_nowait(data)
+            self._inbox.end()  # EIO: the slave side hung up
+            return
+        # Packet mode: a data packet starts with TIOCPKT_DATA (0), a status packet is one byte
+        # of flags. The kernel hands the status over ahead of data the master has not read
+        # yet, so bytes still unread at the discard come after it: they count as sent.
+        if data[:1] == b"\0":
+            self._inbox.put(data[1:])
+        elif data and data[0] & termios.TIOCPKT_FLUSHWRITE:
+            self._inbox.discard()
 
     async def read(self) -> bytes:
         if self._closed:
             raise TransportClosed("pty is closed")
-        data = await self._queue.get()
-        if not data:
-            raise TransportClosed("pty is closed")
-        parts = [data]
-        while not self._queue.empty():
-            more = self._queue.get_nowait()
-            if not more:
-                self._queue.put_nowait(more)
-                break
-            parts.append(more)
-        return b"".join(parts)
+        return await self._inbox.take("pty is closed", self.on_peer_discard)
 
     def write(self, data: bytes) -> None:
         if self._closed:
@@ -71,13 +78,17 @@ class PtyTransport:
                 return
             view = view[n:]
 
+    def discard_output(self) -> None:
+        with contextlib.suppress(OSError):
+            termios.tcflush(self._fd, termios.TCOFLUSH)
+
     def close(self) -> None:
         if self._closed:
             return
         self._closed = True
         with contextlib.suppress(ValueError, OSError):
             self._loop.remove_reader(self._fd)
-        self._queue.put_nowait(b"")
+        self._inbox.end()
 
     @property
     def closed(self) -> bool:
@@ -109,6 +120,7 @@ class PtyPort:
         master, slave = os.openpty()
         tty.setraw(master)
         tty.setraw(slave)
+        fcntl.ioctl(master, termios.TIOCPKT, struct.pack("i", 1))
         os.set_blocking(master, False)
         self.slave_path = os.ttyname(slave)
         if self.link is not None:

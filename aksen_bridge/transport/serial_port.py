@@ -7,6 +7,7 @@ byte is handed over as soon as the kernel has it, with no polling thread and no 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 
 import serial
 import serial_asyncio_fast
@@ -33,7 +34,7 @@ class SerialTransport:
     def __init__(
         self,
         port: str,
-        transport: asyncio.Transport,
+        transport: serial_asyncio_fast.SerialTransport,
         inbox: asyncio.Queue[bytes | BaseException],
         baudrate: int,
     ) -> None:
@@ -63,6 +64,18 @@ class SerialTransport:
         if self._closed or self._transport.is_closing():
             raise TransportClosed(f"cannot write: {self.port} is closed")
         self._transport.write(data)
+
+    def discard_output(self) -> None:
+        """Drop what is written and not sent yet: the transport's own buffer (bytes the OS
+        would not take yet) and the OS's (tcflush TCOFLUSH). A UART's or USB adapter's own
+        FIFO still sends what it holds (docs/reliability.md, the e-stop)."""
+        if self._closed or self._transport.is_closing():
+            return
+        self._transport.flush()
+        port = self._transport.serial
+        if port is not None:
+            with contextlib.suppress(serial.SerialException, OSError):
+                port.reset_output_buffer()
 
     def close(self) -> None:
         if not self._closed:
