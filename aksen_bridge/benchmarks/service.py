@@ -2,9 +2,13 @@
 
 ``estop``: from the HTTP request to the emulated board's motors off, while the robot drives by
 hand and the host end holds a full queue of LCD frames waiting for the wire (the goal: one
-frame time plus 5 ms). ``control``: the mission's report rate and its p99 sensor-to-motor
-latency (report received to its SetMotors handed to the link) alone, then while another
-process sends HTTP requests and holds WebSocket clients subscribed.
+frame time plus 5 ms). The e-stop has the frame in progress discarded; what of it still leaves
+depends on the host's UART or USB adapter, which the emulator's wire models as a FIFO of
+``host_fifo_bytes`` (0: the discard reaches every byte but the one on the line; 16: a 16550;
+64: a USB adapter's chip, which holds a whole frame, as without any discard). ``control``:
+the mission's report rate and its p99 sensor-to-motor latency (report received to its SetMotors
+handed to the link) alone, then while another process sends HTTP requests and holds WebSocket
+clients subscribed.
 """
 
 from __future__ import annotations
@@ -113,7 +117,9 @@ async def _motors_off_at(owner: Owner) -> float:
     return time.perf_counter()
 
 
-async def _estop(owner: Owner, url: str, repeats: int, backlog: bool = True) -> dict[str, Any]:
+async def _estop(
+    owner: Owner, url: str, repeats: int, backlog: bool = True, fifo: int = 0
+) -> dict[str, Any]:
     latencies: list[float] = []
     handed: list[float] = []  # the request's start to EmergencyStop handed to the link
     queued: list[int] = []
@@ -126,6 +132,12 @@ async def _estop(owner: Owner, url: str, repeats: int, backlog: bool = True) -> 
         return latch(source, reason)
 
     owner.estop = timed_estop  # type: ignore[method-assign]
+    site = owner.site
+    assert isinstance(site, EmulatorSite) and site.emulator is not None
+    machine = site.emulator.machine
+    machine.host_fifo_bytes = fifo
+    discarded = machine.discarded_by_host
+    cuts = 0
     async with aiohttp.ClientSession() as http:
         for _ in range(repeats):
             async with http.put(url + "/api/v1/drive", json={"left": 5, "right": 5,
@@ -140,6 +152,7 @@ async def _estop(owner: Owner, url: str, repeats: int, backlog: bool = True) -> 
             await asyncio.sleep(0.05)  # the backlog is on its way
             host = board.link.host
             queued.append(host.in_flight + host.waiting)
+            cuts -= host.counters["line_cuts"]
             # The board stops the motors before its confirming report comes back: watch the
             # emulated board from the moment the request leaves.
             watcher = asyncio.create_task(_motors_off_at(owner))
@@ -148,6 +161,7 @@ async def _estop(owner: Owner, url: str, repeats: int, backlog: bool = True) -> 
                 await r.read()
             latencies.append(await asyncio.wait_for(watcher, 5) - started)
             handed[-1] -= started
+            cuts += host.counters["line_cuts"]
             async with http.post(url + "/api/v1/estop/release") as r:
                 assert r.status == 200
             await asyncio.sleep(0.3)
@@ -156,13 +170,18 @@ async def _estop(owner: Owner, url: str, repeats: int, backlog: bool = True) -> 
     return {
         "repeats": repeats,
         "frames_waiting": {"min": min(queued), "max": max(queued)} if queued else None,
+        "host_fifo_bytes": fifo,
+        "frames_cut": cuts,
+        "bytes_discarded": machine.discarded_by_host - discarded,
         "estop_frame_ms": round(frame_s * 1000, 2),
         "goal_ms": round(frame_s * 1000 + 5, 2),
         "latency_ms": {
             "min": round(ms[0], 2),
             "median": round(statistics.median(ms), 2),
+            "p99": round(ms[min(len(ms) - 1, int(len(ms) * 0.99))], 2),
             "max": round(ms[-1], 2),
         },
+        "within_goal": sum(x <= frame_s * 1000 + 5 for x in ms),
         "to_link_ms": {"median": round(statistics.median(handed) * 1000, 2)},
         "note": "the emulated board's motors polled every 0.2 ms from the request's start",
     }
@@ -225,8 +244,13 @@ async def _bench(quick: bool) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         owner, runner, url = await _service(Path(tmp))
         try:
-            estop = await _estop(owner, url, 3 if quick else 10)
-            estop["without_backlog"] = await _estop(owner, url, 3 if quick else 10, False)
+            repeats = 3 if quick else 40
+            estop = await _estop(owner, url, repeats)
+            estop["without_backlog"] = await _estop(owner, url, repeats, False)
+            # What the host's hardware still sends of the cut frame: a 16550's FIFO, and a
+            # USB adapter's chip, which has the whole frame (as if nothing were discarded).
+            estop["fifo_16"] = await _estop(owner, url, repeats, fifo=16)
+            estop["fifo_64"] = await _estop(owner, url, repeats, fifo=64)
             control = await _control(
                 owner, url, 3.0 if quick else 10.0, 100 if quick else 500, 10 if quick else 50
             )
