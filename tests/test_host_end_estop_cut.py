@@ -102,3 +102,31 @@ def test_behind_a_queue_every_command_is_applied_once_or_failed(fifo: int, honou
             e.reason is FailReason.ESTOP for _, e in sim.events if isinstance(e, CommandFailed)
         )
         assert sim.board.motors == (0, 0) and sim.board.end.estop
+
+
+@pytest.mark.parametrize("fifo", [0, 64], ids=["no-fifo", "usb-adapter"])
+def test_a_release_cut_by_a_new_estop_does_not_lift_it(fifo: int) -> None:
+    """Release, then at once the e-stop again: the Release on the line is cut, and sent again
+    behind the e-stop it would lift the board's hold; its number goes as a Ping instead (and
+    if the FIFO sent the Release whole, the board took it before the e-stop)."""
+    for offset in range(6):
+        sim = connected(FakeClockSim(), period_ms=20)
+        sim.host_fifo = fifo
+        sim.estop()
+        sim.run(0.1)
+        assert sim.board.end.estop
+        release = sim.release()
+        sim.run(0.001 + offset * 0.0012)  # the 7-byte Release is on the line
+        asked = sim.now
+        sim.estop()
+        assert sim.host.counters["line_cuts"] == 1
+        held_after = []
+        for _ in range(300):  # the board's hold, every ms once the new e-stop landed
+            sim.run(0.001)
+            if sim.applied(EmergencyStop)[-1][0] >= asked:
+                held_after.append(sim.board.end.estop)
+        assert held_after and all(held_after), offset  # never lifted once the e-stop landed
+        assert sim.host.latched and sim.board.end.estop
+        failed = [e for _, e in sim.events if isinstance(e, CommandFailed)]
+        assert any(e.handle is release and e.reason is FailReason.ESTOP for e in failed)
+        assert sim.host.in_flight == 0  # the Ping in the Release's place was acked

@@ -12,6 +12,7 @@ import aiohttp
 import pytest
 from service_support import SHORT, eventually, running_service
 
+from aksen_bridge.protocol import Command, Release
 from aksen_bridge.service.app import AppSettings
 from aksen_bridge.service.ws import WsSettings
 
@@ -273,6 +274,44 @@ async def test_the_estop_says_who_latched_it_and_why_in_the_snapshot_and_the_web
         await svc.json("POST", "/api/v1/estop/release")
         await asyncio.sleep(0.3)  # later reports no longer show the hold: no new latch
         assert not svc.owner.latched
+
+
+async def test_an_estop_pressed_while_a_release_waits_for_its_ack_holds(tmp_path: Path) -> None:
+    """The e-stop goes past the owner's queue, so it can land while a release waits for the
+    board: on the line the Release is cut and never sent again; acked already, it is undone by
+    the new e-stop. Either way the robot stays e-stopped and the release answers 409 or 200."""
+    async with running_service(tmp_path) as svc:
+        board = svc.owner.site.board
+        assert board is not None
+        sent: list[Command] = []
+        submit = board.link.submit
+
+        def noting(command: Command) -> asyncio.Future[None]:
+            sent.append(command)
+            return submit(command)
+
+        board.link.submit = noting  # type: ignore[method-assign]
+        for wait in (0.0, 0.004, 0.012):
+            sent.clear()
+            status, _ = await svc.json("POST", "/api/v1/estop")
+            assert status == 200
+            release = asyncio.create_task(svc.json("POST", "/api/v1/estop/release"))
+            deadline = time.monotonic() + 2.0
+            while time.monotonic() < deadline:  # until the Release is on its way
+                if any(isinstance(c, Release) for c in sent) and board.link.host.in_flight:
+                    break
+                await asyncio.sleep(0.0005)
+            await asyncio.sleep(wait)
+            status, _ = await svc.json("POST", "/api/v1/estop")
+            assert status == 200
+            answer, _ = await release
+            assert answer in (200, 409), answer
+            _, robot = await svc.json("GET", "/api/v1/robot")
+            assert robot["estop"] is True and robot["mode"] == "estopped", wait
+            assert board.link.host.latched
+            await eventually(lambda: svc.owner.site.board_motors() == (0, 0), 1.0, "stopped")
+            status, _ = await svc.json("POST", "/api/v1/estop/release")
+            assert status == 200
 
 
 async def test_a_latched_estop_outlives_a_restart(tmp_path: Path) -> None:

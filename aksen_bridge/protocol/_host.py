@@ -876,10 +876,22 @@ class HostEnd:
         self.counters["line_cuts"] += 1
         on_line, self._on_line = self._on_line, None
         if on_line is not None and on_line[1] > now:
-            frame = on_line[0]
-            if any(f is frame for f in self._inflight):
-                frame.resend = True
+            index = next((i for i, f in enumerate(self._inflight) if f is on_line[0]), None)
+            if index is not None:
+                self._inflight[index].resend = True
+                if isinstance(on_line[0].command, Release):
+                    self._void_release(index)
         self._pacer.restart(now)
+
+    def _void_release(self, index: int) -> None:
+        """A Release cut short by a new e-stop, sent again behind it, would lift it: its number
+        goes as a Ping instead (a board that got the Release whole took it before the e-stop)."""
+        cut = self._inflight[index]
+        ping = self._outstanding(Ping(), None, cut.seq)
+        ping.sends, ping.sent_at, ping.resend = cut.sends, cut.sent_at, True
+        self._inflight[index] = ping
+        if cut.handle is not None:
+            self._fail(cut.handle, FailReason.ESTOP, "the e-stop latched again before it went out")
 
     # --- state changes ---------------------------------------------------------------------
 

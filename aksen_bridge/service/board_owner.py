@@ -25,7 +25,7 @@ from ..board import Board
 from ..config import RobotConfig
 from ..courses import Course
 from ..job import StopRequest
-from ..link import LinkError, Report
+from ..link import EStopActive, LinkError, Report
 from ..protocol import EmergencyStop
 from ..transport import TransportClosed
 from .errors import Conflict
@@ -329,7 +329,12 @@ class BoardOwner:
             raise Conflict("the interrupted mission is still stopping; try again")
         board = self.board
         if board is not None:
-            await board.release()
+            try:
+                await board.release()
+            except EStopActive as exc:  # the Release was on the line when the e-stop came
+                raise Conflict("the e-stop was pressed again while releasing: it holds") from exc
+            if board.link.host.latched:  # pressed again after the Release went out
+                raise Conflict("the e-stop was pressed again while releasing: it holds")
         self.latched, self.estop_cause = False, None
         self._quiet_since = asyncio.get_running_loop().time()
         self.store.set_estop_latched(False)
