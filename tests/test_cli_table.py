@@ -85,6 +85,32 @@ def test_drive_moves_while_keys_come_stops_within_the_ttl_and_restores_the_termi
 
 
 @pytest.mark.slow
+def test_drive_latches_the_e_stop_on_x_says_how_to_release_it_and_drives_after_r() -> None:
+    with EmulatorThread(Scenario(clock="realtime", lamp_on_ms=None)) as emu, Terminal() as term:
+        proc = term.spawn("drive", "--port", emu.port.path, "--ttl-ms", str(TTL_MS))
+        term.expect("x: e-stop; r: release it")
+        term.expect("DIP 0-3")
+        term.type(b"x")
+        _wait_for(lambda: bool(emu.emulator.machine.audit.estop_latency_ms))
+        term.expect("E-STOP HOLD (r releases it)")
+        applied = len(_applied(emu))
+        start_y = emu.emulator.world.robot.y
+        for _ in range(5):  # the keys ask, the hold refuses: nothing reaches the wheels
+            term.type(b"\x1b[A")
+            time.sleep(0.1)
+        assert all((a.left, a.right) == (0, 0) for a in _applied(emu)[applied:])
+        assert emu.emulator.world.robot.y == pytest.approx(start_y, abs=1e-3)
+        term.type(b"r")
+        _wait_for(lambda: not emu.emulator.machine.board.end.estop)
+        for _ in range(5):
+            term.type(b"\x1b[A")
+            time.sleep(0.1)
+        _wait_for(lambda: (5, 5) in [(a.left, a.right) for a in _applied(emu)[applied:]])
+        term.type(b"q")
+        assert proc.wait(10) == 0, term.text
+
+
+@pytest.mark.slow
 def test_calibrate_through_a_pty_writes_what_run_reads(tmp_path: Path) -> None:
     config = tmp_path / "robot.toml"
     with EmulatorThread(Scenario(clock="realtime", lamp_on_ms=None)) as emu, Terminal() as term:

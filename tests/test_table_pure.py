@@ -93,7 +93,8 @@ def test_keys_from_terminal_bytes_even_when_a_read_cuts_an_arrow() -> None:
     assert reader.feed(b"\x1b") == []
     assert reader.feed(b"[") == []
     assert reader.feed(b"Dq") == [Key.LEFT, Key.QUIT]
-    assert reader.feed(b"\x1b[5~x+-\x03") == [Key.FASTER, Key.SLOWER, Key.INTERRUPT]
+    assert reader.feed(b"\x1b[5~k+-\x03") == [Key.FASTER, Key.SLOWER, Key.INTERRUPT]
+    assert reader.feed(b"xrXR") == [Key.ESTOP, Key.RELEASE, Key.ESTOP, Key.RELEASE]
 
 
 def test_keys_map_to_wheels_and_the_wiring_maps_wheels_to_ports() -> None:

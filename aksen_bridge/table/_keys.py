@@ -24,6 +24,8 @@ class Key(enum.Enum):
     STOP = "stop"
     FASTER = "faster"
     SLOWER = "slower"
+    ESTOP = "estop"
+    RELEASE = "release"
     QUIT = "quit"
     INTERRUPT = "interrupt"  # Ctrl-C as a byte (a terminal without signals)
 
@@ -32,6 +34,7 @@ _ARROWS = {b"A": Key.UP, b"B": Key.DOWN, b"C": Key.RIGHT, b"D": Key.LEFT}
 _PLAIN = {
     b"w": Key.UP, b"s": Key.DOWN, b"a": Key.LEFT, b"d": Key.RIGHT,
     b" ": Key.STOP, b"+": Key.FASTER, b"=": Key.FASTER, b"-": Key.SLOWER,
+    b"x": Key.ESTOP, b"X": Key.ESTOP, b"r": Key.RELEASE, b"R": Key.RELEASE,
     b"q": Key.QUIT, b"Q": Key.QUIT, b"\x03": Key.INTERRUPT, b"\x04": Key.QUIT,
 }  # fmt: skip
 
