@@ -5,6 +5,7 @@ the board applied from its audit)."""
 
 from __future__ import annotations
 
+import asyncio
 import json
 import os
 import re
@@ -24,6 +25,7 @@ from aksen_bridge.cli import main
 from aksen_bridge.config import load_config
 from aksen_bridge.emulator import AppliedSetMotors, Scenario, World
 from aksen_bridge.table._config_file import write_wiring
+from aksen_bridge.table.calibrate import CalibrationSettings, calibrate
 from aksen_bridge.testing import EmulatorThread, place_row_over, set_lamp
 
 TTL_MS = 500  # well above a loaded machine's hiccups between two key presses
@@ -302,3 +304,45 @@ def test_serve_and_check_read_the_calibrated_file(
         main(["check", "--port", emu.port.path, "--seconds", "1.2", "--config", str(config)])
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("sensors"))
     assert "#" not in line.split("cross")[0], line
+
+
+@pytest.mark.slow
+def test_calibrate_swaps_the_motor_ports_when_each_pulse_turned_the_other_wheel(
+    tmp_path: Path,
+) -> None:
+    """The plugs sit the other way round from the wiring (motor_left on port 1): the person
+    answers what the emulated robot's wheels really did, and the file gets the ports right."""
+    config = tmp_path / "robot.toml"
+    write_wiring(config, {"motor_left": 1, "motor_right": 0}, [])
+    said: list[str] = []
+    with EmulatorThread(Scenario(clock="realtime", lamp_on_ms=None)) as emu:
+        scenes: dict[str, Callable[[World], object]] = {
+            "WHITE": lambda w: place_row_over(w, "white"),
+            "BLACK": lambda w: place_row_over(w, "black"),
+            "LAMP OFF": lambda w: (place_row_over(w, "white"), set_lamp(w, False)),
+            "LAMP ON": lambda w: set_lamp(w, True),
+        }
+        pulsed: list[str] = []
+
+        async def ask(question: str) -> str:
+            for name, scene in scenes.items():
+                if question.startswith(f"step      {name}:"):
+                    emu.in_world(scene)
+            if "did the" not in question:
+                return ""
+            # The wheel the emulated robot turned: port 0 drives its left wheel.
+            last = next(a for a in reversed(_applied(emu)) if (a.left, a.right) != (0, 0))
+            turned = "left" if last.left else "right"
+            asked = question.split("did the ")[1].split()[0]
+            pulsed.append(turned)
+            return "y" if asked == turned else "n"
+
+        loaded = load_config(config)
+        settings = CalibrationSettings(config, samples=5)
+        code = asyncio.run(calibrate(emu.port.path, loaded, settings, ask, said.append))
+    assert code == 0, "\n".join(said)
+    assert pulsed[0] == "right" and pulsed[-1] == "left"  # each pulse turned the other wheel
+    wiring = load_config(config).wiring
+    assert (wiring.motor_left, wiring.motor_right) == (0, 1)
+    assert any("swaps the motor ports" in line for line in said)
+    assert "motor_left = 0, motor_right = 1" in next(x for x in said if x.startswith("wrote"))

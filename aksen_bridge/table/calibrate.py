@@ -3,9 +3,10 @@
 Guided, one step at a time, each confirmed by Enter: the line and crossing sensors over white,
 then over black (the black threshold midway, and the margin: the seed's robot lost the track on
 a fixed 140); the light sensor with the start lamp off, then on (its threshold, and which way
-the lamp moves the reading); then each wheel forward for a moment, confirmed y/n. The values
-are written into the ``[wiring]`` section of the configuration file that ``run``, ``serve``
-and ``check`` read with ``--config``.
+the lamp moves the reading); then each wheel forward for a moment, confirmed y/n (when each
+pulse turned the other wheel, the file swaps the motor ports). The values are written into the
+``[wiring]`` section of the configuration file that ``run``, ``serve`` and ``check`` read with
+``--config``.
 
 The motors only turn in the direction check: each pulse is refreshed every 100 ms with the
 board's watchdog at a short TTL, so the wheel stops within it even if this host dies, and the
@@ -48,7 +49,16 @@ class CalibrationSettings:
 class _Found:
     line: LineProposal | None = None
     lamp: LampProposal | None = None
-    wheels: dict[str, bool] = field(default_factory=dict)
+    wheels: dict[str, str] = field(default_factory=dict)  # wheel -> FORWARD, OTHER or NOT
+
+    @property
+    def swapped(self) -> bool:
+        """Each pulse turned the other wheel forward: the motor plugs sit the other way round
+        from what the wiring says, which the wiring can take instead of the plugs."""
+        return len(self.wheels) == 2 and set(self.wheels.values()) == {OTHER}
+
+
+FORWARD, OTHER, NOT = "forward", "the other wheel turned", "not confirmed"
 
 
 class _Refused(Exception):
@@ -77,15 +87,24 @@ async def calibrate(
         except _Refused as exc:
             say(f"refused   {exc}; nothing written")
             return 1
-    written = write_wiring(settings.config_path, _changes(found), _notes(found, info.boot_id))
+    changes = _changes(found, config)
+    written = write_wiring(settings.config_path, changes, _notes(found, info.boot_id))
     w = written.wiring
+    ports = f", motor_left = {w.motor_left}, motor_right = {w.motor_right}" * found.swapped
     say(
         f"wrote     {settings.config_path}: [wiring] black_threshold = {w.black_threshold}, "
         f"counter_hysteresis = {w.counter_hysteresis}, light_threshold = {w.light_threshold}, "
-        f"lamp_reads_low = {str(w.lamp_reads_low).lower()}"
+        f"lamp_reads_low = {str(w.lamp_reads_low).lower()}{ports}"
     )
+    if found.swapped:
+        say(
+            "motors    each pulse turned the other wheel: the wiring now swaps the motor "
+            "ports (the plugs can stay); run calibrate again to see each wheel turn as named"
+        )
     say(f"use it    aksen-bridge run --port {path} --config {settings.config_path} --start A")
-    failed = [wheel for wheel, ok in found.wheels.items() if not ok]
+    if found.swapped:
+        return 0
+    failed = [wheel for wheel, answer in found.wheels.items() if answer != FORWARD]
     for wheel in failed:
         say(f"motors    the {wheel} wheel did not turn forward: {_wheel_advice(config, wheel)}")
     return 1 if failed else 0
@@ -95,15 +114,18 @@ def _wheel_advice(config: RobotConfig, wheel: str) -> str:
     port = config.wiring.motor_left if wheel == "left" else config.wiring.motor_right
     flag = "AKSEN_FORWARD_LEFT" if port == 0 else "AKSEN_FORWARD_RIGHT"
     return (
-        "if the other wheel turned, swap the plugs of motor ports 0 and 1; if it turned "
+        "if the other wheel turned at one pulse only, look for a loose plug; if it turned "
         f"backward, turn its plug around on motor port {port} (or build the stub with "
         f"AKSEN_DEFS=-D{flag}=1 and flash it again, docs/firmware.md); if nothing moved, check "
         "the battery and the plug. Then run calibrate again"
     )
 
 
-def _changes(found: _Found) -> dict[str, object]:
+def _changes(found: _Found, config: RobotConfig) -> dict[str, object]:
     changes: dict[str, object] = {}
+    if found.swapped:
+        changes["motor_left"] = config.wiring.motor_right
+        changes["motor_right"] = config.wiring.motor_left
     if found.line is not None:
         changes["black_threshold"] = found.line.black_threshold
         changes["counter_hysteresis"] = found.line.counter_hysteresis
@@ -128,8 +150,8 @@ def _notes(found: _Found, boot_id: int) -> list[str]:
         lamp = found.lamp
         notes.append(f"{lamp.off}, {lamp.on}: threshold {lamp.light_threshold}, margin "
                      f"{lamp.margin} counts")  # fmt: skip
-    for wheel, ok in found.wheels.items():
-        notes.append(f"{wheel} wheel forward: {'confirmed' if ok else 'NOT confirmed'}")
+    for wheel, answer in found.wheels.items():
+        notes.append(f"{wheel} wheel pulse: {'confirmed forward' if answer == FORWARD else answer}")
     return notes
 
 
@@ -227,7 +249,7 @@ class _Steps:
             )
             return lamp
 
-    async def _wheel(self, wheel: str) -> bool:
+    async def _wheel(self, wheel: str) -> str:
         s = self.settings
         await self._enter(
             f"MOTOR {wheel.upper()}: give the robot room (or lift it); on Enter the {wheel} "
@@ -241,8 +263,16 @@ class _Steps:
                 await asyncio.sleep(_REFRESH_S)
         finally:
             await self.session.stop()
+        if await self._yes(f"confirm   did the {wheel} wheel turn forward? [y/n]"):
+            return FORWARD
+        other = "right" if wheel == "left" else "left"
+        if await self._yes(f"confirm   did the {other} wheel turn forward instead? [y/n]"):
+            return OTHER
+        return NOT
+
+    async def _yes(self, question: str) -> bool:
         assert self.ask is not None
         while True:
-            answer = await self.ask(f"confirm   did the {wheel} wheel turn forward? [y/n]")
-            if answer.lower() in ("y", "yes", "n", "no"):
-                return answer.lower().startswith("y")
+            answer = (await self.ask(question)).lower()
+            if answer in ("y", "yes", "n", "no"):
+                return answer.startswith("y")
