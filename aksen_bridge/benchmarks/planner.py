@@ -36,17 +36,26 @@ LIMITS_S = {(200, 100): 1.0, (1000, 20): 2.0, (200, 20): 1.0}
 MEMORY_LIMIT_MB = 500
 
 
-def big_course(size: int, stations: int, *, blocked: float = 0.2, seed: int = 4) -> Course:
+def big_course(
+    size: int, stations: int, *, blocked: float = 0.2, seed: int = 4, middle: bool = False
+) -> Course:
     """A random size x size course: ``blocked`` of the inner crossings closed, stations on the
-    border where an open crossing leads to them, all reachable from A."""
+    border where an open crossing leads to them, all reachable from A. The depot sits in the
+    middle of the last row, or with ``middle`` in the middle of the course: four first moves
+    there, so four times the tables (the planner's worst case for its size)."""
     rng = random.Random(seed)
     cells = [
         "x" if r in (0, size - 1) or c in (0, size - 1) or rng.random() < blocked else "."
         for r in range(size)
         for c in range(size)
     ]
-    start = (size - 1) * size + size // 2
-    cells[start] = cells[start - size] = "."
+    if middle:
+        start = (size // 2) * size + size // 2
+        for cell in (start, start - 1, start + 1, start - size, start + size):
+            cells[cell] = "."
+    else:
+        start = (size - 1) * size + size // 2
+        cells[start] = cells[start - size] = "."
     probe = Course(cells="".join(cells), columns=size, rows=size, start=start)
     dist = flood(Grid.of(probe), start, ()).dist
     border = [
@@ -60,7 +69,8 @@ def big_course(size: int, stations: int, *, blocked: float = 0.2, seed: int = 4)
     ]
     for edge, _ in rng.sample(border, stations):
         cells[edge] = "F"
-    return Course(name=f"random-{size}", cells="".join(cells), columns=size, rows=size, start=start)
+    name = f"random-{size}" + "-middle" * middle
+    return Course(name=name, cells="".join(cells), columns=size, rows=size, start=start)
 
 
 def _median_s(course: Course, strategy: str, repeats: int) -> tuple[float, float]:
@@ -85,13 +95,14 @@ def _peak_mb(course: Course) -> float:
         tracemalloc.stop()
 
 
-def _scale(size: int, stations: int, repeats: int) -> dict[str, Any]:
-    course = big_course(size, stations)
+def _scale(size: int, stations: int, repeats: int, middle: bool = False) -> dict[str, Any]:
+    course = big_course(size, stations, middle=middle)
     fast, seed = plan(course), plan(course, "seed")
     fast_s, seed_s = _median_s(course, "fast", repeats), _median_s(course, "seed", repeats)
     out: dict[str, Any] = {
         "grid": f"{size}x{size}",
         "stations": stations,
+        "depot": "middle" if middle else "last row",
         "fast_plan_s": round(fast_s[0], 3),
         "fast_plan_cpu_s": round(fast_s[1], 3),
         "seed_plan_s": round(seed_s[0], 3),
@@ -196,6 +207,7 @@ def run(quick: bool) -> dict[str, Any]:
             _scale(200, 400, 1),
             _scale(500, 10, 3),
             _scale(1000, 20, 3),
+            _scale(1000, 20, 3, middle=True),
         ]
         anytime = _anytime(200, 400, [0.05, 0.2, 1.0, None])
         gap = _gap([9, 10, 11, 12], 10, 0.05, _course_tables)

@@ -86,14 +86,14 @@ def sweep_all(
     n = len(starts)
     if n == 0:
         return []
-    cost = np.full((n, 4, size), INF)
-    arg = np.full((n, 4, size), -1, dtype=np.int8)
+    # Cell-major: the n sweeps' values of one cell and heading sit side by side, so gathering a
+    # layer's cells (scattered over the grid) costs one cache line per cell, not n.
+    cost = np.full((size, 4, n), INF)
+    arg = np.full((size, 4, n), -1, dtype=np.int8)
     for i, s in enumerate(starts):
-        cost[i, s.first, s.p1] = 0.0
-    widest = max((len(v) for row in layers for v, _ in row), default=0)
-    came_buffer = np.empty((n, widest), dtype=np.int8)  # one allocation, not one per step
-    first_straight = np.array([[s.straight_on_p1] for s in starts])
-    first_quarter = np.array([[s.quarter_on_p1] for s in starts])
+        cost[s.p1, s.first, i] = 0.0
+    first_straight = np.array([s.straight_on_p1 for s in starts])
+    first_quarter = np.array([s.quarter_on_p1 for s in starts])
     for k, row in enumerate(layers):
         straight_extra = first_straight if k == 0 else 0.0
         quarter_extra = first_quarter if k == 0 else quarter
@@ -102,16 +102,19 @@ def sweep_all(
             if not v.size:
                 continue
             hl, hr = (h + 1) & 3, (h + 3) & 3
+            around = cost[u]  # (cells, 4, n): one gather for the three headings
             # The same comparisons as one cell at a time: straight first, a turn only if cheaper.
-            best = cost[:, h, u] + straight_extra
-            came = came_buffer[:, : v.size]
-            came.fill(h)
-            alt = cost[:, hl, u] + quarter_extra
+            best = around[:, h] + straight_extra
+            came = np.full(best.shape, h, dtype=np.int8)
+            alt = around[:, hl] + quarter_extra
             better = alt < best
             best[better], came[better] = alt[better], hl
-            alt = cost[:, hr, u] + quarter_extra
+            alt = around[:, hr] + quarter_extra
             better = alt < best
             best[better], came[better] = alt[better], hr
-            cost[:, h, v] = best + segment
-            arg[:, h, v] = came
-    return [Legs(s.first, s.p1, s.after_w, cost[i], arg[i]) for i, s in enumerate(starts)]
+            cost[v, h] = best + segment
+            arg[v, h] = came
+    return [
+        Legs(s.first, s.p1, s.after_w, cost[:, :, i].T, arg[:, :, i].T)
+        for i, s in enumerate(starts)
+    ]
