@@ -5,6 +5,7 @@ the board applied from its audit)."""
 
 from __future__ import annotations
 
+import asyncio
 import json
 import os
 import re
@@ -24,6 +25,7 @@ from aksen_bridge.cli import main
 from aksen_bridge.config import load_config
 from aksen_bridge.emulator import AppliedSetMotors, Scenario, World
 from aksen_bridge.table._config_file import write_wiring
+from aksen_bridge.table.calibrate import CalibrationSettings, calibrate
 from aksen_bridge.testing import EmulatorThread, place_row_over, set_lamp
 
 TTL_MS = 500  # well above a loaded machine's hiccups between two key presses
@@ -82,6 +84,32 @@ def test_drive_moves_while_keys_come_stops_within_the_ttl_and_restores_the_termi
         assert proc.wait(10) == 0, term.text
         assert termios.tcgetattr(term.slave) == before  # the terminal as it was
         assert emu.emulator.world.robot.pwm_left == emu.emulator.world.robot.pwm_right == 0
+
+
+@pytest.mark.slow
+def test_drive_latches_the_e_stop_on_x_says_how_to_release_it_and_drives_after_r() -> None:
+    with EmulatorThread(Scenario(clock="realtime", lamp_on_ms=None)) as emu, Terminal() as term:
+        proc = term.spawn("drive", "--port", emu.port.path, "--ttl-ms", str(TTL_MS))
+        term.expect("x: e-stop; r: release it")
+        term.expect("DIP 0-3")
+        term.type(b"x")
+        _wait_for(lambda: bool(emu.emulator.machine.audit.estop_latency_ms))
+        term.expect("E-STOP HOLD (r releases it)")
+        applied = len(_applied(emu))
+        start_y = emu.emulator.world.robot.y
+        for _ in range(5):  # the keys ask, the hold refuses: nothing reaches the wheels
+            term.type(b"\x1b[A")
+            time.sleep(0.1)
+        assert all((a.left, a.right) == (0, 0) for a in _applied(emu)[applied:])
+        assert emu.emulator.world.robot.y == pytest.approx(start_y, abs=1e-3)
+        term.type(b"r")
+        _wait_for(lambda: not emu.emulator.machine.board.end.estop)
+        for _ in range(5):
+            term.type(b"\x1b[A")
+            time.sleep(0.1)
+        _wait_for(lambda: (5, 5) in [(a.left, a.right) for a in _applied(emu)[applied:]])
+        term.type(b"q")
+        assert proc.wait(10) == 0, term.text
 
 
 @pytest.mark.slow
@@ -276,3 +304,45 @@ def test_serve_and_check_read_the_calibrated_file(
         main(["check", "--port", emu.port.path, "--seconds", "1.2", "--config", str(config)])
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("sensors"))
     assert "#" not in line.split("cross")[0], line
+
+
+@pytest.mark.slow
+def test_calibrate_swaps_the_motor_ports_when_each_pulse_turned_the_other_wheel(
+    tmp_path: Path,
+) -> None:
+    """The plugs sit the other way round from the wiring (motor_left on port 1): the person
+    answers what the emulated robot's wheels really did, and the file gets the ports right."""
+    config = tmp_path / "robot.toml"
+    write_wiring(config, {"motor_left": 1, "motor_right": 0}, [])
+    said: list[str] = []
+    with EmulatorThread(Scenario(clock="realtime", lamp_on_ms=None)) as emu:
+        scenes: dict[str, Callable[[World], object]] = {
+            "WHITE": lambda w: place_row_over(w, "white"),
+            "BLACK": lambda w: place_row_over(w, "black"),
+            "LAMP OFF": lambda w: (place_row_over(w, "white"), set_lamp(w, False)),
+            "LAMP ON": lambda w: set_lamp(w, True),
+        }
+        pulsed: list[str] = []
+
+        async def ask(question: str) -> str:
+            for name, scene in scenes.items():
+                if question.startswith(f"step      {name}:"):
+                    emu.in_world(scene)
+            if "did the" not in question:
+                return ""
+            # The wheel the emulated robot turned: port 0 drives its left wheel.
+            last = next(a for a in reversed(_applied(emu)) if (a.left, a.right) != (0, 0))
+            turned = "left" if last.left else "right"
+            asked = question.split("did the ")[1].split()[0]
+            pulsed.append(turned)
+            return "y" if asked == turned else "n"
+
+        loaded = load_config(config)
+        settings = CalibrationSettings(config, samples=5)
+        code = asyncio.run(calibrate(emu.port.path, loaded, settings, ask, said.append))
+    assert code == 0, "\n".join(said)
+    assert pulsed[0] == "right" and pulsed[-1] == "left"  # each pulse turned the other wheel
+    wiring = load_config(config).wiring
+    assert (wiring.motor_left, wiring.motor_right) == (0, 1)
+    assert any("swaps the motor ports" in line for line in said)
+    assert "motor_left = 0, motor_right = 1" in next(x for x in said if x.startswith("wrote"))
