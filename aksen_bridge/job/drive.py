@@ -23,15 +23,32 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol
 
 from ..board import Board
 from ..link import LinkError, Report
 from ..pilot import Decision, Phase, Pilot, Sensors, edge_counters
-from ..protocol import LCD_COLUMNS, ConfigureReports, Identify, LcdText, Release, SetServo
+from ..protocol import (
+    LCD_COLUMNS,
+    Command,
+    ConfigureReports,
+    Identify,
+    LcdText,
+    Release,
+    SetServo,
+)
 from ..wiring import Wiring
 from .link_health import ReportLoss
 
-__all__ = ["DriveResult", "ProgressListener", "StopRequest", "drive_plan"]
+__all__ = [
+    "ControlLoop",
+    "DriveResult",
+    "Pending",
+    "ProgressListener",
+    "Sender",
+    "StopRequest",
+    "drive_plan",
+]
 
 ProgressListener = Callable[[Decision, Report], None]
 
@@ -157,6 +174,135 @@ async def _wind_down(board: Board, *, release: bool = False) -> None:
             await answering
 
 
+class Pending(Protocol):
+    """A submitted command whose outcome may still come (an asyncio future, or the direct
+    lockstep driver's handle)."""
+
+    def done(self) -> bool: ...
+
+
+class Sender(Protocol):
+    """Where a control cycle's commands go: the Board, or the direct lockstep driver."""
+
+    def drive(self, left: int, right: int) -> object: ...
+
+    def submit(self, command: Command) -> Pending: ...
+
+
+class ControlLoop:
+    """The work of one report, without I/O or a clock of its own: the report becomes a
+    Sensors snapshot, the pilot decides, the decision goes out through a Sender. Both
+    ``drive_plan`` (over a Board) and the direct lockstep driver (job/lockstep.py) run it, so
+    the two drive alike."""
+
+    def __init__(
+        self,
+        pilot: Pilot,
+        wiring: Wiring,
+        *,
+        period_ms: int,
+        time_limit_ms: int,
+        max_report_age_ms: int,
+        on_progress: ProgressListener | None = None,
+    ) -> None:
+        self.pilot = pilot
+        self.wiring = wiring
+        self.time_limit_ms = time_limit_ms
+        self.on_progress = on_progress
+        self.decision: Decision | None = None
+        self.first_ms: int | None = None
+        self.driving_ms: int | None = None
+        self.last_ms = 0
+        self.failure: str | None = None
+        self.stopped = False  # the robot is to be e-stopped (and released) before the end
+        self.cycle_cpu: list[float] = []
+        self.cycles = 0
+        self.lcd = LcdWriter()
+        self.lcd_sent: Pending | None = None
+        self.loss = ReportLoss(period_ms)
+        self.too_old = LateReports(max_report_age_ms)
+        self.claw: Pending | None = None  # the last SetServo, until the board acks it
+
+    def step(
+        self, report: Report, send: Sender, age_s: Callable[[Report], float], arrived: int
+    ) -> bool:
+        """Take ``report`` (``arrived``: the link's count of reports so far; ``age_s``: how
+        old a report is now); True when the drive ends here (``failure`` says why, if not
+        the plan's own end)."""
+        # The CPU clock is a system call (tens of us on a loaded machine, where a call is
+        # also a chance to lose the core): every CPU_SAMPLE_EVERY-th cycle is timed.
+        timed = self.cycles % CPU_SAMPLE_EVERY == 0
+        self.cycles += 1
+        started = time.process_time() if timed else 0.0
+        noisy = self.loss.note(report.board_time_ms, arrived)
+        if noisy is not None:
+            self.failure = noisy
+            self.stopped = True  # e-stopped, confirmed or waited out, then released
+            return True
+        if self.first_ms is None:
+            self.first_ms = report.board_time_ms
+        self.last_ms = report.board_time_ms
+        claw = self.claw
+        wiring = self.wiring
+        decision = self.decision = self.pilot.step(
+            Sensors(
+                time_ms=report.board_time_ms,
+                analog=report.analog,
+                digital=report.digital,
+                dips=report.dips,
+                estop=report.estop_hold,
+                watchdog=report.watchdog_hold,
+                counts=report.counts,
+                claw_pending=claw is not None and not claw.done(),
+            )
+        )
+        if self.driving_ms is None and decision.phase is not Phase.WAITING:
+            self.driving_ms = report.board_time_ms
+        # The motors first: the host end sends them ahead of anything else anyway, and
+        # each submit goes to the line at once when it is free.
+        motors = self.too_old.motors(age_s(report), decision.motors)
+        send.drive(*wiring.motor_ports(*motors))
+        if decision.servo is not None:
+            self.claw = send.submit(SetServo(wiring.claw_servo, decision.servo))
+        if decision.lcd is not None:
+            self.lcd.want(decision.lcd)
+        if self.lcd_sent is None or self.lcd_sent.done():
+            # One LCD frame at a time: a second would only queue behind the first.
+            frame = self.lcd.frame()
+            self.lcd_sent = send.submit(frame) if frame is not None else None
+        if timed:
+            self.cycle_cpu.append(time.process_time() - started)
+        if self.on_progress is not None:
+            self.on_progress(decision, report)
+        if decision.finished:
+            self.failure = decision.failure
+            return True
+        if self.last_ms - self.first_ms > self.time_limit_ms:
+            limit_s = self.time_limit_ms / 1000
+            self.failure = f"time limit: the plan took more than {limit_s:.0f} s"
+            return True
+        return False
+
+    def result(self, failure: str | None) -> DriveResult:
+        """How the drive ended, with ``failure`` (None: it ran to the plan's end)."""
+        decision, too_old = self.decision, self.too_old
+        if decision is None:
+            failure = failure or "the board sent no report"
+            return DriveResult(Phase.FAILED, failure, None, 0, 0, 0, self.cycle_cpu, too_old.count)
+        driving_ms, last_ms = self.driving_ms, self.last_ms
+        return DriveResult(
+            phase=Phase.FAILED if failure is not None else decision.phase,
+            failure=failure,
+            start=decision.start,
+            commands_done=decision.progress.done,
+            commands_total=decision.progress.total,
+            board_time_ms=last_ms - (self.first_ms or 0),
+            cycle_cpu_s=self.cycle_cpu,
+            late_reports=too_old.count,
+            mission_ms=None if driving_ms is None else last_ms - driving_ms,
+        )
+
+
 async def drive_plan(
     board: Board,
     pilot: Pilot,
@@ -175,72 +321,25 @@ async def drive_plan(
     # Counters first: every report of the stream then carries counts the pilot can trust.
     await board.configure_counters(edge_counters(wiring))
     await board.configure_reports(period_ms, wiring.analog_channels)
-    decision: Decision | None = None
-    first_ms: int | None = None
-    driving_ms: int | None = None
-    last_ms = 0
+    cycle = ControlLoop(
+        pilot,
+        wiring,
+        period_ms=period_ms,
+        time_limit_ms=time_limit_ms,
+        max_report_age_ms=board.link.settings.max_report_age_ms,
+        on_progress=on_progress,
+    )
     failure: str | None = None
     stopped = False
-    cycle_cpu: list[float] = []
-    cycles = 0
-    lcd = LcdWriter()
-    lcd_sent: asyncio.Future[None] | None = None
-    loss = ReportLoss(period_ms)
-    too_old = LateReports(board.link.settings.max_report_age_ms)
-    claw: asyncio.Future[None] | None = None  # the last SetServo, until the board acks it
     try:
         async for report in board.reports():
             if resets:
-                failure = _reset_failure(decision)
+                failure = reset_failure(cycle.decision)
                 break
-            # The CPU clock is a system call (tens of us on a loaded machine, where a call is
-            # also a chance to lose the core): every CPU_SAMPLE_EVERY-th cycle is timed.
-            timed = cycles % CPU_SAMPLE_EVERY == 0
-            cycles += 1
-            started = time.process_time() if timed else 0.0
-            noisy = loss.note(report.board_time_ms, board.link.host.counters["reports"])
-            if noisy is not None:
-                failure = noisy
-                stopped = True  # e-stopped, confirmed or waited out, then released
-                break
-            if first_ms is None:
-                first_ms = report.board_time_ms
-            last_ms = report.board_time_ms
-            decision = pilot.step(
-                Sensors(
-                    time_ms=report.board_time_ms,
-                    analog=report.analog,
-                    digital=report.digital,
-                    dips=report.dips,
-                    estop=report.estop_hold,
-                    watchdog=report.watchdog_hold,
-                    counts=report.counts,
-                    claw_pending=claw is not None and not claw.done(),
-                )
-            )
-            if driving_ms is None and decision.phase is not Phase.WAITING:
-                driving_ms = report.board_time_ms
-            # The motors first: the host end sends them ahead of anything else anyway, and
-            # each submit goes to the line at once when it is free.
-            age_s = board.link.report_age_s(report)
-            board.drive(*wiring.motor_ports(*too_old.motors(age_s, decision.motors)))
-            if decision.servo is not None:
-                claw = board.submit(SetServo(wiring.claw_servo, decision.servo))
-            if decision.lcd is not None:
-                lcd.want(decision.lcd)
-            if lcd_sent is None or lcd_sent.done():
-                # One LCD frame at a time: a second would only queue behind the first.
-                frame = lcd.frame()
-                lcd_sent = board.submit(frame) if frame is not None else None
-            if timed:
-                cycle_cpu.append(time.process_time() - started)
-            if on_progress is not None:
-                on_progress(decision, report)
-            if decision.finished:
-                failure = decision.failure
-                break
-            if last_ms - first_ms > time_limit_ms:
-                failure = f"time limit: the plan took more than {time_limit_ms / 1000:.0f} s"
+            if cycle.step(
+                report, board, board.link.report_age_s, board.link.host.counters["reports"]
+            ):
+                failure, stopped = cycle.failure, cycle.stopped
                 break
         else:
             failure = f"link lost: {_link_failure(board)}"
@@ -254,25 +353,12 @@ async def drive_plan(
     except LinkError as exc:
         failure = f"link lost: {exc}"
     if resets:  # whatever came after it, the reset is why the mission cannot go on
-        failure = _reset_failure(decision)
+        failure = reset_failure(cycle.decision)
     if stopped and board.link.connected:
         await _stop_robot(board)
     if board.link.connected:
         await _wind_down(board, release=stopped and not (stop is not None and stop.keep_estop))
-    if decision is None:
-        failure = failure or "the board sent no report"
-        return DriveResult(Phase.FAILED, failure, None, 0, 0, 0, cycle_cpu, too_old.count)
-    return DriveResult(
-        phase=Phase.FAILED if failure is not None else decision.phase,
-        failure=failure,
-        start=decision.start,
-        commands_done=decision.progress.done,
-        commands_total=decision.progress.total,
-        board_time_ms=last_ms - (first_ms or 0),
-        cycle_cpu_s=cycle_cpu,
-        late_reports=too_old.count,
-        mission_ms=None if driving_ms is None else last_ms - driving_ms,
-    )
+    return cycle.result(failure)
 
 
 class LateReports:
@@ -289,7 +375,7 @@ class LateReports:
         return (0, 0)
 
 
-def _reset_failure(decision: Decision | None) -> str:
+def reset_failure(decision: Decision | None) -> str:
     if decision is None:
         return "board reset before the plan started; position unknown"
     p = decision.progress

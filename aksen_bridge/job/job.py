@@ -11,6 +11,7 @@ import statistics
 import time
 from collections.abc import Awaitable
 from contextlib import AbstractAsyncContextManager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, TypeVar
 
@@ -22,6 +23,7 @@ from ..emulator import (
     FaultPlan,
     NoiseLevels,
     RobotSpec,
+    RunResult,
     Scenario,
     World,
     emulate_on,
@@ -35,12 +37,16 @@ from ..planner import Plan
 from ..transport import MemoryPort
 from .drive import DriveResult, ProgressListener, StopRequest, drive_plan
 from .limit import limit_fields
+from .lockstep import drive_direct
 from .pilots import make_pilot, plan_commands, plans_and_start, start_letter
 from .progress import ProgressPrinter, deliveries_done
 from .recording import JobRecorder, run_header
 from .result import JobResult
 
-__all__ = ["drive_mission", "run_on_board", "run_on_emulator"]
+__all__ = ["drive_mission", "run_direct", "run_on_board", "run_on_emulator"]
+
+# The emulator runs this much longer than the drive may: the drive ends first, with a result.
+_EMULATOR_SLACK_MS = 120_000
 
 T = TypeVar("T")
 
@@ -169,31 +175,32 @@ async def _forward_stop(
                 loop.call_soon_threadsafe(drive.cancel)
 
 
-async def run_on_emulator(
-    course: Course,
-    *,
-    config: RobotConfig | None = None,
-    profile: str = "brisk",
-    strategy: str = "fast",
-    seed: int = 0,
-    lockstep: bool = True,
-    board: Literal["python", "c-host", "ucsim"] = "python",
-    record: str | Path | None = None,
-    noise: NoiseLevels | None = None,
-    robot: RobotSpec | None = None,
-    faults: FaultPlan | None = None,
-    pty_link: str | None = None,
-    time_limit_ms: int = 15 * 60_000,
-    on_progress: ProgressListener | None = None,
-    progress: bool = False,
-    stop: StopRequest | None = None,
-) -> tuple[JobResult, Emulator]:
-    """One job on the emulator; returns the result and the emulator (its world, for pictures).
+@dataclass
+class _EmulatorJob:
+    """What a job on the emulator starts from, whichever driver runs it."""
 
-    Lockstep runs on an in-process pipe; real time runs behind a pty that the link opens with
-    pyserial, exactly as a USB serial adapter. ``board`` is the emulated board as
-    ``Scenario.board`` names it (python, c-host, ucsim)."""
-    config = config or RobotConfig()
+    scenario: Scenario
+    plans: dict[str, Plan]
+    letter_fixed: str | None
+    pilot: Pilot
+    on_progress: ProgressListener | None
+
+
+def _emulator_job(
+    course: Course,
+    config: RobotConfig,
+    *,
+    profile: str,
+    strategy: str,
+    seed: int,
+    lockstep: bool,
+    board: Literal["python", "c-host", "ucsim"],
+    noise: NoiseLevels | None,
+    robot: RobotSpec | None,
+    faults: FaultPlan | None,
+    on_progress: ProgressListener | None,
+    progress: bool,
+) -> _EmulatorJob:
     extra: dict[str, Any] = {}
     if noise is not None:
         extra["noise"] = noise
@@ -215,6 +222,86 @@ async def run_on_emulator(
     pilot = make_pilot(plan_commands(plans), config, profile, track=course.name, start=letter_fixed)
     if progress and on_progress is None:
         on_progress = ProgressPrinter(plans, wiring=config.wiring)
+    return _EmulatorJob(scenario, plans, letter_fixed, pilot, on_progress)
+
+
+def _emulator_result(
+    job: _EmulatorJob,
+    drive: DriveResult,
+    link: dict[str, Any],
+    world: RunResult,
+    *,
+    wall_time_s: float,
+    profile: str,
+    strategy: str,
+    board_name: str,
+) -> JobResult:
+    chosen = job.plans.get(drive.start or job.letter_fixed or "")
+    result = _result(
+        drive=drive,
+        chosen=chosen,
+        plans=job.plans,
+        delivered=[e.cell for e in world.deliveries],
+        collisions=[e.to_json() for e in world.collisions],
+        events=[e.to_json() for e in world.events],
+        sim_time_s=world.world_ms / 1000,
+        wall_time_s=wall_time_s,
+        profile=profile,
+        strategy=strategy,
+        board_name=board_name,
+        link=link,
+        audit=dict(getattr(world, "audit", None) or {}),
+    )
+    if chosen is not None:
+        mission_ms = drive.mission_ms if drive.phase is Phase.DONE else None
+        for name, value in limit_fields(chosen.commands, job.scenario, mission_ms).items():
+            setattr(result, name, value)
+    return result
+
+
+async def run_on_emulator(
+    course: Course,
+    *,
+    config: RobotConfig | None = None,
+    profile: str = "brisk",
+    strategy: str = "fast",
+    seed: int = 0,
+    lockstep: bool = True,
+    board: Literal["python", "c-host", "ucsim"] = "python",
+    record: str | Path | None = None,
+    noise: NoiseLevels | None = None,
+    robot: RobotSpec | None = None,
+    faults: FaultPlan | None = None,
+    pty_link: str | None = None,
+    time_limit_ms: int = 15 * 60_000,
+    on_progress: ProgressListener | None = None,
+    progress: bool = False,
+    stop: StopRequest | None = None,
+    direct: bool = False,
+) -> tuple[JobResult, Emulator]:
+    """One job on the emulator; returns the result and the emulator (its world, for pictures).
+
+    Lockstep runs on an in-process pipe; real time runs behind a pty that the link opens with
+    pyserial, exactly as a USB serial adapter. ``board`` is the emulated board as
+    ``Scenario.board`` names it (python, c-host, ucsim). ``direct`` runs a lockstep job with
+    the direct driver (``run_direct``, on a thread): the same run, several times faster, for
+    the scenarios it takes (no faults, record or stop request; the Python board)."""
+    if direct:
+        if not lockstep or record is not None or stop is not None or pty_link is not None:
+            raise ValueError("the direct driver runs lockstep jobs without a record or a stop")
+        return await asyncio.to_thread(
+            run_direct, course, config=config, profile=profile, strategy=strategy, seed=seed,
+            board=board, noise=noise, robot=robot, faults=faults, time_limit_ms=time_limit_ms,
+            on_progress=on_progress, progress=progress,
+        )  # fmt: skip
+    config = config or RobotConfig()
+    job = _emulator_job(
+        course, config, profile=profile, strategy=strategy, seed=seed, lockstep=lockstep,
+        board=board, noise=noise, robot=robot, faults=faults, on_progress=on_progress,
+        progress=progress,
+    )  # fmt: skip
+    scenario, plans, letter_fixed, pilot = job.scenario, job.plans, job.letter_fixed, job.pilot
+    on_progress = job.on_progress
     recorder = None
     if record is not None:
         header = {
@@ -225,7 +312,7 @@ async def run_on_emulator(
         recorder = JobRecorder.open(record, header, plans)
     target = recorder.writer if recorder is not None else None
     started = time.monotonic()
-    limit = time_limit_ms + 120_000
+    limit = time_limit_ms + _EMULATOR_SLACK_MS
     if lockstep:
         # Host and emulator on one virtual-clock loop (its own thread): every timer of the link
         # and the board, and the wire's byte times, run in simulated time. A MemoryPort has a
@@ -270,28 +357,50 @@ async def run_on_emulator(
         name = f"emulator (real time, pty {path})"
     assert emulator.result is not None
     world = emulator.result
-    chosen = plans.get(drive.start or letter_fixed or "")
-    result = _result(
-        drive=drive,
-        chosen=chosen,
-        plans=plans,
-        delivered=[e.cell for e in world.deliveries],
-        collisions=[e.to_json() for e in world.collisions],
-        events=[e.to_json() for e in world.events],
-        sim_time_s=world.world_ms / 1000,
-        wall_time_s=time.monotonic() - started,
-        profile=profile,
-        strategy=strategy,
-        board_name=name,
-        link=link,
-        audit=dict(getattr(world, "audit", None) or {}),
-    )
-    if chosen is not None:
-        mission_ms = drive.mission_ms if drive.phase is Phase.DONE else None
-        for name, value in limit_fields(chosen.commands, scenario, mission_ms).items():
-            setattr(result, name, value)
+    result = _emulator_result(
+        job, drive, link, world, wall_time_s=time.monotonic() - started, profile=profile,
+        strategy=strategy, board_name=name,
+    )  # fmt: skip
     if recorder is not None:
         recorder.finish(result, world.world_ms)
+    return result, emulator
+
+
+def run_direct(
+    course: Course,
+    *,
+    config: RobotConfig | None = None,
+    profile: str = "brisk",
+    strategy: str = "fast",
+    seed: int = 0,
+    board: Literal["python", "c-host", "ucsim"] = "python",
+    noise: NoiseLevels | None = None,
+    robot: RobotSpec | None = None,
+    faults: FaultPlan | None = None,
+    time_limit_ms: int = 15 * 60_000,
+    on_progress: ProgressListener | None = None,
+    progress: bool = False,
+) -> tuple[JobResult, Emulator]:
+    """``run_on_emulator`` in lockstep with the direct driver (job/lockstep.py), from sync
+    code: the host end, the control loop and the emulator called in turn without asyncio.
+    The same run as the asyncio lockstep for a seed; a ValueError names what it does not
+    take (wire faults, resets, cable pulls, a board other than the Python one)."""
+    config = config or RobotConfig()
+    job = _emulator_job(
+        course, config, profile=profile, strategy=strategy, seed=seed, lockstep=True,
+        board=board, noise=noise, robot=robot, faults=faults, on_progress=on_progress,
+        progress=progress,
+    )  # fmt: skip
+    started = time.monotonic()
+    drive, link, emulator = drive_direct(
+        job.scenario, job.pilot, config, time_limit_ms=time_limit_ms,
+        max_ms=time_limit_ms + _EMULATOR_SLACK_MS, on_progress=job.on_progress,
+    )  # fmt: skip
+    assert emulator.result is not None
+    result = _emulator_result(
+        job, drive, link, emulator.result, wall_time_s=time.monotonic() - started,
+        profile=profile, strategy=strategy, board_name="emulator (lockstep, direct)",
+    )  # fmt: skip
     return result, emulator
 
 

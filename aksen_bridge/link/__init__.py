@@ -11,7 +11,7 @@ from .errors import (
     LinkLost,
     VersionMismatch,
 )
-from .link import ByteListener, Link, Report
+from .link import ByteListener, Link, Report, host_stats, report_of
 from .rtt import RttEstimator
 from .settings import LinkSettings
 from .stats import LinkStats
@@ -32,4 +32,6 @@ __all__ = [
     "Report",
     "RttEstimator",
     "VersionMismatch",
+    "host_stats",
+    "report_of",
 ]

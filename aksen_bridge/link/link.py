@@ -43,7 +43,7 @@ from . import errors
 from .settings import LinkSettings
 from .stats import LinkStats
 
-__all__ = ["ByteListener", "Link", "Report"]
+__all__ = ["ByteListener", "Link", "Report", "host_stats", "report_of"]
 
 log = logging.getLogger("aksen_bridge.link")
 
@@ -153,13 +153,7 @@ class Link:
 
     @property
     def stats(self) -> LinkStats:
-        s, c, rtt = self._stats, self._host.counters, self._host.rtt
-        for name, count in c.items():  # the link's statistics name the host end's counters
-            setattr(s, name, count)
-        s.rtt_ms = None if rtt.srtt_s is None else rtt.srtt_s * 1000
-        s.rto_ms = rtt.rto_s * 1000
-        s.connected = self._host.connected
-        return s
+        return host_stats(self._stats, self._host)
 
     def on_reset(self, listener: Callable[[Identify], None]) -> None:
         """Call ``listener`` with the new Identify whenever the board has reset."""
@@ -402,21 +396,9 @@ class Link:
             future.set_exception(error)
 
     def _on_report(self, event: ReportArrived) -> None:
-        if not event.configured:
-            return  # the host end's own (a clock reading), or from a stream not asked for
-        r = event.report
-        item = Report(
-            board_time_ms=event.board_time_ms,
-            analog=dict(zip(event.channels, r.analog, strict=False)),
-            digital=r.digital,
-            dips=r.dips,
-            watchdog_hold=r.watchdog_hold,
-            estop_hold=r.estop_hold,
-            board_rx_error=r.rx_error,
-            ack=r.ack,
-            received_at=asyncio.get_running_loop().time(),
-            counts=r.counts,
-        )
+        item = report_of(event, asyncio.get_running_loop().time())
+        if item is None:
+            return
         self._newest = (item.board_time_ms, item.received_at)
         if self._reports.full():
             # A slow consumer gets the freshest reports: the oldest one is the least useful.
@@ -435,6 +417,38 @@ class Link:
         log.info("%s", stats.line())
         for listener in self._stats_listeners:
             listener(stats)
+
+
+def report_of(event: ReportArrived, now: float) -> Report | None:
+    """The Report a ReportArrived hands up (arrived at ``now``); None for the host end's own
+    (a clock reading) and for a stream not asked for."""
+    if not event.configured:
+        return None
+    r = event.report
+    return Report(
+        board_time_ms=event.board_time_ms,
+        analog=dict(zip(event.channels, r.analog, strict=False)),
+        digital=r.digital,
+        dips=r.dips,
+        watchdog_hold=r.watchdog_hold,
+        estop_hold=r.estop_hold,
+        board_rx_error=r.rx_error,
+        ack=r.ack,
+        received_at=now,
+        counts=r.counts,
+    )
+
+
+def host_stats(stats: LinkStats, host: HostEnd) -> LinkStats:
+    """``stats`` (the driver's own byte and error counts) with the host end's counters, round
+    trip and state copied in: what ``Link.stats`` shows."""
+    c, rtt = host.counters, host.rtt
+    for name, count in c.items():  # the link's statistics name the host end's counters
+        setattr(stats, name, count)
+    stats.rtt_ms = None if rtt.srtt_s is None else rtt.srtt_s * 1000
+    stats.rto_ms = rtt.rto_s * 1000
+    stats.connected = host.connected
+    return stats
 
 
 def _consume_exception(future: asyncio.Future[None]) -> None:
