@@ -14,6 +14,8 @@ def test_emulator_benchmark_quick() -> None:
         assert figures[key]["events"] == 0  # the pattern stays clear of the barriers
         assert figures[key]["speedup"] > 0  # reported; how fast is the benchmark's figure
     assert figures["period_20ms"]["reports"] >= 500
+    direct = figures["job_seed_course_direct"]  # the direct lockstep driver's delivery
+    assert direct["success"] and 0 < direct["world_board_s"] < direct["wall_s"]
     sweep = figures["sweep"]  # noisy seed-course missions on two processes, extrapolated
     assert sweep["succeeded"] == sweep["missions"] > 0
     assert sweep["sweep_1000_wall_min"] > 0
