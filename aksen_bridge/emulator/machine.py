@@ -74,6 +74,7 @@ class Machine:
         self.faults_to_board = ByteFaultInjector(plan.to_board, random.Random(f"{seed}:to_board"))
         self.faults_to_host = ByteFaultInjector(plan.to_host, random.Random(f"{seed}:to_host"))
         self.recorder = recorder
+        self._wire_faults = plan.to_board.active or plan.to_host.active
         self.now = 0
         self.cable_in = True
         self.on_cable: Callable[[bool], None] | None = None  # the runner closes/reopens a pty
@@ -158,7 +159,7 @@ class Machine:
 
     def _faulty(self, injector: ByteFaultInjector) -> bool:
         plan = self.scenario.faults
-        if not injector.faults.active or self.now < plan.from_ms:
+        if not (self._wire_faults and injector.faults.active) or self.now < plan.from_ms:
             return False
         return plan.until_ms is None or self.now < plan.until_ms
 
@@ -197,17 +198,22 @@ class Machine:
 
     def _next_due(self) -> int:
         now = self.now
-        due = now + max(1, self.board.next_tick_in(now))
+        soonest = now + 1
+        tick = self.board.next_tick_in(now)
+        due = now + tick if tick > 1 else soonest
         for line in (self.to_board, self.to_host):
-            arrives = line.next_due(self.whole_frames)
-            if arrives is not None:
-                due = min(due, max(now + 1, math.ceil(arrives - 1e-9)))
+            if line.chunks:
+                arrives = line.next_due(self.whole_frames)
+                if arrives is not None:
+                    at = math.ceil(arrives - 1e-9)
+                    if at < due:
+                        due = at if at > soonest else soonest
         if self._resets:
-            due = min(due, max(now + 1, self._resets[0]))
+            due = min(due, max(soonest, self._resets[0]))
         if self._pull_end is not None:
-            due = min(due, max(now + 1, self._pull_end))
+            due = min(due, max(soonest, self._pull_end))
         elif self._pulls:
-            due = min(due, max(now + 1, self._pulls[0][0]))
+            due = min(due, max(soonest, self._pulls[0][0]))
         return due
 
     def service(self) -> None:
@@ -222,15 +228,16 @@ class Machine:
             self._cable(now)
         board, world = self.board, self.world
         to_board, to_host = self.to_board, self.to_host
-        if not to_board.idle:
+        if to_board.chunks:
             rx = to_board.pop(now, self.whole_frames)
             if rx:
                 self._to_board(rx)
         if board.wants_inputs(now):
-            self.sync_world()
+            if self._world_at < now:
+                self.sync_world()
             inputs = world.inputs(now)
             board.set_inputs(inputs.analog, inputs.digital, inputs.dips)
-        tick = board.tick(now, to_host.backlog() if not to_host.idle else 0)
+        tick = board.tick(now, to_host.backlog() if to_host.chunks else 0)
         if tick.watchdog and (world.robot.pwm_left or world.robot.pwm_right):  # at rest: no news
             self.sync_world()
             world.note(EventKind.WATCHDOG, now, -1, "motors stopped by the watchdog")
@@ -249,11 +256,11 @@ class Machine:
             elif self._faulty(self.faults_to_host):
                 for stall, piece in self.faults_to_host.apply(out):
                     to_host.push(piece, now, stall)
-            elif to_host.byte_ms == 0.0 and to_host.idle:
+            elif to_host.byte_ms == 0.0 and not to_host.chunks:
                 arrived = out  # an unpaced wire, nothing held back: the host has it now
             else:
                 to_host.push(out, now)
-        if not to_host.idle:
+        if to_host.chunks:
             arrived += to_host.pop(now, self.whole_frames)
         if arrived:
             self.host_out += arrived

@@ -16,22 +16,32 @@ __all__ = ["PacedLine"]
 class PacedLine:
     def __init__(self, baud: int | None) -> None:
         self.byte_ms = 0.0 if baud is None else 10_000.0 / baud
-        self._chunks: deque[tuple[float, bytes]] = deque()  # (time the first byte starts, bytes)
+        # (time the first byte starts, bytes), oldest first; empty while the line is idle.
+        self.chunks: deque[tuple[float, bytes]] = deque()
         self._sent = 0  # bytes of the head chunk already handed over
         self._free_at = 0.0
+        # Before this ``pop`` has nothing to hand over (None: not known): most calls come while
+        # the head frame is still on its way and return at once.
+        self._nothing_before: float | None = None
+        self._whole = False  # the mode that time was worked out for
 
     def push(self, data: bytes, now_ms: float, stall_ms: float = 0.0) -> None:
         if not data:
             return
         begin = max(self._free_at, now_ms) + stall_ms
-        self._chunks.append((begin, data))
+        if not self.chunks:
+            self._nothing_before = None  # a new head
+        self.chunks.append((begin, data))
         self._free_at = begin + len(data) * self.byte_ms
 
     def pop(self, now_ms: float, whole_frames: bool = False) -> bytes:
         """Every byte that has fully arrived by ``now_ms``; with ``whole_frames``, only up to
         the last delimiter among them (the rest comes with its frame's end)."""
+        chunks = self.chunks
+        ready = self._nothing_before
+        if ready is not None and now_ms < ready and whole_frames is self._whole:
+            return b""
         out: list[bytes] = []
-        chunks = self._chunks
         while chunks:
             begin, data = chunks[0]
             if begin > now_ms:
@@ -49,15 +59,28 @@ class PacedLine:
                 break
             chunks.popleft()
             self._sent = 0
+        self._nothing_before = self._first_arrival(whole_frames) if chunks else None
+        self._whole = whole_frames
         return b"".join(out)
+
+    def _first_arrival(self, whole_frames: bool) -> float:
+        """A time safely before the head chunk's next byte (or frame end) has arrived, so
+        ``pop`` before it would return nothing either way: a margin far above the rounding
+        that ``pop`` allows."""
+        begin, data = self.chunks[0]
+        last = self._sent
+        if whole_frames:
+            zero = data.find(0, last)
+            last = zero if zero >= 0 else len(data) - 1
+        return begin + (last + 1) * self.byte_ms - 1e-6
 
     def next_due(self, whole_frames: bool) -> float | None:
         """When ``pop`` next has something: the next byte's arrival, or with ``whole_frames``
         the arrival of the next frame's delimiter (or of the head chunk's last byte), so a
         clock that sleeps until then wakes once a frame, not once a byte. None when idle."""
-        if not self._chunks:
+        if not self.chunks:
             return None
-        begin, data = self._chunks[0]
+        begin, data = self.chunks[0]
         if not whole_frames:
             return begin + (self._sent + 1) * self.byte_ms
         first = self._sent
@@ -69,13 +92,14 @@ class PacedLine:
 
     def backlog(self) -> int:
         """Bytes written but not yet arrived."""
-        return sum(len(d) for _, d in self._chunks) - self._sent
+        return sum(len(d) for _, d in self.chunks) - self._sent
 
     def clear(self) -> None:
         """Lose everything on the wire (cable pulled, board reset)."""
-        self._chunks.clear()
+        self.chunks.clear()
         self._sent = 0
+        self._nothing_before = None
 
     @property
     def idle(self) -> bool:
-        return not self._chunks
+        return not self.chunks

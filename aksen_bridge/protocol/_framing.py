@@ -86,6 +86,14 @@ def encode_board_frame(message: BoardMessage) -> bytes:
     return _seal(bytes((message.TYPE, len(payload))) + payload)
 
 
+# In the emulator every host frame is decoded twice, by the audit as the host writes it and by
+# the board as it arrives, a few milliseconds apart. Decoding is a function of the bytes alone
+# (the results are frozen), so the last few host frames' results are kept: (result, whether it
+# reached the CRC check).
+_RECENT_MAX = 64
+_RECENT_HOST_FRAMES: dict[bytes, tuple[BoardMessage | Received | FrameError, int]] = {}
+
+
 @dataclass
 class FrameDecoder:
     """Turns byte chunks of any size into messages and FrameError events.
@@ -151,6 +159,21 @@ class FrameDecoder:
 
     def decode(self, encoded: bytes) -> BoardMessage | Received | FrameError:
         """Decode one COBS-encoded frame without its delimiter."""
+        if self.direction is not Direction.HOST_TO_BOARD:
+            return self._decode(encoded)
+        hit = _RECENT_HOST_FRAMES.get(encoded)
+        if hit is not None:
+            result, checked = hit
+            self.checked += checked
+            return result
+        before = self.checked
+        result = self._decode(encoded)
+        if len(_RECENT_HOST_FRAMES) >= _RECENT_MAX:
+            _RECENT_HOST_FRAMES.clear()
+        _RECENT_HOST_FRAMES[encoded] = (result, self.checked - before)
+        return result
+
+    def _decode(self, encoded: bytes) -> BoardMessage | Received | FrameError:
         try:
             body = cobs_decode(encoded)
         except CobsError as exc:
