@@ -8,6 +8,7 @@ reading by ``ambient``; the lit start lamp moves the light sensor by ``lamp_coun
 
 from __future__ import annotations
 
+import math
 import random
 from dataclasses import dataclass, field
 
@@ -61,8 +62,11 @@ class SensorRow:
         analog = [0] * _CHANNELS
         channels = self._channels
         lamp = (-n.lamp_counts if self.wiring.lamp_reads_low else n.lamp_counts) if lamp_on else 0
-        for i, (x, y) in enumerate(robot.sensor_points()):
-            value = base + span * black_fraction(x, y, r)
+        # The spots as Robot.sensor_points places them, without the list.
+        c, s = math.cos(robot.heading), math.sin(robot.heading)
+        x0, y0 = robot.x + c * robot.spec.sensor_x, robot.y + s * robot.spec.sensor_x
+        for i, sy in enumerate(robot.spec.sensor_y):
+            value = base + span * black_fraction(x0 - s * sy, y0 + c * sy, r)
             if i == _LIGHT:
                 value += lamp
             if sd > 0.0:

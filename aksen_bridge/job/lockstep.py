@@ -110,6 +110,7 @@ class DirectLockstep:
         self._newest = (0, 0.0)  # (board ms, arrival) of the newest report handed up
         self._failed: dict[int, HostEvent] = {}  # id(handle) -> why it failed, for waits
         self._open = False  # the host's end of the pipe is read
+        self._armed = True  # the link's timer is up to date with the host end's deadline
         self._closing = False
 
     # --- the clock -------------------------------------------------------------------------
@@ -147,6 +148,8 @@ class DirectLockstep:
         """End this instant and run the next one; False when ``deadline`` (a wait's timeout)
         is what came due."""
         self._board_reads()
+        if not self._armed:
+            self._arm()
         when = self._emu_at
         link_at, stats_at = self._link_at, self._stats_at
         if link_at is not None and link_at < when:
@@ -209,8 +212,16 @@ class DirectLockstep:
             if not events:
                 break
             self._handle(events)
-        deadline = host.next_deadline()
+        # The link re-arms its timer after every kick; only the last one of an instant counts,
+        # so the deadline is asked for once, when the instant ends (``_arm``).
+        self._armed = False
+
+    def _arm(self) -> None:
+        """The link's timer as its last kick left it: the host end's deadline, not before now."""
+        self._armed = True
+        deadline = self.host.next_deadline()
         if deadline is not None and not self._closing:
+            now = self.now
             self._link_at = deadline if deadline > now else now
         else:
             self._link_at = None

@@ -323,15 +323,26 @@ class BoardEnd:
     def sample(self, analog: Sequence[int]) -> None:
         """Run the edge counters over one set of readings (indexed by channel). The C stub does
         this on every main-loop pass; the emulator every few milliseconds."""
+        armed = self._armed
         for i, counter in enumerate(self.counters):
-            if not counter.channels:
+            channels = counter.channels
+            if not channels:
                 continue
-            if self._armed[i]:
-                if any(analog[ch] > counter.on for ch in counter.channels):
-                    self.counts[i] = (self.counts[i] + 1) % COUNTER_MODULO
-                    self._armed[i] = False
-            elif all(analog[ch] < counter.off for ch in counter.channels):
-                self._armed[i] = True
+            # Loops, not any()/all() over generators: this runs twice a report.
+            if armed[i]:
+                on = counter.on
+                for ch in channels:
+                    if analog[ch] > on:
+                        self.counts[i] = (self.counts[i] + 1) % COUNTER_MODULO
+                        armed[i] = False
+                        break
+            else:
+                off = counter.off
+                for ch in channels:
+                    if analog[ch] >= off:
+                        break
+                else:
+                    armed[i] = True
 
     def report(self, now_ms: int, digital: int, dips: int, analog: list[int]) -> SensorReport:
         """Build the report for ``now_ms`` from all analog readings (indexed by channel), and
@@ -352,7 +363,7 @@ class BoardEnd:
             self.estop,
             self.rx_error,
             digital & 0xFF,
-            tuple(analog[ch] & 0xFF for ch in self.channels),
+            tuple([analog[ch] & 0xFF for ch in self.channels]),
             self.stale,
             tuple(self.counts),
         )
