@@ -98,7 +98,7 @@ class DirectLockstep:
         self.stats = LinkStats()
         self.now = 0.0  # the virtual loop's time, in its arithmetic
         self.identify: Identify | None = None
-        self.resets: list[Identify] = []
+        self.resets = 0  # board resets seen: the drive cannot go on after one
         self.ended: str | None = None  # why the link ended (the drive cannot go on)
         self._limit = max_ms
         self._emu_at = 0.0  # the emulator's timer
@@ -108,7 +108,7 @@ class DirectLockstep:
         self._to_board: list[bytes] = []  # written by the host this instant
         self._reports: deque[Report] = deque()
         self._newest = (0, 0.0)  # (board ms, arrival) of the newest report handed up
-        self._failed: dict[int, HostEvent] = {}  # id(handle) -> why it failed, for waits
+        self._failed: set[Handle] = set()  # commands that failed or were refused (waits ask)
         self._open = False  # the host's end of the pipe is read
         self._armed = True  # the link's timer is up to date with the host end's deadline
         self._closing = False
@@ -241,7 +241,7 @@ class DirectLockstep:
         sent = self.submit(command)
         if not self.wait(sent.done, timeout_s):
             return False
-        return sent.handle is not None and id(sent.handle) not in self._failed
+        return sent.handle is not None and sent.handle not in self._failed
 
     def report_age_s(self, report: Report) -> float:
         board_ms, at = self._newest
@@ -267,7 +267,7 @@ class DirectLockstep:
                     self._reports.popleft()
                 self._reports.append(item)
             elif isinstance(event, CommandFailed | CommandRefused):
-                self._failed[id(event.handle)] = event
+                self._failed.add(event.handle)
             elif isinstance(event, FrameDropped):
                 errors = self.stats.rx_errors
                 errors[event.kind] = errors.get(event.kind, 0) + 1
@@ -276,7 +276,7 @@ class DirectLockstep:
             elif isinstance(event, BoardReset):
                 if event.identify is not None:
                     self.identify = event.identify
-                self.resets.append(event.identify or self.identify)  # type: ignore[arg-type]
+                self.resets += 1
             elif isinstance(event, LinkDown | NoAnswer | GaveUp | VersionRefused):
                 self._end(event.why)
 
