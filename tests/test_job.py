@@ -49,22 +49,6 @@ def _why(run: dict[str, Any]) -> str:
     )
 
 
-# Known regression, open: since lockstep models the wire's byte time (link safety, protocol
-# v2), the faithful seed profile lost the line after a delivery and collided on the catalogue
-# courses. Motors first on the wire, the drive off the depot after a G (pilot) and plans made
-# with brisk's costs cleared it but for these three (seed 0). Strict: a fix makes these fail.
-SEED_PROFILE_REGRESSION = pytest.mark.xfail(
-    reason="seed profile under the timed wire: loses the line, collides (open)", strict=True
-)
-REGRESSED = {("beside-start", "B"), ("open", "A"), ("open", "B")}
-CASES = [
-    pytest.param(c, s, p, marks=SEED_PROFILE_REGRESSION)
-    if p == "seed" and (c, s) in REGRESSED
-    else (c, s, p)
-    for c, s, p in CASES
-]
-
-
 # The first of these tests computes every run of the module (a process pool, _runs): on a
 # loaded two-core machine that is more than the default 300 s.
 @pytest.mark.slow

@@ -45,34 +45,49 @@ def test_seed_turn_stands_on_the_inner_wheel_then_follows(
 
 def test_seed_w_backs_past_the_stations_crossing_and_the_l_turns_right() -> None:
     script = _run("FGWL", SEED)
-    assert script.steps() == ["follow", "stop", "back", "turn-right", "follow", "done"]
+    assert script.steps() == [
+        "follow", "stop", "back", "undo-latency", "turn-right", "follow", "done",
+    ]  # fmt: skip
     back = script.trace[2]
     assert back[2] == (-10, -10)
     # The station's own crossing is passed: the back-up ends on the second crossing.
     assert script.trace[3][0] - back[0] >= 3 * script.back_ms
     # The seed's crossing turn (turnCrossing), not crossTurn: the inner wheel stands, and the
     # sleep(500) holds even if the line shows earlier.
-    assert script.trace[3][2] == (10, 0)
-    assert script.trace[4][0] - script.trace[3][0] >= 500
+    assert script.trace[4][2] == (10, 0)
+    assert script.trace[5][0] - script.trace[4][0] >= 500
     assert script.decisions[-1].progress.done == 4
 
 
 def test_seed_w_before_r_turns_left_on_the_standing_left_wheel() -> None:
     script = _run("FGWR", SEED)
-    assert script.steps()[2:] == ["back", "turn-left", "follow", "done"]
-    assert script.trace[3][2] == (0, 10)
+    assert script.steps()[2:] == ["back", "undo-latency", "turn-left", "follow", "done"]
+    assert script.trace[4][2] == (0, 10)
+
+
+def test_seed_undoes_the_latency_of_the_back_up_before_it_turns() -> None:
+    # The host's concession (docs/pilot.md): the back-up stopped latency_ms after its crossing
+    # showed, so the robot drives forward as long before the turn; latency 0 is the seed's.
+    script = _run("FGWR", SEED)
+    undo, turn = script.trace[3], script.trace[4]
+    assert undo[2] == (10, 10)
+    assert turn[0] - undo[0] >= SEED.latency_ms
+    verbatim = _run("FGWR", SEED.model_copy(update={"latency_ms": 0}))
+    assert "undo-latency" not in verbatim.steps()
 
 
 def test_seed_w_before_f_is_the_three_point_turn() -> None:
     script = _run("FGWF", SEED)
-    assert script.steps()[2:] == ["back", "turn-left", "back", "turn-left", "follow", "done"]
-    motors = [m for _, _, m in script.trace[2:6]]
-    assert motors == [(-10, -10), (0, 10), (-10, -10), (0, 10)]
+    assert script.steps()[2:] == [
+        "back", "undo-latency", "turn-left", "back", "turn-left", "follow", "done",
+    ]  # fmt: skip
+    motors = [m for _, _, m in script.trace[2:7]]
+    assert motors == [(-10, -10), (10, 10), (0, 10), (-10, -10), (0, 10)]
 
 
 def test_seed_w_on_a_crossing_backs_to_the_next_crossing_behind() -> None:
     script = _run("WL", SEED)  # the robot starts on the start crossing
-    assert script.steps() == ["back", "turn-right", "follow", "done"]
+    assert script.steps() == ["back", "undo-latency", "turn-right", "follow", "done"]
     back, turn = script.trace[0], script.trace[1]
     # The crossing under the sensors does not count: it must go white, then black again.
     assert script.back_ms <= turn[0] - back[0] < 2 * script.back_ms
@@ -85,6 +100,7 @@ def test_seed_turnaround_waits_for_the_next_moving_command() -> None:
     assert script.steps()[2:] == [
         "back",
         "stop",
+        "undo-latency",
         "turn-left",
         "back",
         "turn-left",

@@ -88,3 +88,17 @@ def test_a_turn_ends_when_the_middle_sensor_met_the_line_between_reports() -> No
     assert decision.progress.step == "follow"
     left, right = decision.motors
     assert left > right
+
+
+def test_a_seed_back_up_does_not_count_the_crossing_it_rolled_past() -> None:
+    # The host's latency let the row roll past the crossing the F stopped on; backing, the row
+    # comes onto it again at once: that edge is the same crossing, not the one behind.
+    pilot = _driving(SEED, "FWL")
+    assert pilot.step(snap(600, middle=True, side=True, counts=(1, 0))).progress.done == 1
+    assert pilot.step(snap(620, middle=True, counts=(1, 0))).progress.step == "back"
+    again = pilot.step(snap(660, middle=True, side=True, counts=(2, 0)))
+    assert again.progress.step == "back" and again.progress.done == 1
+    assert pilot.step(snap(720, middle=True, counts=(2, 0))).progress.step == "back"
+    # The crossing behind, well after the window.
+    behind = pilot.step(snap(1900, middle=True, side=True, counts=(3, 0)))
+    assert behind.progress.done == 2 and behind.progress.step == "undo-latency"

@@ -72,6 +72,10 @@ def _seed(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
             arrive,
         ]
     ctx.reversed = False
+    # The host's concession: the backing drive stopped on the crossing ``latency_ms`` after the
+    # side sensors saw it, where the seed's board stopped at once; driving forward as long
+    # puts the turn where the seed began it (docs/pilot.md, "the seed profile under latency").
+    undo = [Hold(drive(FORWARD, speed), cfg.latency_ms, label="undo-latency")]
     if letter in _TURNS:
         # Backed onto the crossing, still facing the old way: the new heading's left is the old
         # heading's right, hence the crossing turn the other way. The seed's "Kreuzungsdrehung"
@@ -81,11 +85,12 @@ def _seed(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
         # only at the next crossing, at a steep angle or on the cross line there.
         side = _TURNS[letter].opposite
         motors = turn(side, FORWARD, speed)
-        return [Turn(motors, cfg.turn_blind_ms, label=f"turn-{side.label}"), arrive]
+        return [*undo, Turn(motors, cfg.turn_blind_ms, label=f"turn-{side.label}"), arrive]
     # Before F the seed's three-point turn: left onto the side line, back onto the crossing,
     # left again onto the way back.
     left = turn(Side.LEFT, FORWARD, speed)
     return [
+        *undo,
         Turn(left, cfg.turn_blind_ms, label="turn-left"),
         Follow(direction=BACKWARD, until=Until.TOUCH, label="back"),
         Turn(left, cfg.turn_blind_ms, label="turn-left"),

@@ -251,6 +251,12 @@ class Follow(Step):
         if until is Until.WALL or until is Until.TIME:
             return False
         if until is Until.BEHIND:
+            if self._started_on_crossing and view.now - self._began < 2 * ctx.config.latency_ms:
+                # The crossing it stopped on does not count, also where the host's latency let
+                # the sensor row roll past it before the stop: backing, the row comes onto it
+                # again within about as long as it rolled on.
+                self._side_clear = not view.side
+                return False
             # Count each crossing once: the board's edges where it counts them (a crossing
             # passed between two reports, or under lost ones, still counts), else on its first
             # black after white.

@@ -118,6 +118,11 @@ class PilotConfig(BaseModel):
     station_crossing: bool = True
     turn_blind_ms: int = Field(default=500, ge=0, description="turnCrossing's sleep(500)")
     claw_stop_ms: int = Field(default=1000, ge=0)
+    # The host's control latency, a sensor reading to the motors it decides (at 9600 baud: the
+    # report's 21 ms on the wire, the SetMotors' 10 ms back, the report period's sampling and
+    # the wheels' answer). The seed profile, whose board reacted at once, takes it into
+    # account where the seed's geometry needs it (docs/pilot.md); 0 is the seed verbatim.
+    latency_ms: int = Field(default=70, ge=0, le=1000)
     # Safety net for both profiles: a command that runs longer than this fails the plan.
     command_timeout_ms: int = Field(default=30_000, ge=1000)
     smooth: SmoothConfig = SmoothConfig()
