@@ -106,24 +106,26 @@ def _rate(rows: list[tuple[Job, dict[str, Any]]]) -> dict[str, Any]:
 
 
 def _courses(rows: dict[Job, dict[str, Any]], names: list[tuple[str, str]]) -> dict[str, Any]:
-    """Each course: ``seed`` + ``seed`` at seed 0, and ``brisk`` + ``fast`` over the seeds,
-    mission times, the bound and the ratios."""
+    """Each course: ``seed`` + ``seed`` and ``brisk`` + ``fast`` over the same seeds, their
+    mean mission times over the delivered runs, the bound and the ratios."""
     out: dict[str, Any] = {}
     for name, start in names:
-        ref = rows[(name, start, "seed", "seed", 0, ())]
+        ref = [r for job, r in rows.items() if job[:4] == (name, start, "seed", "seed")]
         mine = [r for job, r in rows.items() if job[:4] == (name, start, "brisk", "fast")]
+        ref_good = [r for r in ref if r["success"]]
         good = [r for r in mine if r["success"]]
         time_s = _mean([r["mission_s"] for r in good])
-        ref_s = ref["mission_s"] if ref["success"] else None
+        ref_s = _mean([r["mission_s"] for r in ref_good])
         out[f"{name} {start}"] = {
             "seed_seed_s": ref_s,
-            "seed_seed_failure": ref["failure"],
+            "seed_seed_success": f"{len(ref_good)}/{len(ref)}",
+            "seed_seed_failures": [r["failure"] for r in ref if not r["success"]],
             "brisk_fast_s": time_s,
             "brisk_success": f"{len(good)}/{len(mine)}",
             "brisk_over_seed_seed": round(time_s / ref_s, 3) if time_s and ref_s else None,
             "bound_s": mine[0]["bound_s"] if mine else None,
             "brisk_over_bound": _mean([r["over_bound"] for r in good]),
-            "seed_seed_over_bound": ref["over_bound"],
+            "seed_seed_over_bound": _mean([r["over_bound"] for r in ref_good]),
         }
     return out
 
@@ -142,7 +144,7 @@ def run(quick: bool) -> dict[str, Any]:
     ]  # sealed has no station to drive to
     generated = [(f"generated-{g}", "A") for g in range(4 if quick else 10)]
     for name, start in catalogue_names + generated:
-        jobs.append((name, start, "seed", "seed", 0, ()))
+        jobs += [(name, start, "seed", "seed", s, ()) for s in course_seeds]
         jobs += [(name, start, "brisk", "fast", s, ()) for s in course_seeds]
     # The sweep on the seed-job course, which every profile delivers at the default noise.
     for figure, values in SWEEP.items():
