@@ -137,7 +137,7 @@ def run(quick: bool) -> dict[str, Any]:
     jobs: list[Job] = []
     for profile in PROFILES:
         jobs += [("seed", "A", profile, "fast", s, ()) for s in range(n)]
-    for profile in ("brisk", "smooth"):
+    for profile in PROFILES:
         jobs += [("seed", "A", profile, "fast", s, tuple(HARSH.items())) for s in range(n)]
     catalogue_names = [
         (c, s) for c in catalogue.names() if c != "sealed" for s in "AB"
@@ -160,8 +160,7 @@ def run(quick: bool) -> dict[str, Any]:
     for profile in PROFILES:
         rows = [(j, r) for j, r in results.items() if j[:4] == ("seed", "A", profile, "fast")]
         out[f"seed A {profile}"] = _rate([(j, r) for j, r in rows if not j[5]])
-        if profile != "seed":
-            out[f"seed A {profile} harsh"] = _rate([(j, r) for j, r in rows if j[5]])
+        out[f"seed A {profile} harsh"] = _rate([(j, r) for j, r in rows if j[5]])
     out["courses"] = _courses(results, catalogue_names + generated)
     sweep: dict[str, Any] = {}
     for figure, values in SWEEP.items():
