@@ -54,7 +54,14 @@ def test_a_handshake_lost_in_noise_says_the_line_is_noisy() -> None:
     sim = FakeClockSim(damage=0.4)  # bytes arrive, but hardly a frame survives
     sim.connect()
     sim.run(6.0)
+    # The board is there, the line noisy: past the 5 s of a silent board it keeps trying,
+    # at the first retry's pace, until give_up_s.
+    assert not sim.of(NoAnswer)
+    tries = sim.host.counters["handshakes"]
+    assert tries >= 50  # at 100 ms; doubling to 250 ms would have made about 25
+    sim.run(4.5)
     ((_, event),) = sim.of(NoAnswer)
+    assert event.why.startswith("no answer from the board within 10 s")  # type: ignore[attr-defined]
     assert "damaged frames arrived, no good one: the line is noisy" in event.why  # type: ignore[attr-defined]
     assert "9600 baud" in event.why  # type: ignore[attr-defined]
 

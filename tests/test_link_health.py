@@ -17,6 +17,8 @@ def _feed(loss: ReportLoss, every_ms: int, until_ms: int, start: int = 0) -> str
 def test_a_full_stream_and_a_lossy_one_drive_on() -> None:
     assert _feed(ReportLoss(20), 20, 20_000) is None
     assert _feed(ReportLoss(20), 60, 20_000) is None  # a third arrives: 3 % byte damage
+    # One in five: the worst 4 s a 3 % delivery showed (21 %) still drives, in bursts.
+    assert _feed(ReportLoss(20), 100, 20_000) is None
 
 
 def test_a_stream_that_thins_out_below_the_floor_stops_the_drive() -> None:
@@ -24,14 +26,14 @@ def test_a_stream_that_thins_out_below_the_floor_stops_the_drive() -> None:
     assert _feed(loss, 20, 5000) is None
     verdict = None
     arrived = 250
-    for t in range(5000, 12_000, 140):  # one report in seven: 10 % byte damage
+    for t in range(5000, 12_000, 140):  # one report in seven (10 % damage: one in fifty)
         arrived += 1
         verdict = verdict or loss.note(t, arrived)
     # It stops as soon as the window holds too few, before it has thinned to one in seven.
     assert verdict is not None
-    pattern = r"link too noisy: (1\d|2[01])% of the reports arrived over the last 4 s"
+    pattern = r"link too noisy: 1[0-4]% of the reports arrived over the last 4 s"
     assert re.match(pattern, verdict)
-    assert "at least 22% needed" in verdict
+    assert "at least 15% needed" in verdict
 
 
 def test_no_verdict_before_a_whole_window() -> None:

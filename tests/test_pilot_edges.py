@@ -8,6 +8,7 @@ from pilot_helpers import GO, WIRING, snap
 from aksen_bridge.pilot import (
     COUNTER_CROSSING,
     COUNTER_MIDDLE,
+    LossyConfig,
     Phase,
     Pilot,
     PilotConfig,
@@ -16,7 +17,9 @@ from aksen_bridge.pilot import (
 )
 
 SEED = PilotConfig(profile=Profile.SEED)
-SMOOTH = PilotConfig(profile=Profile.SMOOTH)
+# The snapshots here come when a test says, gaps of hundreds of ms and all: stop-and-go
+# (docs/pilot.md) would take them for a lossy link and stop the pilot's clock between them.
+SMOOTH = PilotConfig(profile=Profile.SMOOTH, lossy=LossyConfig(enabled=False))
 
 
 def _driving(config: PilotConfig, plan: str) -> Pilot:

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from pilot_helpers import BLACK, GO, WHITE, snap
 
-from aksen_bridge.pilot import Phase, Pilot, PilotConfig, Profile
+from aksen_bridge.pilot import LossyConfig, Phase, Pilot, PilotConfig, Profile
 
 SEED = PilotConfig(profile=Profile.SEED)
-SMOOTH = PilotConfig(profile=Profile.SMOOTH)
+# The snapshots here come when a test says, gaps of hundreds of ms and all: stop-and-go
+# (docs/pilot.md) would take them for a lossy link and stop the pilot's clock between them.
+SMOOTH = PilotConfig(profile=Profile.SMOOTH, lossy=LossyConfig(enabled=False))
 
 
 def _driving(config: PilotConfig, plan: str = "F") -> Pilot:

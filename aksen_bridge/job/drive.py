@@ -29,6 +29,7 @@ from ..link import LinkError, Report
 from ..pilot import Decision, Phase, Pilot, Sensors, edge_counters
 from ..protocol import LCD_COLUMNS, ConfigureReports, Identify, LcdText, Release, SetServo
 from ..wiring import Wiring
+from .bursts import BurstStops
 from .link_health import ReportLoss
 
 __all__ = ["DriveResult", "ProgressListener", "StopRequest", "drive_plan"]
@@ -188,6 +189,7 @@ async def drive_plan(
     loss = ReportLoss(period_ms)
     too_old = LateReports(board.link.settings.max_report_age_ms)
     claw: asyncio.Future[None] | None = None  # the last SetServo, until the board acks it
+    bursts = BurstStops(board, wiring, board.link.settings.baudrate)
     try:
         async for report in board.reports():
             if resets:
@@ -223,7 +225,10 @@ async def drive_plan(
             # The motors first: the host end sends them ahead of anything else anyway, and
             # each submit goes to the line at once when it is free.
             age_s = board.link.report_age_s(report)
-            board.drive(*wiring.motor_ports(*too_old.motors(age_s, decision.motors)))
+            motors = too_old.motors(age_s, decision.motors)
+            ports = wiring.motor_ports(*motors)
+            board.drive(*ports)
+            bursts.decided(ports, decision.burst_ms if motors != (0, 0) else None)
             if decision.servo is not None:
                 claw = board.submit(SetServo(wiring.claw_servo, decision.servo))
             if decision.lcd is not None:
@@ -253,6 +258,8 @@ async def drive_plan(
         stopped = True
     except LinkError as exc:
         failure = f"link lost: {exc}"
+    finally:
+        bursts.cancel()
     if resets:  # whatever came after it, the reset is why the mission cannot go on
         failure = _reset_failure(decision)
     if stopped and board.link.connected:

@@ -11,11 +11,16 @@ __all__ = ["ReportLoss"]
 
 class ReportLoss:
     """Counts the reports that arrive in a sliding window of board time against those the
-    stream's period promises. At 1 % of bytes dropped and 1 % corrupted about 70 % arrive, at
-    3 % about 35 %, at 10 % about 15 % (an 18-byte report survives 0.9^18 of the time): the
-    default floor of 22 % over 4 s stops a drive at 10 % and lets 3 % go on."""
+    stream's period promises. With drops and corruption each at ``r`` per byte an 18-byte
+    report survives (1 - r)^36: about 70 % at 1 %, 31 % at 3 % (measured over whole lockstep
+    deliveries: 31 to 33 % on average, 21 % in the worst 4 s window of a run), 2 % at 10 %.
+    The floor, 15 % over 4 s, stops a drive at 10 % within a window and lets 3 % go on. It
+    was 22 % while the robot drove on between reports however far apart they came; with
+    stop-and-go (pilot/_lossy.py) it moves at most a burst per report, so a thin stream slows
+    it down rather than leaving it blind, and half the 3 % deliveries no longer stop at a
+    worst window of 21 %."""
 
-    def __init__(self, period_ms: int, *, window_ms: int = 4000, least: float = 0.22) -> None:
+    def __init__(self, period_ms: int, *, window_ms: int = 4000, least: float = 0.15) -> None:
         self.period_ms = max(1, period_ms)
         self.window_ms = window_ms
         self.least = least

@@ -11,7 +11,7 @@ from ._commands import COMMANDS, CommandError
 from ._pilot import Pilot, PlanSource
 from ._types import Decision, Phase, Progress, Sensors
 from ._view import COUNTER_CROSSING, COUNTER_MIDDLE, edge_counters
-from .config import BRISK, PilotConfig, Profile, SmoothConfig
+from .config import BRISK, LossyConfig, PilotConfig, Profile, SmoothConfig
 
 __all__ = [
     "BRISK",
@@ -22,6 +22,7 @@ __all__ = [
     "CommandError",
     "Decision",
     "Kinematics",
+    "LossyConfig",
     "MissionBound",
     "Phase",
     "Pilot",

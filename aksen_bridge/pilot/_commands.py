@@ -104,7 +104,7 @@ def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
     s = ctx.config.tuning
     if letter == "F":
         return [arrive]
-    if letter in _TURNS and s.arc_turns:
+    if letter in _TURNS and s.arc_turns and not ctx.stop_and_go:
         # Begun the moment the side sensors see the crossing, the axle a row's length short of
         # it: standing on the inner wheel, the axle swings round the corner's inside and comes
         # out near the new line, which the follow then pulls in (docs/pilot.md, brisk).
@@ -123,7 +123,7 @@ def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
         # Drive on until the axle rather than the sensor row is over the crossing, then spin on
         # the spot: the robot comes out centred on the new line, not in the seed's wide arc.
         # At the start the axle is on the crossing already.
-        advance = 0 if ctx.ended_by is End.START else s.turn_advance_ms
+        advance = 0 if ctx.ended_by is End.START else _advance_ms(ctx)
         return [
             # Following, not driving blind: a wheel mismatch would leave the robot askew.
             Follow(until=Until.TIME, ms=advance, label="advance"),
@@ -150,3 +150,10 @@ def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
         ),
         arrive,
     ]
+
+
+def _advance_ms(ctx: Context) -> int:
+    """How long a turn on the spot drives on past the crossing first: the profile's own
+    advance, or, for a profile that turns in arcs and so has none, the lossy link's."""
+    s = ctx.config.tuning
+    return ctx.config.lossy.turn_advance_ms if s.arc_turns else s.turn_advance_ms

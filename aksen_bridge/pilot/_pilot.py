@@ -9,6 +9,7 @@ from collections.abc import Callable, Mapping
 from ..wiring import Wiring
 from ._commands import CommandError, build
 from ._display import Rows, done_rows, driving_rows, failed_rows, plan_rows, start_rows
+from ._lossy import StopAndGo
 from ._motion import STOP
 from ._steps import Context, Step
 from ._types import Decision, Phase, Progress, Sensors
@@ -63,7 +64,7 @@ class Pilot:
         self._steps: list[Step] = []
         self._step_at = 0
         self._command_began = 0
-        self._paused_ms = 0  # board time spent in e-stop or watchdog hold, not counted
+        self._paused_ms = 0  # board time in e-stop or watchdog hold, or stood after a burst
         self._paused_at: int | None = None
         self._claw_pending = False
         self._shown: Rows | None = None
@@ -74,6 +75,7 @@ class Pilot:
         self._counts: tuple[int, ...] | None = None  # the last report's edge counts
         self._edges = (0, 0)
         self._last_report_ms: int | None = None
+        self._bursts = StopAndGo(self.config.lossy)
 
     # --- public state ----------------------------------------------------------------------
 
@@ -115,6 +117,12 @@ class Pilot:
             gap = sensors.time_ms - self._last_report_ms
             before = ctx.report_gap_ms
             ctx.report_gap_ms = 0.9 * before + 0.1 * gap if before else float(gap)
+            # Stood still after a burst: the pilot's clock stands too, as in a hold, so a
+            # blind time or a debounce still means the distance or angle it means.
+            self._paused_ms += self._bursts.stood_ms(gap)
+            if ctx.smooth:
+                self._bursts.observe(ctx.report_gap_ms)
+                ctx.stop_and_go = self._bursts.active
         self._last_report_ms = sensors.time_ms
         self._show_plan = bool(sensors.dips >> wiring.dip_show_plan & 1)
         if self._phase is Phase.WAITING:
@@ -234,6 +242,7 @@ class Pilot:
     def _decide(self, rows: Rows | None) -> Decision:
         ctx = self._ctx
         driving = self._phase is Phase.DRIVING
+        motors = ctx.motors if driving else STOP
         letter = self._plan[self._index] if driving and self._index < len(self._plan) else None
         if rows is None:
             # Rebuilt only when what they show changed: the LCD text is the costliest part
@@ -247,7 +256,7 @@ class Pilot:
         if rows != self._shown:
             lcd = self._shown = rows
         return Decision(
-            motors=ctx.motors if driving else STOP,
+            motors=motors,
             servo=ctx.servo,
             lcd=lcd,
             phase=self._phase,
@@ -255,6 +264,7 @@ class Pilot:
             start=self._start,
             failure=ctx.failure,
             claw_pending=self._claw_pending,
+            burst_ms=self._bursts.burst(motors != STOP),
         )
 
     def _rows(self, letter: str | None) -> Rows:

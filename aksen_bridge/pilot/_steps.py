@@ -47,6 +47,7 @@ class Context:
     last_position: float = 0.0  # where the line was last seen, for the search direction
     segment_ms: float | None = None  # learned crossing-to-crossing time at cruise (smooth)
     report_gap_ms: float = 0.0  # board time between the reports that arrive, averaged
+    stop_and_go: bool = False  # a lossy link: the robot drives in bursts (pilot/_lossy.py)
 
     def fail(self, reason: str) -> bool:
         self.motors = STOP
@@ -338,9 +339,9 @@ def _lossy_factor(ctx: Context) -> float:
     """1 while reports come at least every ``sensing_gap_ms``; beyond (a lossy link), that
     interval over the one measured."""
     gap = ctx.report_gap_ms
-    return (
-        1.0 if gap <= ctx.config.tuning.sensing_gap_ms else ctx.config.tuning.sensing_gap_ms / gap
-    )
+    if ctx.stop_and_go or gap <= ctx.config.tuning.sensing_gap_ms:
+        return 1.0  # (in bursts the robot moves no further between readings at full speed)
+    return ctx.config.tuning.sensing_gap_ms / gap
 
 
 def _lossy_cap(ctx: Context) -> int:

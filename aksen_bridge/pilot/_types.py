@@ -72,6 +72,9 @@ class Decision:
     # The input it was decided on that no report shows: the board had not yet confirmed the
     # claw command (Sensors.claw_pending). A run record keeps it so a replay sees it too.
     claw_pending: bool = False
+    # Stop-and-go on a lossy link (pilot/_lossy.py): the motors are to stop this many ms
+    # after they were sent unless a newer decision comes first; None: they hold until then.
+    burst_ms: int | None = None
 
     @property
     def finished(self) -> bool:

@@ -13,7 +13,9 @@ from enum import StrEnum
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-__all__ = ["BRISK", "PilotConfig", "Profile", "SmoothConfig"]
+from ._lossy import LossyConfig
+
+__all__ = ["BRISK", "LossyConfig", "PilotConfig", "Profile", "SmoothConfig"]
 
 _FROZEN = ConfigDict(frozen=True, extra="forbid")
 
@@ -122,6 +124,8 @@ class PilotConfig(BaseModel):
     command_timeout_ms: int = Field(default=30_000, ge=1000)
     smooth: SmoothConfig = SmoothConfig()
     brisk: SmoothConfig = BRISK
+    # Stop-and-go when reports come far apart (smooth and brisk; pilot/_lossy.py).
+    lossy: LossyConfig = LossyConfig()
 
     @model_validator(mode="after")
     def _check(self) -> PilotConfig:

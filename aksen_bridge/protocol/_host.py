@@ -65,6 +65,7 @@ from ._messages import (
     SetLeds,
     SetMotors,
 )
+from ._noise import LineNoise
 from ._pacing import WirePacer
 from ._replay import BoardState
 from ._rtt import RttEstimator
@@ -203,6 +204,7 @@ class HostEnd:
         self._reset_seen = False
         self._connected_once = False
         self._last_rx: float | None = None
+        self._noise = LineNoise()  # damaged frames since the last good one
         self._last_tx = 0.0
         self._timer_at: float | None = None  # the retransmit timer's start
         self._gap_at = float("-inf")
@@ -247,7 +249,7 @@ class HostEnd:
                 if not self._live():
                     break
                 if isinstance(event, FrameError):
-                    self._on_error(event)
+                    self._on_error(event, now)
                 else:
                     assert isinstance(event, BoardMessage)
                     self._on_message(event, now)
@@ -271,8 +273,9 @@ class HostEnd:
             e.due_at = now + self.settings.estop_resend_s
         if self.phase is HostPhase.HANDSHAKING:
             self._handshake_tick(now, out)
-        elif self._last_rx is not None and now >= self._last_rx + self.settings.lost_after_s:
-            self._down(now, f"no frame from the board for {self.settings.lost_after_s:g} s")
+        elif self._last_rx is not None and now >= self._silent_at(self._last_rx):
+            quiet_s = self.settings.lost_after_s
+            self._down(now, self._noise.why(quiet_s, now - self._last_rx))
         else:
             self._retransmit_tick(now)
             self._nudge(now)
@@ -296,10 +299,10 @@ class HostEnd:
         if e.latched and e.releasing is None and e.due_at is not None:
             times.append(e.due_at)
         if self._hs is not None and self.phase is HostPhase.HANDSHAKING:
-            times += [self._hs.next_at, self._hs.started + s.handshake_timeout_s]
+            times += [self._hs.next_at, self._hs.started + self._handshake_s(self._hs)]
         if self.phase is HostPhase.CONNECTED:
             if self._last_rx is not None:
-                times.append(self._last_rx + s.lost_after_s)
+                times.append(self._silent_at(self._last_rx))
             if self._repeat is not None and not self._blocked:
                 # (a blocked line: the pacer's time above covers the repeat too)
                 times.append(self._repeat[1])
@@ -427,8 +430,9 @@ class HostEnd:
 
     # --- receiving -------------------------------------------------------------------------
 
-    def _on_error(self, error: FrameError) -> None:
+    def _on_error(self, error: FrameError, now: float) -> None:
         self._emit(FrameDropped(error.kind.value, error.detail))
+        self._noise.damaged_frame(now)
         if self._hs is not None:
             self._hs.damaged += 1
         if error.kind is FrameErrorKind.LEGACY and self.phase is HostPhase.HANDSHAKING:
@@ -438,6 +442,7 @@ class HostEnd:
     def _on_message(self, message: BoardMessage, now: float) -> None:
         self.counters["frames_rx"] += 1
         self._last_rx = now
+        self._noise.good_frame()
         if isinstance(message, SensorReport):
             self._on_report(message, now)
         elif isinstance(message, Ack):
@@ -615,12 +620,12 @@ class HostEnd:
     def _handshake_tick(self, now: float, out: bytearray) -> None:
         hs = self._hs
         assert hs is not None
-        if now >= hs.started + self.settings.handshake_timeout_s:
+        if now >= hs.started + self._handshake_s(hs):
             self.phase = HostPhase.DOWN
             self._hs = None
             rate = self._pacer.baudrate or self.settings.baudrate
             baud = f"{rate} baud" if rate else "its baud rate"
-            why = f"no answer from the board within {self.settings.handshake_timeout_s:g} s: "
+            why = f"no answer from the board within {self._handshake_s(hs):g} s: "
             if hs.damaged:
                 why += (
                     f"{hs.damaged} damaged frames arrived, no good one: the line is noisy, "
@@ -639,8 +644,22 @@ class HostEnd:
         self.counters["handshakes"] += 1
         hs.next_at = now + hs.retry_s
         # Doubling, but not past the cap: on a noisy line each try gets through with some
-        # chance (at 3 % byte damage about one in eight), so tries, not patience, decide.
-        hs.retry_s = min(hs.retry_s * 2, self.settings.handshake_retry_max_s)
+        # chance (at 3 % byte damage about one in eight), so tries, not patience, decide; once
+        # damaged frames show the board is there, at the first pace (protocol/_noise.py).
+        doubled = min(hs.retry_s * 2, self.settings.handshake_retry_max_s)
+        hs.retry_s = self.settings.handshake_retry_s if hs.damaged else doubled
+
+    def _handshake_s(self, hs: _Handshake) -> float:
+        """How long a handshake tries: longer, up to ``give_up_s``, once damaged frames have
+        shown the board is there on a noisy line."""
+        s = self.settings
+        return max(s.handshake_timeout_s, s.give_up_s) if hs.damaged else s.handshake_timeout_s
+
+    def _silent_at(self, last_rx: float) -> float:
+        """When the connected link counts as lost: ``lost_after_s`` without a frame, or, while
+        damaged ones keep coming, up to ``give_up_s`` without a good one."""
+        s = self.settings
+        return self._noise.silent_after(last_rx, s.lost_after_s, max(s.lost_after_s, s.give_up_s))
 
     def _retransmit_tick(self, now: float) -> None:
         timer = self._timer_at
@@ -806,7 +825,13 @@ class HostEnd:
         # would wait forever on a virtual clock that stops there.
         if now >= self._last_tx + self.settings.keepalive_s and self._keepalive_possible():
             self.counters["keepalives"] += 1
-            self._front.append(Handle(Ping(), now, internal=True))
+            if self._inflight:
+                # Behind an unacked frame a new Ping is refused (SEQ_GAP) when that frame was
+                # lost, and a noisy line fills the window with them: the oldest once more
+                # earns an answer either way (an ack, new or repeated).
+                self._inflight[0].resend = True
+            else:
+                self._front.append(Handle(Ping(), now, internal=True))
             self._send_due(now, out)
 
     def _nudge_at(self) -> float | None:
@@ -832,8 +857,7 @@ class HostEnd:
             self._front.append(Handle(Ping(), now, internal=True))
 
     def _keepalive_possible(self) -> bool:
-        window_open = len(self._inflight) < self.settings.window
-        return not self._reports_flow() and self.waiting == 0 and window_open
+        return not self._reports_flow() and self.waiting == 0
 
     def _write(self, out: bytearray, data: bytes, now: float) -> None:
         out += data
@@ -886,7 +910,7 @@ class HostEnd:
             return False
         if now < self._last_rx + s.give_up_s:
             return False
-        why = f"no frame from the board for {s.give_up_s:g} s: giving up"
+        why = f"{self._noise.why(s.give_up_s, now - self._last_rx)}: giving up"
         self._end(GaveUp(why), FailReason.GAVE_UP, why)
         return True
 
