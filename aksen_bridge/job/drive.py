@@ -228,7 +228,7 @@ async def drive_plan(
             motors = too_old.motors(age_s, decision.motors)
             ports = wiring.motor_ports(*motors)
             board.drive(*ports)
-            bursts.decided(ports, decision.burst_ms if motors != (0, 0) else None)
+            bursts.decided(ports, decision.burst_ms)
             if decision.servo is not None:
                 claw = board.submit(SetServo(wiring.claw_servo, decision.servo))
             if decision.lcd is not None:

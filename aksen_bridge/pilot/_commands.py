@@ -129,7 +129,7 @@ def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
             Follow(until=Until.TIME, ms=advance, label="advance"),
             Turn(
                 spin(side, s.turn_speed),
-                s.spin_blind_ms,
+                _spin_blind_ms(ctx),
                 label=f"turn-{side.label}",
                 timeout_ms=s.turn_timeout_ms,
                 centre=True,
@@ -143,7 +143,7 @@ def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
         Hold(drive(BACKWARD, s.approach_speed), backoff, label="back-off"),
         Turn(
             spin(Side.LEFT, s.turn_speed),
-            s.uturn_blind_ms,
+            _uturn_blind_ms(ctx),
             label="u-turn",
             timeout_ms=s.turn_timeout_ms,
             centre=True,
@@ -157,3 +157,23 @@ def _advance_ms(ctx: Context) -> int:
     advance, or, for a profile that turns in arcs and so has none, the lossy link's."""
     s = ctx.config.tuning
     return ctx.config.lossy.turn_advance_ms if s.arc_turns else s.turn_advance_ms
+
+
+def _uturn_blind_ms(ctx: Context) -> int:
+    """A turnaround's blind spin. On a clean link the spin runs on for the control loop's
+    latency after the blind time (brisk's 550 ms at full spin come to about 120 degrees); in
+    bursts it stops where its reports say, and a burst that moved less than the pilot counts
+    shortens it further: at least the lossy link's, halfway between the side line (90) and
+    the line behind (180)."""
+    s = ctx.config.tuning
+    if not ctx.stop_and_go:
+        return s.uturn_blind_ms
+    return max(s.uturn_blind_ms, ctx.config.lossy.uturn_blind_ms)
+
+
+def _spin_blind_ms(ctx: Context) -> int:
+    """A quarter turn's blind spin: the lossy link's at most (see LossyConfig)."""
+    s = ctx.config.tuning
+    if not ctx.stop_and_go:
+        return s.spin_blind_ms
+    return min(s.spin_blind_ms, ctx.config.lossy.spin_blind_ms)

@@ -45,6 +45,14 @@ class LossyConfig(BaseModel):
     # stopped. An arc begun from a standstill reaches the new line only with the momentum a
     # clean link gives it.
     turn_advance_ms: int = Field(default=420, ge=0)
+    # A turnaround's blind spin on a lossy link, at least (motion time): 700 ms at full spin
+    # speed (191 degrees/s) is 134 degrees, halfway between the side line and the line behind.
+    uturn_blind_ms: int = Field(default=700, ge=0)
+    # A quarter turn's blind spin on a lossy link, at most: the first line the middle sensor
+    # meets after leaving the old one is the new one, and a burst moves the wheels only about
+    # as long as the pilot counts (a stop or a start lost on the wire): 150 ms at full spin
+    # is 29 degrees, the new line 90 away.
+    spin_blind_ms: int = Field(default=150, ge=0)
 
     @model_validator(mode="after")
     def _check(self) -> LossyConfig:
@@ -83,6 +91,10 @@ class StopAndGo:
         return 0 if burst is None else max(0, gap_ms - burst)
 
     def burst(self, moving: bool) -> int | None:
-        """The burst for this cycle's decision: None unless active and the motors move."""
+        """The burst for this cycle's decision: None unless active; 0 for a stop, which the
+        drive repeats as it does a burst's end (a stop lost on the wire would leave the robot
+        running on the last burst until the next report)."""
         self._burst_ms = self.config.burst_ms if self.active and moving else None
+        if self.active and not moving:
+            return 0
         return self._burst_ms

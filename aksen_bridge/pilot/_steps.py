@@ -142,17 +142,27 @@ class Turn(Step):
             if (view.middle and (self._left_line or not self.centre)) or view.middle_edges:
                 self._met = True
             if self._met and view.middle and self._centred(view):
-                ctx.last_position = view.position
-                return True
+                # A turn that runs on (a stop late on the wire) leaves the line behind it, on
+                # the side it turned away from: search there if the follow loses it at once.
+                ctx.last_position = view.position or -self._toward() * _CENTRED
+                return self._done(ctx, view)
             if self._met and not view.middle:
                 # Met, then past the middle sensor before a report showed it centred: the line
                 # is behind the turn now. Stop; the follow steers (or searches) back to it.
                 ctx.last_position = view.position if view.seen else -self._toward()
-                return True
+                return self._done(ctx, view)
         if self.timeout_ms is not None and elapsed > self.timeout_ms:
             return ctx.fail(f"{self.label}: no line found within {self.timeout_ms} ms of turning")
         ctx.motors = self.motors
         return False
+
+    @staticmethod
+    def _done(ctx: Context, view: View) -> bool:
+        if ctx.stop_and_go:
+            # In bursts a spin can end a few centimetres off the crossing, a side sensor over
+            # the line it crosses: the debounce runs from here, not from the turn's start.
+            ctx.debounce_from = view.now
+        return True
 
     def _toward(self) -> float:
         """-1 when the row sweeps toward the left (the line then shows left first), else +1."""

@@ -73,7 +73,8 @@ class Decision:
     # claw command (Sensors.claw_pending). A run record keeps it so a replay sees it too.
     claw_pending: bool = False
     # Stop-and-go on a lossy link (pilot/_lossy.py): the motors are to stop this many ms
-    # after they were sent unless a newer decision comes first; None: they hold until then.
+    # after they were sent unless a newer decision comes first (0: a stop, to be sent again
+    # until then); None: they hold until the next decision, as on a clean link.
     burst_ms: int | None = None
 
     @property
