@@ -48,7 +48,7 @@ def test_a_delivery_under_one_percent_noise_succeeds() -> None:
 
 def test_a_link_that_turns_too_noisy_stops_the_robot_and_says_so() -> None:
     # Clean for the handshake and the first commands, then 10 % of bytes damaged both ways:
-    # about 15 % of the reports arrive. The drive stops the robot and fails naming the link,
+    # about 2 % of the reports arrive. The drive stops the robot and fails naming the link,
     # rather than driving blind into a barrier.
     noisy = ByteFaults(drop=0.10, corrupt=0.10)
     faults = FaultPlan(to_board=noisy, to_host=noisy, from_ms=6000)

@@ -297,7 +297,10 @@ class Follow(Step):
         s = ctx.config.tuning
         if view.seen:
             self._lost_since = None
-            ctx.last_position = view.position
+            if view.position or not ctx.stop_and_go:
+                # (In bursts a line dead centre keeps the side it was last off to: a spin
+                # that ran on past it, stops lost on the wire, left it on that side.)
+                ctx.last_position = view.position
             speed = self._speed(ctx, view)
             dt = max(1, view.now - self._prev_ms)
             rate = (view.position - self._prev_position) * 100.0 / dt
