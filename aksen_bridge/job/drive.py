@@ -38,6 +38,7 @@ from ..protocol import (
     SetServo,
 )
 from ..wiring import Wiring
+from .bursts import BurstStops
 from .link_health import ReportLoss
 
 __all__ = [
@@ -222,6 +223,7 @@ class ControlLoop:
         self.loss = ReportLoss(period_ms)
         self.too_old = LateReports(max_report_age_ms)
         self.claw: Pending | None = None  # the last SetServo, until the board acks it
+        self.ports = (0, 0)  # the SetMotors the last step sent (motor 0, motor 1)
 
     def step(
         self, report: Report, send: Sender, age_s: Callable[[Report], float], arrived: int
@@ -261,7 +263,8 @@ class ControlLoop:
         # The motors first: the host end sends them ahead of anything else anyway, and
         # each submit goes to the line at once when it is free.
         motors = self.too_old.motors(age_s(report), decision.motors)
-        send.drive(*wiring.motor_ports(*motors))
+        ports = self.ports = wiring.motor_ports(*motors)
+        send.drive(*ports)
         if decision.servo is not None:
             self.claw = send.submit(SetServo(wiring.claw_servo, decision.servo))
         if decision.lcd is not None:
@@ -331,6 +334,7 @@ async def drive_plan(
     )
     failure: str | None = None
     stopped = False
+    bursts = BurstStops(board, wiring, board.link.settings.baudrate)
     try:
         async for report in board.reports():
             if resets:
@@ -341,6 +345,8 @@ async def drive_plan(
             ):
                 failure, stopped = cycle.failure, cycle.stopped
                 break
+            assert cycle.decision is not None  # a step that went on decided
+            bursts.decided(cycle.ports, cycle.decision.burst_ms)
         else:
             failure = f"link lost: {_link_failure(board)}"
     except asyncio.CancelledError:
@@ -352,6 +358,8 @@ async def drive_plan(
         stopped = True
     except LinkError as exc:
         failure = f"link lost: {exc}"
+    finally:
+        bursts.cancel()
     if resets:  # whatever came after it, the reset is why the mission cannot go on
         failure = reset_failure(cycle.decision)
     if stopped and board.link.connected:

@@ -47,6 +47,7 @@ class Context:
     last_position: float = 0.0  # where the line was last seen, for the search direction
     segment_ms: float | None = None  # learned crossing-to-crossing time at cruise (smooth)
     report_gap_ms: float = 0.0  # board time between the reports that arrive, averaged
+    stop_and_go: bool = False  # a lossy link: the robot drives in bursts (pilot/_lossy.py)
 
     def fail(self, reason: str) -> bool:
         self.motors = STOP
@@ -141,17 +142,27 @@ class Turn(Step):
             if (view.middle and (self._left_line or not self.centre)) or view.middle_edges:
                 self._met = True
             if self._met and view.middle and self._centred(view):
-                ctx.last_position = view.position
-                return True
+                # A turn that runs on (a stop late on the wire) leaves the line behind it, on
+                # the side it turned away from: search there if the follow loses it at once.
+                ctx.last_position = view.position or -self._toward() * _CENTRED
+                return self._done(ctx, view)
             if self._met and not view.middle:
                 # Met, then past the middle sensor before a report showed it centred: the line
                 # is behind the turn now. Stop; the follow steers (or searches) back to it.
                 ctx.last_position = view.position if view.seen else -self._toward()
-                return True
+                return self._done(ctx, view)
         if self.timeout_ms is not None and elapsed > self.timeout_ms:
             return ctx.fail(f"{self.label}: no line found within {self.timeout_ms} ms of turning")
         ctx.motors = self.motors
         return False
+
+    @staticmethod
+    def _done(ctx: Context, view: View) -> bool:
+        if ctx.stop_and_go:
+            # In bursts a spin can end a few centimetres off the crossing, a side sensor over
+            # the line it crosses: the debounce runs from here, not from the turn's start.
+            ctx.debounce_from = view.now
+        return True
 
     def _toward(self) -> float:
         """-1 when the row sweeps toward the left (the line then shows left first), else +1."""
@@ -292,7 +303,10 @@ class Follow(Step):
         s = ctx.config.tuning
         if view.seen:
             self._lost_since = None
-            ctx.last_position = view.position
+            if view.position or not ctx.stop_and_go:
+                # (In bursts a line dead centre keeps the side it was last off to: a spin
+                # that ran on past it, stops lost on the wire, left it on that side.)
+                ctx.last_position = view.position
             speed = self._speed(ctx, view)
             dt = max(1, view.now - self._prev_ms)
             rate = (view.position - self._prev_position) * 100.0 / dt
@@ -344,9 +358,9 @@ def _lossy_factor(ctx: Context) -> float:
     """1 while reports come at least every ``sensing_gap_ms``; beyond (a lossy link), that
     interval over the one measured."""
     gap = ctx.report_gap_ms
-    return (
-        1.0 if gap <= ctx.config.tuning.sensing_gap_ms else ctx.config.tuning.sensing_gap_ms / gap
-    )
+    if ctx.stop_and_go or gap <= ctx.config.tuning.sensing_gap_ms:
+        return 1.0  # (in bursts the robot moves no further between readings at full speed)
+    return ctx.config.tuning.sensing_gap_ms / gap
 
 
 def _lossy_cap(ctx: Context) -> int:
