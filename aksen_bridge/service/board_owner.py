@@ -301,6 +301,11 @@ class BoardOwner:
         """Latch the e-stop now, ahead of the inbox and of everything waiting for the wire.
         Returns the link's confirmation (a report showing the e-stop held), None offline.
         The first latch names the cause; pressing it again changes nothing."""
+        # The wire before the disk and the log: the frame goes out (cutting the one in
+        # progress) before the SQLite commit, which can take milliseconds. A crash in between
+        # loses only the record; the board holds the e-stop through a restart and reports it.
+        board = self.board
+        confirmed = board.link.submit(EmergencyStop()) if board is not None else None
         first = not self.latched
         self.latched = True
         if first:
@@ -311,8 +316,6 @@ class BoardOwner:
             log.warning("e-stop latched by %s: %s", source.value, why)
         self._manual_until_ms = None
         self.motors = (0, 0)
-        board = self.board
-        confirmed = board.link.submit(EmergencyStop()) if board is not None else None
         if self._mission_task is not None and self._stop is not None:
             self._stop.keep_estop = True
             self._stop.request("e-stop", self._mission_task)
