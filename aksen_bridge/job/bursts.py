@@ -15,11 +15,13 @@ from __future__ import annotations
 import asyncio
 
 from ..board import Board
+from ..protocol import SetMotors, encode_host_frame
 from ..wiring import Wiring
 
 __all__ = ["BurstStops"]
 
-_SET_MOTORS_BYTES = 11  # on the wire, delimiter and COBS included
+# On the wire, COBS byte and delimiter included: the same for every SetMotors (11 bytes).
+_SET_MOTORS_BYTES = len(encode_host_frame(SetMotors(0, 0, 0), 0))
 # A stop goes this many times more a frame time apart, then every other frame time until the
 # next decision, so the other frames (the claw's SetServo, which a G waits for, among them)
 # have half the line. At 3 % byte damage one SetMotors in two arrives: a stop sent only a few
