@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 from conftest import SEED_CELLS
 
+from aksen_bridge.config import RobotConfig
 from aksen_bridge.courses import Course
 from aksen_bridge.emulator import ByteFaults, FaultPlan
 from aksen_bridge.job import run_direct, run_on_emulator
@@ -64,3 +65,15 @@ def test_direct_refuses_what_it_does_not_model() -> None:
         run_direct(_short(), seed=1, faults=noisy_wire)
     with pytest.raises(ValueError, match="c-host board"):
         run_direct(_short(), seed=1, board="c-host")
+
+
+def test_direct_ends_a_drive_that_stop_and_go_would_need() -> None:
+    """Reports 60 ms apart bring stop-and-go on; the direct driver has no burst stops, so it
+    says so and ends the drive instead of giving a run the asyncio lockstep would not."""
+    sparse = RobotConfig(report_period_ms=60)
+    result, _ = run_direct(_short(), seed=1, config=sparse)
+    assert not result.success
+    assert result.failure is not None and "stop-and-go bursts" in result.failure
+    # The asyncio lockstep drives the bursts and delivers.
+    reference, _ = asyncio.run(run_on_emulator(_short(), seed=1, config=sparse))
+    assert reference.success and reference.delivered == [56]

@@ -20,8 +20,9 @@ machine as one chunk, as the in-process pipe hands it over.
 
 What it does not do: reconnect (a link that goes down or gives up ends the drive, where the
 asyncio link would reopen the port), pulled cables, board resets and wire faults (the chunks a
-fault injector sees could differ), run records, stop requests, and boards on a clock of their
-own (uCsim). ``run_direct`` refuses scenarios that need them.
+fault injector sees could differ), run records, stop requests, boards on a clock of their own
+(uCsim), and stop-and-go's bursts (they come only when reports are sparse: a drive where they
+come on ends with a failure that says so). ``run_direct`` refuses scenarios that need them.
 """
 
 from __future__ import annotations
@@ -338,6 +339,16 @@ class DirectLockstep:
                 break
             if cycle.step(report, self, self.report_age_s, counters["reports"]):
                 failure = cycle.failure
+                break
+            assert cycle.decision is not None  # a step that went on decided
+            if cycle.decision.burst_ms is not None:
+                # The pilot counts on the drive stopping the motors after a burst (its clock
+                # leaves out the time the robot stood); this driver has no BurstStops, so the
+                # run would no longer be the asyncio lockstep's. Sparse reports bring it on.
+                failure = (
+                    "the direct lockstep driver does not drive stop-and-go bursts (reports "
+                    "came too far apart): use the asyncio lockstep"
+                )
                 break
         if self.resets:
             failure = reset_failure(cycle.decision)
