@@ -5,15 +5,18 @@ board side's audit. The host end's part alone: tests/test_host_end_estop_cut.py.
 from __future__ import annotations
 
 import asyncio
+import json
 import os
 import termios
 import time
 import tty
+from pathlib import Path
 
 import pytest
 
 from aksen_bridge.emulator import Scenario, emulate_on, run_virtual
 from aksen_bridge.emulator.runner import emulate_on_pty
+from aksen_bridge.job.recording import JobRecorder
 from aksen_bridge.link import Link, LinkSettings
 from aksen_bridge.link.errors import EStopActive
 from aksen_bridge.protocol import (
@@ -171,3 +174,43 @@ def test_a_sequenced_frame_cut_by_the_estop_is_resent_and_applied_once(fifo: int
     elif fifo == 64:
         assert dropped == [0] * 8  # the adapter holds the whole frame: it all goes out
     assert all(retransmits > 0 for _, _, retransmits in runs)  # the cut frame went again
+
+
+@pytest.mark.parametrize("busy", [True, False], ids=["line-busy", "line-idle"])
+def test_a_run_record_on_a_real_port_notes_where_the_estop_cut_the_output(
+    tmp_path: Path, busy: bool
+) -> None:
+    """The host's record holds the frames as the link wrote them; a cut frame was written
+    whole, so the record says where the e-stop dropped the rest, and only then."""
+    path = tmp_path / "run.jsonl"
+
+    async def main() -> int:
+        port = MemoryPort(9600)
+        async with emulate_on(port, Scenario(lamp_on_ms=None, seed=3, boot_nonce=1)):
+            recorder = JobRecorder.open(path, {"source": "robot"}, {})
+            async with Link(port.connect, LinkSettings(reconnect=False)) as link:
+                link.on_bytes(recorder.bytes)
+                if busy:
+                    for n in range(6):
+                        link.submit(LcdText(n % 2, 0, f"text number {n}"))
+                    await asyncio.sleep(0.03)  # the first text on the line
+                else:
+                    await asyncio.sleep(0.3)
+                await link.estop()
+                await asyncio.sleep(0.2)
+                cuts = int(link.host.counters["line_cuts"])
+            recorder.writer.close()
+        return cuts
+
+    cuts = run_virtual(main)
+    lines = [json.loads(line) for line in path.read_text().splitlines()]
+    marks = [i for i, line in enumerate(lines) if line.get("kind") == "output_cut"]
+    assert cuts == (1 if busy else 0)
+    assert len(marks) == cuts
+    sent = [i for i, line in enumerate(lines) if line.get("dir") == "to_board"]
+    estops = [i for i in sent if lines[i]["hex"] == ESTOP[1:].hex()]
+    assert estops  # the e-stop frame itself is in the record either way
+    if busy:
+        (mark,) = marks
+        assert lines[mark]["by"] == "host" and "e-stop" in lines[mark]["detail"]
+        assert max(i for i in sent if i < mark) < mark < estops[0]  # after the cut frame

@@ -15,7 +15,8 @@ file, and the host adds its reports, decisions and events. The job's lines:
 - ``decision``: ``t``, ``board_ms``, ``phase``, ``motors``, ``start``, ``done``, ``total``,
   ``index``, ``command``, ``step``, and ``servo``, ``lcd``, ``failure`` when given;
 - ``event`` with ``by: "host"``: ``t``, ``board_ms``, ``kind`` (``phase``, ``crossing``,
-  ``delivered``, ``board_reset``), ``cell`` and ``detail``;
+  ``delivered``, ``board_reset``, ``output_cut``: an e-stop dropped what the link had not sent
+  yet), ``cell`` and ``detail``;
 - ``result``: the JobResult, as ``run --json`` prints it.
 """
 
@@ -83,6 +84,13 @@ class JobRecorder:
         return self._last.board_time_ms + round((now - self._last.received_at) * 1000)
 
     def bytes(self, direction: str, data: bytes, now: float) -> None:
+        if direction == "discarded":
+            # The frame lines before this one say what the host wrote; the e-stop's cut means
+            # the last of them may not be what the board got.
+            self._event(now, "output_cut", -1, "an e-stop dropped the output not sent yet: "
+                        "the frame written before it may have reached the board in part or "
+                        "not at all")  # fmt: skip
+            return
         self.writer.bytes(direction, self.clock(now), data, self._board_ms(now))
 
     def board_reset(self, identify: Identify) -> None:

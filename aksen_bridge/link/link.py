@@ -161,7 +161,9 @@ class Link:
 
     def on_bytes(self, listener: ByteListener) -> None:
         """Call ``listener`` with every chunk read from or written to the transport (a run
-        record's frames on a real port)."""
+        record's frames on a real port): direction ``to_host`` or ``to_board``, or
+        ``discarded`` (no bytes) when an e-stop dropped the output not sent yet, so what was
+        written before may have reached the board in part or not at all."""
         self._byte_listeners.append(listener)
 
     def _tell_bytes(self, direction: str, data: bytes, now: float) -> None:
@@ -291,6 +293,7 @@ class Link:
                 try:
                     if self._host.take_discard():  # a new e-stop cuts the frame in progress
                         transport.discard_output()
+                        self._tell_bytes("discarded", b"", now)
                     transport.write(data)
                     self._tell_bytes("to_board", data, now)
                 except TransportClosed as exc:
