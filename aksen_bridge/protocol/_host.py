@@ -90,7 +90,9 @@ _NUDGE_AFTER_S = 0.05
 
 
 def _frame_size(handle: Handle) -> int:
-    return len(handle.command.pack()) + 7  # header 3, CRC 2, COBS 1, delimiter 1
+    command = handle.command
+    size = command.SIZE  # a fixed payload size: no need to pack (asked at every poll)
+    return (len(command.pack()) if size is None else size) + 7  # header 3, CRC 2, COBS, 0x00
 
 
 def _overwrites(new: LcdText | LcdClear, old: Command) -> bool:
@@ -265,14 +267,16 @@ class HostEnd:
 
     def poll(self, now: float) -> bytes:
         """Run the timers; the bytes to write now (events wait in ``events()``)."""
-        out = bytearray()
         self._blocked = False
         self._held_until = None
-        if self.phase in (HostPhase.IDLE, HostPhase.ENDED):
+        phase = self.phase
+        if phase is HostPhase.IDLE or phase is HostPhase.ENDED:
             return b""
-        self._expire_motors(now)
-        if self._gone(now) or self.phase is HostPhase.DOWN:
+        if self._motors is not None:
+            self._expire_motors(now)
+        if phase is not HostPhase.CONNECTED and (self._gone(now) or self.phase is HostPhase.DOWN):
             return b""
+        out = bytearray()
         e = self._estop
         if e.latched and e.releasing is None and e.due_at is not None and now >= e.due_at:
             # Ahead of everything and past the pacing: it is the one frame that must not wait.
@@ -678,7 +682,10 @@ class HostEnd:
         """When the connected link counts as lost: ``lost_after_s`` without a frame, or, while
         damaged ones keep coming, up to ``give_up_s`` without a good one."""
         s = self.settings
-        return self._noise.silent_after(last_rx, s.lost_after_s, max(s.lost_after_s, s.give_up_s))
+        noise = self._noise
+        if noise.last_at is None:  # nothing damaged since: what silent_after gives then
+            return last_rx + s.lost_after_s
+        return noise.silent_after(last_rx, s.lost_after_s, max(s.lost_after_s, s.give_up_s))
 
     def _retransmit_tick(self, now: float) -> None:
         timer = self._timer_at
