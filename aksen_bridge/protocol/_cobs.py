@@ -14,7 +14,11 @@ def cobs_encode(data: bytes) -> bytes:
     if len(data) < 254:
         # Every frame of the protocol: no block can reach 254 bytes, so each zero-free piece
         # is simply prefixed with its length + 1.
-        return b"".join(bytes((len(piece) + 1,)) + piece for piece in data.split(b"\x00"))
+        out = bytearray()
+        for piece in data.split(b"\x00"):
+            out.append(len(piece) + 1)
+            out += piece
+        return bytes(out)
     out = bytearray()
     start = 0
     n = len(data)
@@ -40,16 +44,33 @@ def cobs_decode(data: bytes) -> bytes:
     """Decode one COBS block sequence (without the 0x00 delimiter)."""
     if 0 in data:
         raise CobsError(f"zero byte inside a frame at offset {data.index(0)}")
+    n = len(data)
+    if 0xFF not in data:
+        # Every block ends in a zero but the last (only a 254-byte one, code 0xFF, has none):
+        # the blocks joined by zeros. Every frame of the protocol, several a control cycle.
+        blocks: list[bytes] = []
+        i = 0
+        while i < n:
+            end = i + data[i]
+            if end > n:
+                raise _past_end(data, i)
+            blocks.append(data[i + 1 : end])
+            i = end
+        return b"\x00".join(blocks)
     out = bytearray()
     i = 0
-    n = len(data)
     while i < n:
         code = data[i]
         end = i + code
         if end > n:
-            raise CobsError(f"code byte {code} at offset {i} runs past the frame end ({n} bytes)")
+            raise _past_end(data, i)
         out += data[i + 1 : end]
         i = end
         if code != 0xFF and i < n:
             out.append(0)
     return bytes(out)
+
+
+def _past_end(data: bytes, i: int) -> CobsError:
+    n = len(data)
+    return CobsError(f"code byte {data[i]} at offset {i} runs past the frame end ({n} bytes)")
