@@ -99,6 +99,8 @@ class Tick:
 
 
 _IDLE = Tick()
+# A tick's outcome by (reported, watchdog): the Python board's four, made once.
+_TICKS = {(r, w): Tick(r, w) for r in (False, True) for w in (False, True)}
 
 # (the frame's raw bytes without the delimiter, world ms, board ms): the board accepted it.
 FrameListener = Callable[[bytes, int, int], None]
@@ -218,9 +220,10 @@ class PythonEmulatedBoard:
         watchdog = end.watchdog_deadline_ms
         if due is None or (watchdog is not None and watchdog < due):
             due = watchdog
-        sample = self._sampler.next_at(end)
-        if sample is not None and (due is None or sample < due):
-            due = sample
+        if end.counting:
+            sample = self._sampler.next_ms
+            if due is None or sample < due:
+                due = sample
         return max(due - ms, 0) if due is not None else 1 << 30
 
     def power_on(self, now_ms: int) -> None:
@@ -278,16 +281,16 @@ class PythonEmulatedBoard:
             self._act.motors = [0] * len(self._act.motors)
         self._sampler.sample(end, ms, self._analog)
         if not end.report_due(ms):
-            return Tick(False, True) if tripped else _IDLE
+            return _TICKS[False, True] if tripped else _IDLE
         if tx_backlog + SensorReport.wire_size(len(end.channels)) > TX_BUFFER:
             # report() clears the flags; the next report must still carry them
             rx_error, stale = end.rx_error, end.stale
             end.report(ms, self._digital, self._dips, self._analog)  # reschedules, not sent
             end.rx_error, end.stale = rx_error, stale
             self.skipped_reports += 1
-            return Tick(False, tripped)
+            return _TICKS[False, tripped]
         end.send_report(ms, self._digital, self._dips, self._analog)
-        return Tick(True, tripped)
+        return _TICKS[True, tripped]
 
     def take_output(self) -> bytes:
         return self._end.data_to_send()

@@ -25,13 +25,15 @@ class PacedLine:
         # the head frame is still on its way and return at once.
         self._nothing_before: float | None = None
         self._whole = False  # the mode that time was worked out for
+        # next_due's answer for the head chunk as it stands (asked at every wake-up), by mode.
+        self._due: tuple[bool, float] | None = None
 
     def push(self, data: bytes, now_ms: float, stall_ms: float = 0.0) -> None:
         if not data:
             return
         begin = max(self._free_at, now_ms) + stall_ms
         if not self.chunks:
-            self._nothing_before = None  # a new head
+            self._nothing_before = self._due = None  # a new head
         self.chunks.append((begin, data))
         self._free_at = begin + len(data) * self.byte_ms
 
@@ -60,6 +62,7 @@ class PacedLine:
                 break
             chunks.popleft()
             self._sent = 0
+        self._due = None
         self._nothing_before = self._first_arrival(whole_frames) if chunks else None
         self._whole = whole_frames
         return b"".join(out)
@@ -81,15 +84,21 @@ class PacedLine:
         clock that sleeps until then wakes once a frame, not once a byte. None when idle."""
         if not self.chunks:
             return None
+        due = self._due
+        if due is not None and due[0] is whole_frames:
+            return due[1]
         begin, data = self.chunks[0]
         if not whole_frames:
-            return begin + (self._sent + 1) * self.byte_ms
-        first = self._sent
-        while first < len(data) and data[first] == 0:
-            first += 1  # a leading delimiter travels with the frame behind it
-        zero = data.find(0, first)
-        last = zero if zero >= 0 else len(data) - 1
-        return begin + (last + 1) * self.byte_ms
+            at = begin + (self._sent + 1) * self.byte_ms
+        else:
+            first = self._sent
+            while first < len(data) and data[first] == 0:
+                first += 1  # a leading delimiter travels with the frame behind it
+            zero = data.find(0, first)
+            last = zero if zero >= 0 else len(data) - 1
+            at = begin + (last + 1) * self.byte_ms
+        self._due = (whole_frames, at)
+        return at
 
     def discard(self, now_ms: float, fifo: int = 0) -> int:
         """The sender discarded what it had not sent (tcflush): the byte on the line at
@@ -108,7 +117,7 @@ class PacedLine:
             if take:
                 kept.append((begin, data[:take]))
         self.chunks = kept
-        self._nothing_before = None  # worked out for the bytes that were there
+        self._nothing_before = self._due = None  # worked out for the bytes that were there
         if kept:
             begin, data = kept[-1]
             self._free_at = begin + len(data) * self.byte_ms
@@ -125,7 +134,7 @@ class PacedLine:
         """Lose everything on the wire (cable pulled, board reset)."""
         self.chunks.clear()
         self._sent = 0
-        self._nothing_before = None
+        self._nothing_before = self._due = None
 
     @property
     def idle(self) -> bool:
