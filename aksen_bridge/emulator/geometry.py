@@ -70,6 +70,7 @@ class CourseGeometry:
     def __init__(self, course: Course, layout: Layout) -> None:
         self.course = course
         self.layout = layout
+        self._spacing = layout.spacing
         s, half = layout.spacing, layout.line_width / 2
         cols, rows = course.columns, course.rows
         self.width = (cols - 1) * s
@@ -167,7 +168,8 @@ class CourseGeometry:
     def black_fraction(self, x: float, y: float, r: float) -> float:
         """How much of a sensor spot of radius ``r`` at (x, y) covers tape (0..1)."""
         white = 1.0
-        for box in self.tape_near(x, y):
+        s = self._spacing  # tape_near, inline: six spots a report
+        for box in self._tape_buckets.get((math.floor(x / s + 0.5), math.floor(y / s + 0.5)), ()):
             if x + r < box.x0 or x - r > box.x1 or y + r < box.y0 or y - r > box.y1:
                 continue
             f = disc_fraction(box, x, y, r)

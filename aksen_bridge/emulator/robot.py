@@ -86,15 +86,27 @@ class Robot:
         x, y, heading = self.x, self.y, self.heading
         vl, vr = self.v_left, self.v_right
         pose: tuple[float, float, float] | None = None
+        # The targets change only with the noise (set_pwm comes between calls).
+        noise_due = self._noise_due_ms
+        tl = self.target_left * self._noise_left
+        tr = self.target_right * self._noise_right
         while now_ms < end_ms:
-            if now_ms >= self._noise_due_ms:
+            if now_ms >= noise_due:
                 self._redraw_noise(now_ms)
-            tl = self.target_left * self._noise_left
-            tr = self.target_right * self._noise_right
+                noise_due = self._noise_due_ms
+                tl = self.target_left * self._noise_left
+                tr = self.target_right * self._noise_right
             if not (vl or vr or tl or tr):
                 break  # at rest nothing changes (the wheel noise waits for the next move)
-            dt_ms = min(sub_ms, end_ms - now_ms)
-            a = 1.0 if tau <= 0.0 else min(1.0, dt_ms / tau)  # first-order lag
+            dt_ms = end_ms - now_ms
+            if dt_ms > sub_ms:
+                dt_ms = sub_ms
+            if tau <= 0.0:
+                a = 1.0
+            else:  # first-order lag
+                a = dt_ms / tau
+                if a > 1.0:
+                    a = 1.0
             vl += (tl - vl) * a
             vr += (tr - vr) * a
             # Stop a decaying wheel for good instead of creeping for ever on floats.
@@ -109,7 +121,12 @@ class Robot:
             nx, ny, nh = x + v * cos(mid) * dt, y + v * sin(mid) * dt, heading + w * dt
             # No point of the robot moves farther than this (L1 bounds the distance; a turn
             # moves the farthest point by reach times the angle).
-            budget -= abs(nx - x) + abs(ny - y) + reach * abs(nh - heading)
+            dx, dy, dh = nx - x, ny - y, nh - heading
+            budget -= (
+                (dx if dx >= 0.0 else -dx)
+                + (dy if dy >= 0.0 else -dy)
+                + reach * (dh if dh >= 0.0 else -dh)
+            )
             now_ms += dt_ms
             if budget <= 0.0:
                 pose = (nx, ny, nh)
