@@ -164,6 +164,7 @@ class Ping(Command):
 
 _MOTOR_BACKWARD = 0x80
 _MOTOR_SPEED_MASK = 0x0F
+_MOTORS = struct.Struct("<BBH")  # compiled once: three SetMotors a control cycle
 
 
 @dataclass(frozen=True, slots=True)
@@ -190,18 +191,19 @@ class SetMotors(Command):
     deadline_ms: int
 
     def __post_init__(self) -> None:
-        _check("left", self.left, -MAX_MOTOR_SPEED, MAX_MOTOR_SPEED)
-        _check("right", self.right, -MAX_MOTOR_SPEED, MAX_MOTOR_SPEED)
+        m = MAX_MOTOR_SPEED
+        if -m <= self.left <= m and -m <= self.right <= m and 0 <= self.deadline_ms <= 0xFFFF:
+            return  # all in range: the checks below would pass (the common case, every cycle)
+        _check("left", self.left, -m, m)
+        _check("right", self.right, -m, m)
         _check("deadline_ms", self.deadline_ms, 0, 0xFFFF)
 
     def pack(self) -> bytes:
-        return struct.pack(
-            "<BBH", _pack_motor(self.left), _pack_motor(self.right), self.deadline_ms
-        )
+        return _MOTORS.pack(_pack_motor(self.left), _pack_motor(self.right), self.deadline_ms)
 
     @classmethod
     def _build(cls, payload: bytes) -> Self:
-        left, right, deadline = struct.unpack("<BBH", payload)
+        left, right, deadline = _MOTORS.unpack(payload)
         return cls._construct(_unpack_motor("left", left), _unpack_motor("right", right), deadline)
 
     @property
@@ -479,6 +481,7 @@ _STATUS_STALE = 0x80
 
 
 _REPORT_HEAD = 6  # time, ack, status, digital, edge counts
+_REPORT = struct.Struct("<HBBBB")
 
 
 @dataclass(frozen=True, slots=True)
@@ -517,7 +520,7 @@ class SensorReport(BoardMessage):
             | (_STATUS_STALE if self.stale else 0)
         )
         counts = (self.counts[0] % COUNTER_MODULO) | (self.counts[1] % COUNTER_MODULO) << 4
-        head = struct.pack("<HBBBB", self.time_ms, self.ack, status, self.digital, counts)
+        head = _REPORT.pack(self.time_ms, self.ack, status, self.digital, counts)
         return head + bytes(self.analog)
 
     @classmethod
@@ -528,7 +531,7 @@ class SensorReport(BoardMessage):
                 f"SensorReport payload must be {_REPORT_HEAD}..{_REPORT_HEAD + MAX_ANALOG_CHANNELS}"
                 f" bytes, got {len(payload)}",
             )
-        time_ms, ack, status, digital, counts = struct.unpack_from("<HBBBB", payload)
+        time_ms, ack, status, digital, counts = _REPORT.unpack_from(payload)
         return cls(
             time_ms,
             ack,
