@@ -265,8 +265,8 @@ class PythonEmulatedBoard:
         # Release only lifts the hold (BoardEnd); the host must set the motors again.
 
     def wants_inputs(self, now_ms: int) -> bool:
-        end, ms = self._end, self._ms(now_ms)
-        return end.report_due(ms) or self._sampler.due(end, ms)
+        end, ms = self._end, now_ms - self._t0
+        return end.report_due(ms) or (end.counting and ms >= self._sampler.next_ms)
 
     def set_inputs(self, analog: Sequence[int], digital: int, dips: int) -> None:
         self._analog = list(analog)
@@ -274,12 +274,13 @@ class PythonEmulatedBoard:
         self._dips = dips
 
     def tick(self, now_ms: int, tx_backlog: int) -> Tick:
-        ms = self._ms(now_ms)
+        ms = now_ms - self._t0
         end = self._end
         tripped = end.poll(ms) is not None
         if tripped:
             self._act.motors = [0] * len(self._act.motors)
-        self._sampler.sample(end, ms, self._analog)
+        if end.counting and ms >= self._sampler.next_ms:  # (sample's own test, without a call)
+            self._sampler.sample(end, ms, self._analog)
         if not end.report_due(ms):
             return _TICKS[False, True] if tripped else _IDLE
         if tx_backlog + SensorReport.wire_size(len(end.channels)) > TX_BUFFER:

@@ -138,6 +138,8 @@ class BoardEnd:
         )
 
     def data_to_send(self) -> bytes:
+        if not self._out:
+            return b""  # asked at every tick of the emulator's board
         out = bytes(self._out)
         self._out.clear()
         return out

@@ -292,10 +292,12 @@ class HostEnd:
             quiet_s = self.settings.lost_after_s
             self._down(now, self._noise.why(quiet_s, now - self._last_rx))
         else:
-            self._retransmit_tick(now)
-            self._nudge(now)
+            if self._inflight:  # nothing to time out or nudge for without frames in flight
+                self._retransmit_tick(now)
+                self._nudge(now)
             self._send_due(now, out)
-            self._keepalive(now, out)
+            if now >= self._last_tx + self.settings.keepalive_s:
+                self._keepalive(now, out)
         return bytes(out)
 
     def next_deadline(self) -> float | None:
@@ -329,7 +331,7 @@ class HostEnd:
                 times.append(self._held_until)
             if self._keepalive_possible():
                 times.append(self._last_tx + s.keepalive_s)
-            nudge_at = self._nudge_at()
+            nudge_at = self._nudge_at() if self._inflight else None
             if nudge_at is not None:
                 times.append(nudge_at)
         return min(times, default=None)
@@ -720,7 +722,8 @@ class HostEnd:
                 frame.sent_at = now
         # A full window holds back sequenced frames, never the motors (above): SetMotors is an
         # unsequenced setpoint, sent once and never resent (the next cycle brings a newer).
-        while len(self._inflight) < self.settings.window:
+        window = self.settings.window
+        while (self._front or self._queue or self._display) and len(self._inflight) < window:
             handle = self._next_to_send(now)
             if handle is None:
                 break
