@@ -21,6 +21,7 @@ from ..protocol import (
     FrameSplitter,
     Received,
     SetMotors,
+    quick_init,
 )
 
 __all__ = ["DEFAULT_MAX_AGE_MS", "AppliedSetMotors", "Audit"]
@@ -42,6 +43,7 @@ class _Sent:
     last_ms: float = 0.0  # its latest write (a retransmission may still be on the wire)
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class AppliedSetMotors:
     """One SetMotors as the board applied it. ``sent_ms`` and ``applied_ms`` are world ms on

@@ -16,7 +16,7 @@ import logging
 from collections.abc import AsyncIterator, Awaitable, Callable
 from dataclasses import dataclass
 
-from ..protocol import Command, EmergencyStop, Identify, Release
+from ..protocol import Command, EmergencyStop, Identify, Release, quick_init
 from ..protocol.host import (
     BoardReset,
     CommandAcked,
@@ -60,6 +60,7 @@ _FAILURES: dict[FailReason, type[errors.LinkError]] = {
 }
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Report:
     """A sensor report as the link hands it up: the board time unwrapped to a running count of

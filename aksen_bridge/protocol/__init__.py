@@ -61,6 +61,7 @@ from ._messages import (
     SetServo,
     SetWatchdog,
 )
+from ._quick_init import quick_init
 from ._split import FrameSplitter, seq_after
 
 __all__ = [
@@ -124,6 +125,7 @@ __all__ = [
     "encode_host_frame",
     "host_frame_crc",
     "nak_consumes",
+    "quick_init",
     "seq_after",
     "v1_board_version",
     "v1_identify_request",

@@ -24,6 +24,7 @@ from ._crc import crc16
 from ._errors import FrameError, FrameErrorKind, PayloadError
 from ._legacy import v1_board_version
 from ._messages import BOARD_MESSAGES, HOST_MESSAGES, BoardMessage, Command
+from ._quick_init import quick_init
 
 __all__ = [
     "DELIMITER",
@@ -45,6 +46,7 @@ class Direction(Enum):
     BOARD_TO_HOST = "board_to_host"
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Received:
     """A host frame as the board sees it: the command, its sequence number and its CRC (a NAK

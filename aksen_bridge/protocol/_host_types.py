@@ -7,6 +7,7 @@ from enum import StrEnum
 
 from ._constants import SEQ_MODULO
 from ._messages import Command, Identify, SensorReport
+from ._quick_init import quick_init
 
 __all__ = [
     "BoardReset",
@@ -84,6 +85,7 @@ class Connected:
     identify: Identify
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class ReportArrived:
     """``configured`` is False for reports the host end asked for itself (a clock probe) or
@@ -95,6 +97,7 @@ class ReportArrived:
     configured: bool
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class CommandAcked:
     handle: Handle

@@ -28,6 +28,7 @@ from ._constants import (
     HostType,
 )
 from ._errors import FrameErrorKind, PayloadError
+from ._quick_init import quick_init
 
 __all__ = [
     "BOARD_MESSAGES",
@@ -167,6 +168,7 @@ _MOTOR_SPEED_MASK = 0x0F
 _MOTORS = struct.Struct("<BBH")  # compiled once: three SetMotors a control cycle
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class SetMotors(Command):
     """Both wheels in one frame, so they change together. Speed -10..10; negative is backward.
@@ -484,6 +486,7 @@ _REPORT_HEAD = 6  # time, ack, status, digital, edge counts
 _REPORT = struct.Struct("<HBBBB")
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class SensorReport(BoardMessage):
     """Streamed at the configured period. Wire: time u16 (board ms, wraps at 65536), ack u8,
