@@ -121,8 +121,11 @@ class FrameDecoder:
             if zero < 0:
                 self._collect(data[start:], events)
                 return events
-            self._collect(data[start:zero], events)
-            self._end_frame(events)
+            if self._buffer or self._discarding or zero - start > MAX_WIRE_FRAME - 1:
+                self._collect(data[start:zero], events)
+                self._end_frame(events)
+            elif zero > start:  # a whole frame in this chunk (the usual): not via the buffer
+                self._frame(bytes(data[start:zero]), events)
             start = zero + 1
 
     def _collect(self, chunk: bytes, events: list[BoardMessage | Received | FrameError]) -> None:
@@ -148,6 +151,9 @@ class FrameDecoder:
             return  # an idle or resynchronising delimiter, not a frame
         encoded = bytes(self._buffer)
         self._buffer.clear()
+        self._frame(encoded, events)
+
+    def _frame(self, encoded: bytes, events: list[BoardMessage | Received | FrameError]) -> None:
         event = self.decode(encoded)
         if isinstance(event, FrameError):
             self._error(events, event)
