@@ -182,16 +182,18 @@ class Machine:
         lazy: the world catches up (in substeps) only when something touches it (a sensor
         read, an actuator change, an event), so a wake-up that only moves bytes costs none."""
         hold = self._hold
-        cap = hold() if hold is not None else None
-        self.held = cap is not None and cap < target_ms
-        if cap is not None and self.held:
-            target_ms = max(self.now, cap)
+        if hold is not None:
+            cap = hold()
+            self.held = cap is not None and cap < target_ms
+            if cap is not None and self.held:
+                target_ms = max(self.now, cap)
         while True:
             if self._serviced_at != self.now:
                 self.service()
             if self.now >= target_ms:
                 return
-            self.now = min(self.next_due(), target_ms)
+            due = self.next_due()
+            self.now = due if due < target_ms else target_ms
 
     def sync_world(self) -> None:
         """Physics up to now."""

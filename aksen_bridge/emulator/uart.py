@@ -45,23 +45,26 @@ class PacedLine:
         if ready is not None and now_ms < ready and whole_frames is self._whole:
             return b""
         out: list[bytes] = []
+        byte_ms, sent = self.byte_ms, self._sent
         while chunks:
             begin, data = chunks[0]
             if begin > now_ms:
                 break
-            if self.byte_ms:
-                done = min(len(data), int((now_ms - begin) / self.byte_ms + 1e-9))
-            else:
-                done = len(data)
-            if whole_frames and done < len(data):
-                done = data.rfind(0, self._sent, done) + 1 or self._sent
-            if done > self._sent:
-                out.append(data[self._sent : done])
-                self._sent = done
-            if done < len(data):
+            size = done = len(data)
+            if byte_ms:
+                arrived = int((now_ms - begin) / byte_ms + 1e-9)
+                if arrived < size:
+                    done = arrived
+            if whole_frames and done < size:
+                done = data.rfind(0, sent, done) + 1 or sent
+            if done > sent:
+                out.append(data[sent:done])
+                sent = done
+            if done < size:
                 break
             chunks.popleft()
-            self._sent = 0
+            sent = 0
+        self._sent = sent
         self._due = None
         self._nothing_before = self._first_arrival(whole_frames) if chunks else None
         self._whole = whole_frames
