@@ -47,6 +47,7 @@ from ..protocol import (
 )
 from ..protocol.host import (
     BoardReset,
+    CommandAcked,
     CommandFailed,
     CommandRefused,
     Connected,
@@ -267,6 +268,8 @@ class DirectLockstep:
 
     def _handle(self, events: list[HostEvent]) -> None:
         for event in events:
+            if type(event) is CommandAcked:
+                continue  # the most common after reports, and nothing to do (a done handle)
             if isinstance(event, ReportArrived):
                 item = report_of(event, self.now)
                 if item is None:
