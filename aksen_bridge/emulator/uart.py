@@ -27,15 +27,21 @@ class PacedLine:
         self._whole = False  # the mode that time was worked out for
         # next_due's answer for the head chunk as it stands (asked at every wake-up), by mode.
         self._due: tuple[bool, float] | None = None
+        self._queued = 0  # bytes in ``chunks``, the head's handed-over ones included
 
     def push(self, data: bytes, now_ms: float, stall_ms: float = 0.0) -> None:
         if not data:
             return
         begin = max(self._free_at, now_ms) + stall_ms
-        if not self.chunks:
-            self._nothing_before = self._due = None  # a new head
+        new_head = not self.chunks
         self.chunks.append((begin, data))
         self._free_at = begin + len(data) * self.byte_ms
+        self._queued += len(data)
+        if new_head:
+            # Worked out now for the mode of the last pop, as pop would (the next one,
+            # often at this very instant, then returns at once).
+            self._due = None
+            self._nothing_before = self._first_arrival(self._whole)
 
     def pop(self, now_ms: float, whole_frames: bool = False) -> bytes:
         """Every byte that has fully arrived by ``now_ms``; with ``whole_frames``, only up to
@@ -63,6 +69,7 @@ class PacedLine:
             if done < size:
                 break
             chunks.popleft()
+            self._queued -= size
             sent = 0
         self._sent = sent
         self._due = None
@@ -120,6 +127,7 @@ class PacedLine:
             if take:
                 kept.append((begin, data[:take]))
         self.chunks = kept
+        self._queued = sum(len(data) for _, data in kept)
         self._nothing_before = self._due = None  # worked out for the bytes that were there
         if kept:
             begin, data = kept[-1]
@@ -131,12 +139,12 @@ class PacedLine:
 
     def backlog(self) -> int:
         """Bytes written but not yet arrived."""
-        return sum(len(d) for _, d in self.chunks) - self._sent
+        return self._queued - self._sent
 
     def clear(self) -> None:
         """Lose everything on the wire (cable pulled, board reset)."""
         self.chunks.clear()
-        self._sent = 0
+        self._queued = self._sent = 0
         self._nothing_before = self._due = None
 
     @property
