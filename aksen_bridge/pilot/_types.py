@@ -7,6 +7,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 
+from ..protocol import quick_init
+
 __all__ = [
     "Decision",
     "Phase",
@@ -15,6 +17,7 @@ __all__ = [
 ]
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Sensors:
     """One sensor report as the pilot sees it. ``time_ms`` is unwrapped board time (the link's
@@ -43,6 +46,7 @@ class Phase(StrEnum):
     FAILED = "failed"  # see Decision.failure
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Progress:
     """``done`` of ``total`` commands finished; ``index`` is the current command's place in the
@@ -56,6 +60,7 @@ class Progress:
     step: str
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Decision:
     """What to do after one report. ``motors`` (left, right) in -10..10, negative = backward, to

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from ..protocol import COUNTER_MODULO, EdgeCounter
+from ..protocol import COUNTER_MODULO, EdgeCounter, quick_init
 from ..wiring import Wiring
 from ._types import Sensors
 from .config import PilotConfig
@@ -13,6 +13,7 @@ from .config import PilotConfig
 __all__ = ["COUNTER_CROSSING", "COUNTER_MIDDLE", "View", "edge_counters", "edges", "look"]
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class View:
     now: int
