@@ -528,8 +528,9 @@ class HostEnd:
                 self._reset(now, None, "board time went backwards")
         self._last_raw = report.time_ms
         self._last_report_at = now
-        self._note_board_clock(report, now)
-        self._cycle.reported(now, self._report_due_at(report))
+        wire_s = self._report_wire_s(report)
+        self._note_board_clock(report, now, wire_s)
+        self._cycle.reported(now, self._report_due_at(report, wire_s))
         if self.phase is HostPhase.CONNECTED:
             self._acknowledge(report.ack, now)
         e = self._estop
@@ -544,11 +545,13 @@ class HostEnd:
                 e.confirmed, e.due_at = False, now  # the board dropped it (a reset): again
         stream = self._stream
         wanted = self.state.reports
-        configured = wanted is not None and wanted.period_ms > 0 and stream == wanted
+        configured = (
+            wanted is not None and wanted.period_ms > 0 and (stream is wanted or stream == wanted)
+        )
         channels = stream.channels if stream is not None else ()
         self._emit(ReportArrived(report, self._clock.unwrap(report.time_ms), channels, configured))
 
-    def _note_board_clock(self, report: SensorReport, now: float) -> None:
+    def _note_board_clock(self, report: SensorReport, now: float, wire_s: float) -> None:
         """Keep the report that arrived soonest after the board stamped it as the reference.
 
         The board stamps a report as it starts sending it, so at least the report's own wire
@@ -557,7 +560,7 @@ class HostEnd:
         with the least delay), so a congested line does not make deadlines fall in the past;
         the tolerance grows slowly with the reference's age to follow the crystals' drift.
         """
-        at = now - self._report_wire_s(report)
+        at = now - wire_s  # the report's own time on the line
         if self._ref is not None:
             raw, ref_at = self._ref
             predicted = raw + (at - ref_at) * 1000
@@ -816,14 +819,14 @@ class HostEnd:
         period_s = self._stream.period_ms / 1000
         return period_s if self._cycle.running(now, period_s) else None
 
-    def _report_due_at(self, report: SensorReport) -> float:
+    def _report_due_at(self, report: SensorReport, wire_s: float) -> float:
         """The host time at which the report after ``report`` arrives at the earliest."""
         assert self._ref is not None
         raw, at = self._ref
         stamped = at + ((report.time_ms - raw + 32768) % 65536 - 32768) / 1000
         stream = self._stream
         period_s = stream.period_ms / 1000 if stream is not None else 0.0
-        return stamped + period_s + self._report_wire_s(report)
+        return stamped + period_s + wire_s
 
     def _report_wire_s(self, report: SensorReport) -> float:
         return self._pacer.byte_time_s(len(report.analog) + 11)  # header, payload, CRC, COBS
