@@ -112,6 +112,11 @@ class FrameDecoder:
     )
     _buffer: bytearray = field(default_factory=bytearray)
     _discarding: bool = False
+    # Host frames (the board's side)? Asked per frame; an enum member's lookup is dear on 3.11.
+    _host: bool = field(init=False, default=False)
+
+    def __post_init__(self) -> None:
+        self._host = self.direction is Direction.HOST_TO_BOARD
 
     def feed(self, data: bytes) -> list[BoardMessage | Received | FrameError]:
         events: list[BoardMessage | Received | FrameError] = []
@@ -167,7 +172,7 @@ class FrameDecoder:
 
     def decode(self, encoded: bytes) -> BoardMessage | Received | FrameError:
         """Decode one COBS-encoded frame without its delimiter."""
-        if self.direction is not Direction.HOST_TO_BOARD:
+        if not self._host:
             return self._decode(encoded)
         hit = _RECENT_HOST_FRAMES.get(encoded)
         if hit is not None:
@@ -186,7 +191,7 @@ class FrameDecoder:
             body = cobs_decode(encoded)
         except CobsError as exc:
             return FrameError(FrameErrorKind.GARBAGE, str(exc))
-        host = self.direction is Direction.HOST_TO_BOARD
+        host = self._host
         header = HOST_HEADER_SIZE if host else BOARD_HEADER_SIZE
         if len(body) < header + CRC_SIZE:
             return FrameError(

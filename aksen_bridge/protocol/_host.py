@@ -117,6 +117,12 @@ class HostPhase(StrEnum):
     ENDED = "ended"  # gave up, wrong version or closed: for good
 
 
+# The phases as plain names: a member's lookup on its enum class costs about 70 ns on Python
+# 3.11, and poll and next_deadline read them several times an instant.
+_IDLE, _HANDSHAKING, _CONNECTED = HostPhase.IDLE, HostPhase.HANDSHAKING, HostPhase.CONNECTED
+_DOWN, _ENDED = HostPhase.DOWN, HostPhase.ENDED
+
+
 @dataclass(slots=True)
 class Outstanding:
     """A sequenced frame on the wire whose ack has not arrived."""
@@ -161,7 +167,7 @@ class HostEnd:
 
     def __init__(self, settings: HostSettings | None = None) -> None:
         self.settings = settings or HostSettings()
-        self.phase = HostPhase.IDLE
+        self.phase = _IDLE
         self.identify: Identify | None = None
         self.next_seq = 2
         self.rtt = RttEstimator(self.settings.rto_floor_s, self.settings.rto_ceiling_s)
@@ -228,7 +234,7 @@ class HostEnd:
 
     def connect(self, now: float, baudrate: int | None = None) -> None:
         """A (re)opened transport: handshake on it. ``baudrate`` None means no pacing."""
-        if self.phase is HostPhase.ENDED:
+        if self.phase is _ENDED:
             return
         self._decoder = FrameDecoder(Direction.BOARD_TO_HOST)
         self._pacer = WirePacer(baudrate, at=now)
@@ -243,7 +249,7 @@ class HostEnd:
             self._down(now, why)
 
     def _live(self) -> bool:
-        return self.phase in (HostPhase.HANDSHAKING, HostPhase.CONNECTED)
+        return self.phase in (_HANDSHAKING, _CONNECTED)
 
     def close(self, now: float) -> None:
         self._end(None, FailReason.CLOSED, "the link is closed")
@@ -270,11 +276,11 @@ class HostEnd:
         self._blocked = False
         self._held_until = None
         phase = self.phase
-        if phase is HostPhase.IDLE or phase is HostPhase.ENDED:
+        if phase is _IDLE or phase is _ENDED:
             return b""
         if self._motors is not None:
             self._expire_motors(now)
-        if phase is not HostPhase.CONNECTED and (self._gone(now) or self.phase is HostPhase.DOWN):
+        if phase is not _CONNECTED and (self._gone(now) or self.phase is _DOWN):
             return b""
         out = bytearray()
         e = self._estop
@@ -286,7 +292,7 @@ class HostEnd:
             self._write(out, _ESTOP_FRAME, now)
             self.counters["estops_sent"] += 1
             e.due_at = now + self.settings.estop_resend_s
-        if self.phase is HostPhase.HANDSHAKING:
+        if self.phase is _HANDSHAKING:
             self._handshake_tick(now, out)
         elif self._last_rx is not None and now >= self._silent_at(self._last_rx):
             quiet_s = self.settings.lost_after_s
@@ -302,22 +308,22 @@ class HostEnd:
 
     def next_deadline(self) -> float | None:
         """When ``poll`` must run next (None: only new input or a submit changes anything)."""
-        if self.phase in (HostPhase.IDLE, HostPhase.ENDED):
+        if self.phase in (_IDLE, _ENDED):
             return None
         s = self.settings
         times: list[float] = []
         if self._motors is not None and self._motors.expires_at is not None:
             times.append(self._motors.expires_at - self._send_time(self._motors))
-        if self._connected_once and self.phase is not HostPhase.CONNECTED and self._last_rx:
+        if self._connected_once and self.phase is not _CONNECTED and self._last_rx:
             times.append(self._last_rx + s.give_up_s)
-        if self.phase is HostPhase.DOWN:
+        if self.phase is _DOWN:
             return min(times, default=None)
         e = self._estop
         if e.latched and e.releasing is None and e.due_at is not None:
             times.append(e.due_at)
-        if self._hs is not None and self.phase is HostPhase.HANDSHAKING:
+        if self._hs is not None and self.phase is _HANDSHAKING:
             times += [self._hs.next_at, self._hs.started + self._handshake_s(self._hs)]
-        if self.phase is HostPhase.CONNECTED:
+        if self.phase is _CONNECTED:
             if self._last_rx is not None:
                 times.append(self._silent_at(self._last_rx))
             if self._repeat is not None and not self._blocked:
@@ -347,7 +353,7 @@ class HostEnd:
         if isinstance(command, IdentifyRequest):
             raise ValueError("the host end handshakes by itself; IdentifyRequest is not submitted")
         handle = Handle(command, now)
-        if self.phase is HostPhase.ENDED:
+        if self.phase is _ENDED:
             self._fail(handle, self._end_reason, self._end_why)
         elif isinstance(command, SetMotors):
             if self._estop.latched and not command.stops:
@@ -385,7 +391,7 @@ class HostEnd:
         until a report shows it held, and re-apply it after every reset. The handle resolves
         (CommandAcked) once a report confirms it."""
         handle = Handle(EmergencyStop(), now)
-        if self.phase is HostPhase.ENDED:
+        if self.phase is _ENDED:
             self._fail(handle, self._end_reason, self._end_why)
             return handle
         e = self._estop
@@ -417,7 +423,7 @@ class HostEnd:
     def release(self, now: float) -> Handle:
         """Send Release (sequenced); the e-stop unlatches when it is acked."""
         handle = Handle(Release(), now)
-        if self.phase is HostPhase.ENDED:
+        if self.phase is _ENDED:
             self._fail(handle, self._end_reason, self._end_why)
             return handle
         if self._estop.latched:
@@ -432,7 +438,7 @@ class HostEnd:
 
     @property
     def connected(self) -> bool:
-        return self.phase is HostPhase.CONNECTED
+        return self.phase is _CONNECTED
 
     @property
     def in_flight(self) -> int:
@@ -460,7 +466,7 @@ class HostEnd:
         self._noise.damaged_frame(now)
         if self._hs is not None:
             self._hs.damaged += 1
-        if error.kind is FrameErrorKind.LEGACY and self.phase is HostPhase.HANDSHAKING:
+        if error.kind is FrameErrorKind.LEGACY and self.phase is _HANDSHAKING:
             found = re.search(r"protocol (\d+)", error.detail)
             self._refuse_version(int(found.group(1)) if found else 1)
 
@@ -471,10 +477,10 @@ class HostEnd:
         if isinstance(message, SensorReport):
             self._on_report(message, now)
         elif isinstance(message, Ack):
-            if self.phase is HostPhase.CONNECTED:
+            if self.phase is _CONNECTED:
                 self._acknowledge(message.seq, now)
         elif isinstance(message, Nak):
-            if self.phase is HostPhase.CONNECTED:
+            if self.phase is _CONNECTED:
                 self._on_nak(message, now)
         elif isinstance(message, Identify):
             self._on_identify(message, now)
@@ -488,7 +494,7 @@ class HostEnd:
         asked = self._hs.next_seq if self._hs is not None else self._answered_seq
         answer = asked is not None and identify.last_seq == (asked - 1) % SEQ_MODULO
         same_boot = self.identify is not None and self.identify.boot_id == identify.boot_id
-        if self.phase is HostPhase.CONNECTED:
+        if self.phase is _CONNECTED:
             if answer and same_boot:
                 return  # a second answer to a repeated request
             self._reset(now, identify, "new boot id" if not same_boot else "unasked Identify")
@@ -503,7 +509,7 @@ class HostEnd:
 
     def _connected(self, identify: Identify, now: float) -> None:
         self.identify = identify
-        self.phase = HostPhase.CONNECTED
+        self.phase = _CONNECTED
         self._connected_once = True
         self._reset_seen = False
         hs = self._hs
@@ -531,7 +537,7 @@ class HostEnd:
         wire_s = self._report_wire_s(report)
         self._note_board_clock(report, now, wire_s)
         self._cycle.reported(now, self._report_due_at(report, wire_s))
-        if self.phase is HostPhase.CONNECTED:
+        if self.phase is _CONNECTED:
             self._acknowledge(report.ack, now)
         e = self._estop
         if e.latched and e.releasing is None:
@@ -649,7 +655,7 @@ class HostEnd:
         hs = self._hs
         assert hs is not None
         if now >= hs.started + self._handshake_s(hs):
-            self.phase = HostPhase.DOWN
+            self.phase = _DOWN
             self._hs = None
             rate = self._pacer.baudrate or self.settings.baudrate
             baud = f"{rate} baud" if rate else "its baud rate"
@@ -937,7 +943,7 @@ class HostEnd:
             # A board fresh from reset announces last_seq 0; asking for 1 would make its
             # unasked boot Identify look like the answer to this request.
             self.next_seq = 2
-        self.phase = HostPhase.HANDSHAKING
+        self.phase = _HANDSHAKING
         self._hs = _Handshake(self.next_seq, now, now, self.settings.handshake_retry_s)
         self._stream = None if self._reset_seen else self._stream
         e = self._estop
@@ -963,14 +969,14 @@ class HostEnd:
         self._set_rto_floor()
 
     def _down(self, now: float, why: str) -> None:
-        self.phase = HostPhase.DOWN
+        self.phase = _DOWN
         self._hs = None
         self._emit(LinkDown(why))
         self._fail_inflight(f"link lost: {why}", now)
 
     def _gone(self, now: float) -> bool:
         s = self.settings
-        if not self._connected_once or self.phase is HostPhase.CONNECTED or self._last_rx is None:
+        if not self._connected_once or self.phase is _CONNECTED or self._last_rx is None:
             return False
         if now < self._last_rx + s.give_up_s:
             return False
@@ -986,9 +992,9 @@ class HostEnd:
         self._end(VersionRefused(version, why), FailReason.VERSION, why)
 
     def _end(self, event: HostEvent | None, reason: FailReason, why: str) -> None:
-        if self.phase is HostPhase.ENDED:
+        if self.phase is _ENDED:
             return
-        self.phase = HostPhase.ENDED
+        self.phase = _ENDED
         self._end_reason, self._end_why = reason, why
         if event is not None:
             self._emit(event)
