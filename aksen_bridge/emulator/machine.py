@@ -5,10 +5,10 @@ the host's bytes come in; everything else happens here, the same way under eithe
 
 from __future__ import annotations
 
-import math
 import os
 import random
 from collections.abc import Callable
+from math import ceil
 
 from .audit import Audit
 from .emulated_board import EmulatedBoard, PythonEmulatedBoard
@@ -67,6 +67,7 @@ class Machine:
         baud = scenario.baud if paced and not getattr(self.board, "paces_uart", False) else None
         self.to_board = PacedLine(baud)
         self.to_host = PacedLine(baud)
+        self._lines = (self.to_board, self.to_host)
         # The clock sleeps until a whole frame has arrived (virtual time), or until each byte
         # (real time behind a pty, where the host sees bytes as a UART delivers them).
         self.whole_frames = whole_frames
@@ -215,11 +216,11 @@ class Machine:
         soonest = now + 1
         tick = self.board.next_tick_in(now)
         due = now + tick if tick > 1 else soonest
-        for line in (self.to_board, self.to_host):
+        for line in self._lines:
             if line.chunks:
                 arrives = line.next_due(self.whole_frames)
                 if arrives is not None:
-                    at = math.ceil(arrives - 1e-9)
+                    at = ceil(arrives - 1e-9)
                     if at < due:
                         due = at if at > soonest else soonest
         if self._resets:

@@ -119,13 +119,15 @@ class DirectLockstep:
     # --- the clock -------------------------------------------------------------------------
 
     def _emulator_tick(self) -> None:
-        m = self.machine
-        m.run_until(min(int(self.now * 1000.0 + 1e-6), self._limit))
+        m, limit = self.machine, self._limit
+        target = int(self.now * 1000.0 + 1e-6)
+        m.run_until(target if target < limit else limit)
         if m.host_out:
             self._to_host.append(m.take_host_bytes())
-        if m.now >= self._limit:
+        if m.now >= limit:
             self._end("the emulator's time limit passed")
-        self._emu_at = min(m.next_due(), self._limit) / 1000.0
+        due = m.next_due()
+        self._emu_at = (due if due < limit else limit) / 1000.0
 
     def _board_reads(self) -> None:
         """The emulator's reader: the machine takes what the host wrote this instant."""
