@@ -224,6 +224,11 @@ class DirectLockstep:
             if not events:
                 break
             self._handle(events)
+            if len(events) == 1 and type(events[0]) is CommandAcked:
+                # A SetMotors went out (each cycle): handling its ack touches nothing of the
+                # host end, and a poll at the same instant on the same state finds nothing
+                # more to do, so the poll again (the asyncio link's) is left out.
+                break
         # The link re-arms its timer after every kick; only the last one of an instant counts,
         # so the deadline is asked for once, when the instant ends (``_arm``).
         self._armed = False
