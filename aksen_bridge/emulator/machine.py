@@ -144,7 +144,7 @@ class Machine:
         if not self.cable_in:
             self.lost_to_cable += len(data)
             return
-        if self._faulty(self.faults_to_board):
+        if self._wire_faults and self._faulty(self.faults_to_board):
             for stall, piece in self.faults_to_board.apply(data):
                 self.to_board.push(piece, at, stall)
         elif self.to_board.byte_ms == 0.0 and self.to_board.idle:
@@ -268,7 +268,7 @@ class Machine:
         if out:
             if not self.cable_in:
                 self.lost_to_cable += len(out)
-            elif self._faulty(self.faults_to_host):
+            elif self._wire_faults and self._faulty(self.faults_to_host):
                 for stall, piece in self.faults_to_host.apply(out):
                     to_host.push(piece, now, stall)
             elif to_host.byte_ms == 0.0 and not to_host.chunks:
