@@ -180,14 +180,19 @@ class CourseGeometry:
     def line_distance(self, x: float, y: float) -> float:
         """Distance from (x, y) to the nearest tape centreline (inf when none is near)."""
         best = math.inf
-        for box in self.tape_near(x, y):
-            if box.x1 - box.x0 > box.y1 - box.y0:  # horizontal strip
-                cx = min(max(x, box.x0), box.x1)
-                d = math.hypot(x - cx, y - (box.y0 + box.y1) / 2)
+        hypot = math.hypot
+        s = self._spacing  # tape_near, inline (every 20 ms of a moving robot's world time)
+        for box in self._tape_buckets.get((math.floor(x / s + 0.5), math.floor(y / s + 0.5)), ()):
+            x0, x1, y0, y1 = box.x0, box.x1, box.y0, box.y1
+            # The clamps as min(max()) would give them, without the calls.
+            if x1 - x0 > y1 - y0:  # horizontal strip
+                cx = x0 if x0 > x else x
+                d = hypot(x - (x1 if x1 < cx else cx), y - (y0 + y1) / 2)
             else:
-                cy = min(max(y, box.y0), box.y1)
-                d = math.hypot(x - (box.x0 + box.x1) / 2, y - cy)
-            best = min(best, d)
+                cy = y0 if y0 > y else y
+                d = hypot(x - (x0 + x1) / 2, y - (y1 if y1 < cy else cy))
+            if d < best:
+                best = d
         return best
 
     def on_course(self, x: float, y: float) -> bool:
