@@ -206,7 +206,10 @@ class SetMotors(Command):
     @classmethod
     def _build(cls, payload: bytes) -> Self:
         left, right, deadline = _MOTORS.unpack(payload)
-        return cls._construct(_unpack_motor("left", left), _unpack_motor("right", right), deadline)
+        speed_left, speed_right = _MOTOR_SPEED.get(left), _MOTOR_SPEED.get(right)
+        if speed_left is None or speed_right is None:  # reserved bits or too fast: say which
+            speed_left, speed_right = _unpack_motor("left", left), _unpack_motor("right", right)
+        return cls._construct(speed_left, speed_right, deadline)
 
     @property
     def stops(self) -> bool:
@@ -230,6 +233,15 @@ def _unpack_motor(name: str, byte: int) -> int:
             f"SetMotors: {name} speed must be in 0..{MAX_MOTOR_SPEED}, got {speed}",
         )
     return -speed if byte & _MOTOR_BACKWARD else speed
+
+
+# Every valid motor byte and its speed, as _unpack_motor gives them: in lockstep a SetMotors is
+# decoded twice a control cycle (by the audit and by the board).
+_MOTOR_SPEED = {
+    byte: _unpack_motor("left", byte)
+    for byte in range(256)
+    if not byte & 0x70 and byte & _MOTOR_SPEED_MASK <= MAX_MOTOR_SPEED
+}
 
 
 @dataclass(frozen=True, slots=True)
