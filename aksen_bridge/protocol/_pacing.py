@@ -29,9 +29,12 @@ class WirePacer:
     at: float = 0.0
 
     def _drain(self, now: float) -> None:
-        if self.baudrate and now > self.at:
-            self.level = max(0.0, self.level - (now - self.at) * self.baudrate / 10)
-        self.at = max(self.at, now)
+        # (max() by hand: the same values, a few times every poll)
+        if now > self.at:
+            if self.baudrate:
+                level = self.level - (now - self.at) * self.baudrate / 10
+                self.level = level if level > 0.0 else 0.0
+            self.at = now
 
     def free(self, now: float) -> bool:
         """The line has carried everything written: the next frame may go."""
