@@ -97,6 +97,8 @@ class Machine:
         self._due: int | None = None  # next_due, until something changes
         self._world_at = 0  # physics has run up to here (world ms)
         self._applied = (0, 0, 0)  # what the world last took of the actuators
+        w = scenario.wiring  # the ports the world sees, looked up once (asked every SetMotors)
+        self._ports = (w.motor_left, w.motor_right, w.claw_servo)
         self.audit = Audit()
         self.pulls_done = 0
         self.resets_done = 0
@@ -121,8 +123,9 @@ class Machine:
         self._applied = self._actuator_key()
 
     def _actuator_key(self) -> tuple[int, int, int]:
-        act, w = self.board.actuators, self.scenario.wiring
-        return act.motors[w.motor_left], act.motors[w.motor_right], act.servos[w.claw_servo]
+        act = self.board.actuators
+        left, right, claw = self._ports
+        return act.motors[left], act.motors[right], act.servos[claw]
 
     def _actuate(self) -> None:
         """The world takes the board's actuators if what it sees of them (the motors, the
