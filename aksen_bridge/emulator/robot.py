@@ -18,6 +18,11 @@ __all__ = ["Robot", "overlaps", "pwm_to_speed"]
 _PWM_MAX = 10
 
 
+def _lag(dt_ms: int, tau_ms: float) -> float:
+    """How far a wheel closes on its target in ``dt_ms`` (first-order lag, explicit step)."""
+    return 1.0 if tau_ms <= 0.0 else min(1.0, dt_ms / tau_ms)
+
+
 def pwm_to_speed(pwm: int, spec: RobotSpec) -> float:
     """Wheel speed (m/s) for a signed PWM: nothing inside the dead band, then linear to max."""
     level = abs(pwm)
@@ -90,6 +95,7 @@ class Robot:
         noise_due = self._noise_due_ms
         tl = self.target_left * self._noise_left
         tr = self.target_right * self._noise_right
+        a_sub, dt_sub = _lag(sub_ms, tau), sub_ms / 1000.0
         while now_ms < end_ms:
             if now_ms >= noise_due:
                 self._redraw_noise(now_ms)
@@ -99,14 +105,10 @@ class Robot:
             if not (vl or vr or tl or tr):
                 break  # at rest nothing changes (the wheel noise waits for the next move)
             dt_ms = end_ms - now_ms
-            if dt_ms > sub_ms:
-                dt_ms = sub_ms
-            if tau <= 0.0:
-                a = 1.0
-            else:  # first-order lag
-                a = dt_ms / tau
-                if a > 1.0:
-                    a = 1.0
+            if dt_ms >= sub_ms:  # a whole substep: its lag and length worked out above
+                dt_ms, a, dt = sub_ms, a_sub, dt_sub
+            else:
+                a, dt = _lag(dt_ms, tau), dt_ms / 1000.0
             vl += (tl - vl) * a
             vr += (tr - vr) * a
             # Stop a decaying wheel for good instead of creeping for ever on floats.
@@ -114,7 +116,6 @@ class Robot:
                 vl = 0.0
             if tr == 0.0 and -1e-4 < vr < 1e-4:
                 vr = 0.0
-            dt = dt_ms / 1000.0
             v = (vl + vr) / 2
             w = (vr - vl) / track
             mid = heading + w * dt / 2  # midpoint rule
