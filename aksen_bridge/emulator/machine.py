@@ -5,10 +5,10 @@ the host's bytes come in; everything else happens here, the same way under eithe
 
 from __future__ import annotations
 
-import math
 import os
 import random
 from collections.abc import Callable
+from math import ceil
 
 from .audit import Audit
 from .emulated_board import EmulatedBoard, PythonEmulatedBoard
@@ -67,6 +67,7 @@ class Machine:
         baud = scenario.baud if paced and not getattr(self.board, "paces_uart", False) else None
         self.to_board = PacedLine(baud)
         self.to_host = PacedLine(baud)
+        self._lines = (self.to_board, self.to_host)
         # The clock sleeps until a whole frame has arrived (virtual time), or until each byte
         # (real time behind a pty, where the host sees bytes as a UART delivers them).
         self.whole_frames = whole_frames
@@ -96,6 +97,8 @@ class Machine:
         self._due: int | None = None  # next_due, until something changes
         self._world_at = 0  # physics has run up to here (world ms)
         self._applied = (0, 0, 0)  # what the world last took of the actuators
+        w = scenario.wiring  # the ports the world sees, looked up once (asked every SetMotors)
+        self._ports = (w.motor_left, w.motor_right, w.claw_servo)
         self.audit = Audit()
         self.pulls_done = 0
         self.resets_done = 0
@@ -120,8 +123,9 @@ class Machine:
         self._applied = self._actuator_key()
 
     def _actuator_key(self) -> tuple[int, int, int]:
-        act, w = self.board.actuators, self.scenario.wiring
-        return act.motors[w.motor_left], act.motors[w.motor_right], act.servos[w.claw_servo]
+        act = self.board.actuators
+        left, right, claw = self._ports
+        return act.motors[left], act.motors[right], act.servos[claw]
 
     def _actuate(self) -> None:
         """The world takes the board's actuators if what it sees of them (the motors, the
@@ -143,7 +147,7 @@ class Machine:
         if not self.cable_in:
             self.lost_to_cable += len(data)
             return
-        if self._faulty(self.faults_to_board):
+        if self._wire_faults and self._faulty(self.faults_to_board):
             for stall, piece in self.faults_to_board.apply(data):
                 self.to_board.push(piece, at, stall)
         elif self.to_board.byte_ms == 0.0 and self.to_board.idle:
@@ -182,16 +186,18 @@ class Machine:
         lazy: the world catches up (in substeps) only when something touches it (a sensor
         read, an actuator change, an event), so a wake-up that only moves bytes costs none."""
         hold = self._hold
-        cap = hold() if hold is not None else None
-        self.held = cap is not None and cap < target_ms
-        if cap is not None and self.held:
-            target_ms = max(self.now, cap)
+        if hold is not None:
+            cap = hold()
+            self.held = cap is not None and cap < target_ms
+            if cap is not None and self.held:
+                target_ms = max(self.now, cap)
         while True:
             if self._serviced_at != self.now:
                 self.service()
             if self.now >= target_ms:
                 return
-            self.now = min(self.next_due(), target_ms)
+            due = self.next_due()
+            self.now = due if due < target_ms else target_ms
 
     def sync_world(self) -> None:
         """Physics up to now."""
@@ -213,11 +219,11 @@ class Machine:
         soonest = now + 1
         tick = self.board.next_tick_in(now)
         due = now + tick if tick > 1 else soonest
-        for line in (self.to_board, self.to_host):
+        for line in self._lines:
             if line.chunks:
                 arrives = line.next_due(self.whole_frames)
                 if arrives is not None:
-                    at = math.ceil(arrives - 1e-9)
+                    at = ceil(arrives - 1e-9)
                     if at < due:
                         due = at if at > soonest else soonest
         if self._resets:
@@ -265,7 +271,7 @@ class Machine:
         if out:
             if not self.cable_in:
                 self.lost_to_cable += len(out)
-            elif self._faulty(self.faults_to_host):
+            elif self._wire_faults and self._faulty(self.faults_to_host):
                 for stall, piece in self.faults_to_host.apply(out):
                     to_host.push(piece, now, stall)
             elif to_host.byte_ms == 0.0 and not to_host.chunks:

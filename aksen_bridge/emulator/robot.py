@@ -18,6 +18,11 @@ __all__ = ["Robot", "overlaps", "pwm_to_speed"]
 _PWM_MAX = 10
 
 
+def _lag(dt_ms: int, tau_ms: float) -> float:
+    """How far a wheel closes on its target in ``dt_ms`` (first-order lag, explicit step)."""
+    return 1.0 if tau_ms <= 0.0 else min(1.0, dt_ms / tau_ms)
+
+
 def pwm_to_speed(pwm: int, spec: RobotSpec) -> float:
     """Wheel speed (m/s) for a signed PWM: nothing inside the dead band, then linear to max."""
     level = abs(pwm)
@@ -86,15 +91,24 @@ class Robot:
         x, y, heading = self.x, self.y, self.heading
         vl, vr = self.v_left, self.v_right
         pose: tuple[float, float, float] | None = None
+        # The targets change only with the noise (set_pwm comes between calls).
+        noise_due = self._noise_due_ms
+        tl = self.target_left * self._noise_left
+        tr = self.target_right * self._noise_right
+        a_sub, dt_sub = _lag(sub_ms, tau), sub_ms / 1000.0
         while now_ms < end_ms:
-            if now_ms >= self._noise_due_ms:
+            if now_ms >= noise_due:
                 self._redraw_noise(now_ms)
-            tl = self.target_left * self._noise_left
-            tr = self.target_right * self._noise_right
+                noise_due = self._noise_due_ms
+                tl = self.target_left * self._noise_left
+                tr = self.target_right * self._noise_right
             if not (vl or vr or tl or tr):
                 break  # at rest nothing changes (the wheel noise waits for the next move)
-            dt_ms = min(sub_ms, end_ms - now_ms)
-            a = 1.0 if tau <= 0.0 else min(1.0, dt_ms / tau)  # first-order lag
+            dt_ms = end_ms - now_ms
+            if dt_ms >= sub_ms:  # a whole substep: its lag and length worked out above
+                dt_ms, a, dt = sub_ms, a_sub, dt_sub
+            else:
+                a, dt = _lag(dt_ms, tau), dt_ms / 1000.0
             vl += (tl - vl) * a
             vr += (tr - vr) * a
             # Stop a decaying wheel for good instead of creeping for ever on floats.
@@ -102,14 +116,18 @@ class Robot:
                 vl = 0.0
             if tr == 0.0 and -1e-4 < vr < 1e-4:
                 vr = 0.0
-            dt = dt_ms / 1000.0
             v = (vl + vr) / 2
             w = (vr - vl) / track
             mid = heading + w * dt / 2  # midpoint rule
             nx, ny, nh = x + v * cos(mid) * dt, y + v * sin(mid) * dt, heading + w * dt
             # No point of the robot moves farther than this (L1 bounds the distance; a turn
             # moves the farthest point by reach times the angle).
-            budget -= abs(nx - x) + abs(ny - y) + reach * abs(nh - heading)
+            dx, dy, dh = nx - x, ny - y, nh - heading
+            budget -= (
+                (dx if dx >= 0.0 else -dx)
+                + (dy if dy >= 0.0 else -dy)
+                + reach * (dh if dh >= 0.0 else -dh)
+            )
             now_ms += dt_ms
             if budget <= 0.0:
                 pose = (nx, ny, nh)

@@ -25,15 +25,23 @@ class PacedLine:
         # the head frame is still on its way and return at once.
         self._nothing_before: float | None = None
         self._whole = False  # the mode that time was worked out for
+        # next_due's answer for the head chunk as it stands (asked at every wake-up), by mode.
+        self._due: tuple[bool, float] | None = None
+        self._queued = 0  # bytes in ``chunks``, the head's handed-over ones included
 
     def push(self, data: bytes, now_ms: float, stall_ms: float = 0.0) -> None:
         if not data:
             return
         begin = max(self._free_at, now_ms) + stall_ms
-        if not self.chunks:
-            self._nothing_before = None  # a new head
+        new_head = not self.chunks
         self.chunks.append((begin, data))
         self._free_at = begin + len(data) * self.byte_ms
+        self._queued += len(data)
+        if new_head:
+            # Worked out now for the mode of the last pop, as pop would (the next one,
+            # often at this very instant, then returns at once).
+            self._due = None
+            self._nothing_before = self._first_arrival(self._whole)
 
     def pop(self, now_ms: float, whole_frames: bool = False) -> bytes:
         """Every byte that has fully arrived by ``now_ms``; with ``whole_frames``, only up to
@@ -43,23 +51,28 @@ class PacedLine:
         if ready is not None and now_ms < ready and whole_frames is self._whole:
             return b""
         out: list[bytes] = []
+        byte_ms, sent = self.byte_ms, self._sent
         while chunks:
             begin, data = chunks[0]
             if begin > now_ms:
                 break
-            if self.byte_ms:
-                done = min(len(data), int((now_ms - begin) / self.byte_ms + 1e-9))
-            else:
-                done = len(data)
-            if whole_frames and done < len(data):
-                done = data.rfind(0, self._sent, done) + 1 or self._sent
-            if done > self._sent:
-                out.append(data[self._sent : done])
-                self._sent = done
-            if done < len(data):
+            size = done = len(data)
+            if byte_ms:
+                arrived = int((now_ms - begin) / byte_ms + 1e-9)
+                if arrived < size:
+                    done = arrived
+            if whole_frames and done < size:
+                done = data.rfind(0, sent, done) + 1 or sent
+            if done > sent:
+                out.append(data[sent:done])
+                sent = done
+            if done < size:
                 break
             chunks.popleft()
-            self._sent = 0
+            self._queued -= size
+            sent = 0
+        self._sent = sent
+        self._due = None
         self._nothing_before = self._first_arrival(whole_frames) if chunks else None
         self._whole = whole_frames
         return b"".join(out)
@@ -81,15 +94,21 @@ class PacedLine:
         clock that sleeps until then wakes once a frame, not once a byte. None when idle."""
         if not self.chunks:
             return None
+        due = self._due
+        if due is not None and due[0] is whole_frames:
+            return due[1]
         begin, data = self.chunks[0]
         if not whole_frames:
-            return begin + (self._sent + 1) * self.byte_ms
-        first = self._sent
-        while first < len(data) and data[first] == 0:
-            first += 1  # a leading delimiter travels with the frame behind it
-        zero = data.find(0, first)
-        last = zero if zero >= 0 else len(data) - 1
-        return begin + (last + 1) * self.byte_ms
+            at = begin + (self._sent + 1) * self.byte_ms
+        else:
+            first = self._sent
+            while first < len(data) and data[first] == 0:
+                first += 1  # a leading delimiter travels with the frame behind it
+            zero = data.find(0, first)
+            last = zero if zero >= 0 else len(data) - 1
+            at = begin + (last + 1) * self.byte_ms
+        self._due = (whole_frames, at)
+        return at
 
     def discard(self, now_ms: float, fifo: int = 0) -> int:
         """The sender discarded what it had not sent (tcflush): the byte on the line at
@@ -108,7 +127,8 @@ class PacedLine:
             if take:
                 kept.append((begin, data[:take]))
         self.chunks = kept
-        self._nothing_before = None  # worked out for the bytes that were there
+        self._queued = sum(len(data) for _, data in kept)
+        self._nothing_before = self._due = None  # worked out for the bytes that were there
         if kept:
             begin, data = kept[-1]
             self._free_at = begin + len(data) * self.byte_ms
@@ -119,13 +139,13 @@ class PacedLine:
 
     def backlog(self) -> int:
         """Bytes written but not yet arrived."""
-        return sum(len(d) for _, d in self.chunks) - self._sent
+        return self._queued - self._sent
 
     def clear(self) -> None:
         """Lose everything on the wire (cable pulled, board reset)."""
         self.chunks.clear()
-        self._sent = 0
-        self._nothing_before = None
+        self._queued = self._sent = 0
+        self._nothing_before = self._due = None
 
     @property
     def idle(self) -> bool:

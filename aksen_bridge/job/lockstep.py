@@ -47,6 +47,7 @@ from ..protocol import (
 )
 from ..protocol.host import (
     BoardReset,
+    CommandAcked,
     CommandFailed,
     CommandRefused,
     Connected,
@@ -118,13 +119,15 @@ class DirectLockstep:
     # --- the clock -------------------------------------------------------------------------
 
     def _emulator_tick(self) -> None:
-        m = self.machine
-        m.run_until(min(int(self.now * 1000.0 + 1e-6), self._limit))
+        m, limit = self.machine, self._limit
+        target = int(self.now * 1000.0 + 1e-6)
+        m.run_until(target if target < limit else limit)
         if m.host_out:
             self._to_host.append(m.take_host_bytes())
-        if m.now >= self._limit:
+        if m.now >= limit:
             self._end("the emulator's time limit passed")
-        self._emu_at = min(m.next_due(), self._limit) / 1000.0
+        due = m.next_due()
+        self._emu_at = (due if due < limit else limit) / 1000.0
 
     def _board_reads(self) -> None:
         """The emulator's reader: the machine takes what the host wrote this instant."""
@@ -221,6 +224,11 @@ class DirectLockstep:
             if not events:
                 break
             self._handle(events)
+            if len(events) == 1 and type(events[0]) is CommandAcked:
+                # A SetMotors went out (each cycle): handling its ack touches nothing of the
+                # host end, and a poll at the same instant on the same state finds nothing
+                # more to do, so the poll again (the asyncio link's) is left out.
+                break
         # The link re-arms its timer after every kick; only the last one of an instant counts,
         # so the deadline is asked for once, when the instant ends (``_arm``).
         self._armed = False
@@ -267,6 +275,8 @@ class DirectLockstep:
 
     def _handle(self, events: list[HostEvent]) -> None:
         for event in events:
+            if type(event) is CommandAcked:
+                continue  # the most common after reports, and nothing to do (a done handle)
             if isinstance(event, ReportArrived):
                 item = report_of(event, self.now)
                 if item is None:

@@ -24,6 +24,7 @@ from ._crc import crc16
 from ._errors import FrameError, FrameErrorKind, PayloadError
 from ._legacy import v1_board_version
 from ._messages import BOARD_MESSAGES, HOST_MESSAGES, BoardMessage, Command
+from ._quick_init import quick_init
 
 __all__ = [
     "DELIMITER",
@@ -45,6 +46,7 @@ class Direction(Enum):
     BOARD_TO_HOST = "board_to_host"
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Received:
     """A host frame as the board sees it: the command, its sequence number and its CRC (a NAK
@@ -110,6 +112,11 @@ class FrameDecoder:
     )
     _buffer: bytearray = field(default_factory=bytearray)
     _discarding: bool = False
+    # Host frames (the board's side)? Asked per frame; an enum member's lookup is dear on 3.11.
+    _host: bool = field(init=False, default=False)
+
+    def __post_init__(self) -> None:
+        self._host = self.direction is Direction.HOST_TO_BOARD
 
     def feed(self, data: bytes) -> list[BoardMessage | Received | FrameError]:
         events: list[BoardMessage | Received | FrameError] = []
@@ -119,8 +126,11 @@ class FrameDecoder:
             if zero < 0:
                 self._collect(data[start:], events)
                 return events
-            self._collect(data[start:zero], events)
-            self._end_frame(events)
+            if self._buffer or self._discarding or zero - start > MAX_WIRE_FRAME - 1:
+                self._collect(data[start:zero], events)
+                self._end_frame(events)
+            elif zero > start:  # a whole frame in this chunk (the usual): not via the buffer
+                self._frame(bytes(data[start:zero]), events)
             start = zero + 1
 
     def _collect(self, chunk: bytes, events: list[BoardMessage | Received | FrameError]) -> None:
@@ -146,6 +156,9 @@ class FrameDecoder:
             return  # an idle or resynchronising delimiter, not a frame
         encoded = bytes(self._buffer)
         self._buffer.clear()
+        self._frame(encoded, events)
+
+    def _frame(self, encoded: bytes, events: list[BoardMessage | Received | FrameError]) -> None:
         event = self.decode(encoded)
         if isinstance(event, FrameError):
             self._error(events, event)
@@ -159,7 +172,7 @@ class FrameDecoder:
 
     def decode(self, encoded: bytes) -> BoardMessage | Received | FrameError:
         """Decode one COBS-encoded frame without its delimiter."""
-        if self.direction is not Direction.HOST_TO_BOARD:
+        if not self._host:
             return self._decode(encoded)
         hit = _RECENT_HOST_FRAMES.get(encoded)
         if hit is not None:
@@ -178,7 +191,7 @@ class FrameDecoder:
             body = cobs_decode(encoded)
         except CobsError as exc:
             return FrameError(FrameErrorKind.GARBAGE, str(exc))
-        host = self.direction is Direction.HOST_TO_BOARD
+        host = self._host
         header = HOST_HEADER_SIZE if host else BOARD_HEADER_SIZE
         if len(body) < header + CRC_SIZE:
             return FrameError(

@@ -90,7 +90,9 @@ _NUDGE_AFTER_S = 0.05
 
 
 def _frame_size(handle: Handle) -> int:
-    return len(handle.command.pack()) + 7  # header 3, CRC 2, COBS 1, delimiter 1
+    command = handle.command
+    size = command.SIZE  # a fixed payload size: no need to pack (asked at every poll)
+    return (len(command.pack()) if size is None else size) + 7  # header 3, CRC 2, COBS, 0x00
 
 
 def _overwrites(new: LcdText | LcdClear, old: Command) -> bool:
@@ -113,6 +115,12 @@ class HostPhase(StrEnum):
     CONNECTED = "connected"
     DOWN = "down"  # the transport is to be reopened; then connect() again
     ENDED = "ended"  # gave up, wrong version or closed: for good
+
+
+# The phases as plain names: a member's lookup on its enum class costs about 70 ns on Python
+# 3.11, and poll and next_deadline read them several times an instant.
+_IDLE, _HANDSHAKING, _CONNECTED = HostPhase.IDLE, HostPhase.HANDSHAKING, HostPhase.CONNECTED
+_DOWN, _ENDED = HostPhase.DOWN, HostPhase.ENDED
 
 
 @dataclass(slots=True)
@@ -159,7 +167,7 @@ class HostEnd:
 
     def __init__(self, settings: HostSettings | None = None) -> None:
         self.settings = settings or HostSettings()
-        self.phase = HostPhase.IDLE
+        self.phase = _IDLE
         self.identify: Identify | None = None
         self.next_seq = 2
         self.rtt = RttEstimator(self.settings.rto_floor_s, self.settings.rto_ceiling_s)
@@ -226,7 +234,7 @@ class HostEnd:
 
     def connect(self, now: float, baudrate: int | None = None) -> None:
         """A (re)opened transport: handshake on it. ``baudrate`` None means no pacing."""
-        if self.phase is HostPhase.ENDED:
+        if self.phase is _ENDED:
             return
         self._decoder = FrameDecoder(Direction.BOARD_TO_HOST)
         self._pacer = WirePacer(baudrate, at=now)
@@ -241,7 +249,7 @@ class HostEnd:
             self._down(now, why)
 
     def _live(self) -> bool:
-        return self.phase in (HostPhase.HANDSHAKING, HostPhase.CONNECTED)
+        return self.phase in (_HANDSHAKING, _CONNECTED)
 
     def close(self, now: float) -> None:
         self._end(None, FailReason.CLOSED, "the link is closed")
@@ -265,14 +273,16 @@ class HostEnd:
 
     def poll(self, now: float) -> bytes:
         """Run the timers; the bytes to write now (events wait in ``events()``)."""
-        out = bytearray()
         self._blocked = False
         self._held_until = None
-        if self.phase in (HostPhase.IDLE, HostPhase.ENDED):
+        phase = self.phase
+        if phase is _IDLE or phase is _ENDED:
             return b""
-        self._expire_motors(now)
-        if self._gone(now) or self.phase is HostPhase.DOWN:
+        if self._motors is not None:
+            self._expire_motors(now)
+        if phase is not _CONNECTED and (self._gone(now) or self.phase is _DOWN):
             return b""
+        out = bytearray()
         e = self._estop
         if e.latched and e.releasing is None and e.due_at is not None and now >= e.due_at:
             # Ahead of everything and past the pacing: it is the one frame that must not wait.
@@ -282,36 +292,38 @@ class HostEnd:
             self._write(out, _ESTOP_FRAME, now)
             self.counters["estops_sent"] += 1
             e.due_at = now + self.settings.estop_resend_s
-        if self.phase is HostPhase.HANDSHAKING:
+        if self.phase is _HANDSHAKING:
             self._handshake_tick(now, out)
         elif self._last_rx is not None and now >= self._silent_at(self._last_rx):
             quiet_s = self.settings.lost_after_s
             self._down(now, self._noise.why(quiet_s, now - self._last_rx))
         else:
-            self._retransmit_tick(now)
-            self._nudge(now)
+            if self._inflight:  # nothing to time out or nudge for without frames in flight
+                self._retransmit_tick(now)
+                self._nudge(now)
             self._send_due(now, out)
-            self._keepalive(now, out)
+            if now >= self._last_tx + self.settings.keepalive_s:
+                self._keepalive(now, out)
         return bytes(out)
 
     def next_deadline(self) -> float | None:
         """When ``poll`` must run next (None: only new input or a submit changes anything)."""
-        if self.phase in (HostPhase.IDLE, HostPhase.ENDED):
+        if self.phase in (_IDLE, _ENDED):
             return None
         s = self.settings
         times: list[float] = []
         if self._motors is not None and self._motors.expires_at is not None:
             times.append(self._motors.expires_at - self._send_time(self._motors))
-        if self._connected_once and self.phase is not HostPhase.CONNECTED and self._last_rx:
+        if self._connected_once and self.phase is not _CONNECTED and self._last_rx:
             times.append(self._last_rx + s.give_up_s)
-        if self.phase is HostPhase.DOWN:
+        if self.phase is _DOWN:
             return min(times, default=None)
         e = self._estop
         if e.latched and e.releasing is None and e.due_at is not None:
             times.append(e.due_at)
-        if self._hs is not None and self.phase is HostPhase.HANDSHAKING:
+        if self._hs is not None and self.phase is _HANDSHAKING:
             times += [self._hs.next_at, self._hs.started + self._handshake_s(self._hs)]
-        if self.phase is HostPhase.CONNECTED:
+        if self.phase is _CONNECTED:
             if self._last_rx is not None:
                 times.append(self._silent_at(self._last_rx))
             if self._repeat is not None and not self._blocked:
@@ -325,7 +337,7 @@ class HostEnd:
                 times.append(self._held_until)
             if self._keepalive_possible():
                 times.append(self._last_tx + s.keepalive_s)
-            nudge_at = self._nudge_at()
+            nudge_at = self._nudge_at() if self._inflight else None
             if nudge_at is not None:
                 times.append(nudge_at)
         return min(times, default=None)
@@ -341,7 +353,7 @@ class HostEnd:
         if isinstance(command, IdentifyRequest):
             raise ValueError("the host end handshakes by itself; IdentifyRequest is not submitted")
         handle = Handle(command, now)
-        if self.phase is HostPhase.ENDED:
+        if self.phase is _ENDED:
             self._fail(handle, self._end_reason, self._end_why)
         elif isinstance(command, SetMotors):
             if self._estop.latched and not command.stops:
@@ -379,7 +391,7 @@ class HostEnd:
         until a report shows it held, and re-apply it after every reset. The handle resolves
         (CommandAcked) once a report confirms it."""
         handle = Handle(EmergencyStop(), now)
-        if self.phase is HostPhase.ENDED:
+        if self.phase is _ENDED:
             self._fail(handle, self._end_reason, self._end_why)
             return handle
         e = self._estop
@@ -411,7 +423,7 @@ class HostEnd:
     def release(self, now: float) -> Handle:
         """Send Release (sequenced); the e-stop unlatches when it is acked."""
         handle = Handle(Release(), now)
-        if self.phase is HostPhase.ENDED:
+        if self.phase is _ENDED:
             self._fail(handle, self._end_reason, self._end_why)
             return handle
         if self._estop.latched:
@@ -426,7 +438,7 @@ class HostEnd:
 
     @property
     def connected(self) -> bool:
-        return self.phase is HostPhase.CONNECTED
+        return self.phase is _CONNECTED
 
     @property
     def in_flight(self) -> int:
@@ -454,7 +466,7 @@ class HostEnd:
         self._noise.damaged_frame(now)
         if self._hs is not None:
             self._hs.damaged += 1
-        if error.kind is FrameErrorKind.LEGACY and self.phase is HostPhase.HANDSHAKING:
+        if error.kind is FrameErrorKind.LEGACY and self.phase is _HANDSHAKING:
             found = re.search(r"protocol (\d+)", error.detail)
             self._refuse_version(int(found.group(1)) if found else 1)
 
@@ -465,10 +477,10 @@ class HostEnd:
         if isinstance(message, SensorReport):
             self._on_report(message, now)
         elif isinstance(message, Ack):
-            if self.phase is HostPhase.CONNECTED:
+            if self.phase is _CONNECTED:
                 self._acknowledge(message.seq, now)
         elif isinstance(message, Nak):
-            if self.phase is HostPhase.CONNECTED:
+            if self.phase is _CONNECTED:
                 self._on_nak(message, now)
         elif isinstance(message, Identify):
             self._on_identify(message, now)
@@ -482,7 +494,7 @@ class HostEnd:
         asked = self._hs.next_seq if self._hs is not None else self._answered_seq
         answer = asked is not None and identify.last_seq == (asked - 1) % SEQ_MODULO
         same_boot = self.identify is not None and self.identify.boot_id == identify.boot_id
-        if self.phase is HostPhase.CONNECTED:
+        if self.phase is _CONNECTED:
             if answer and same_boot:
                 return  # a second answer to a repeated request
             self._reset(now, identify, "new boot id" if not same_boot else "unasked Identify")
@@ -497,7 +509,7 @@ class HostEnd:
 
     def _connected(self, identify: Identify, now: float) -> None:
         self.identify = identify
-        self.phase = HostPhase.CONNECTED
+        self.phase = _CONNECTED
         self._connected_once = True
         self._reset_seen = False
         hs = self._hs
@@ -522,9 +534,10 @@ class HostEnd:
                 self._reset(now, None, "board time went backwards")
         self._last_raw = report.time_ms
         self._last_report_at = now
-        self._note_board_clock(report, now)
-        self._cycle.reported(now, self._report_due_at(report))
-        if self.phase is HostPhase.CONNECTED:
+        wire_s = self._report_wire_s(report)
+        self._note_board_clock(report, now, wire_s)
+        self._cycle.reported(now, self._report_due_at(report, wire_s))
+        if self.phase is _CONNECTED:
             self._acknowledge(report.ack, now)
         e = self._estop
         if e.latched and e.releasing is None:
@@ -538,11 +551,13 @@ class HostEnd:
                 e.confirmed, e.due_at = False, now  # the board dropped it (a reset): again
         stream = self._stream
         wanted = self.state.reports
-        configured = wanted is not None and wanted.period_ms > 0 and stream == wanted
+        configured = (
+            wanted is not None and wanted.period_ms > 0 and (stream is wanted or stream == wanted)
+        )
         channels = stream.channels if stream is not None else ()
         self._emit(ReportArrived(report, self._clock.unwrap(report.time_ms), channels, configured))
 
-    def _note_board_clock(self, report: SensorReport, now: float) -> None:
+    def _note_board_clock(self, report: SensorReport, now: float, wire_s: float) -> None:
         """Keep the report that arrived soonest after the board stamped it as the reference.
 
         The board stamps a report as it starts sending it, so at least the report's own wire
@@ -551,7 +566,7 @@ class HostEnd:
         with the least delay), so a congested line does not make deadlines fall in the past;
         the tolerance grows slowly with the reference's age to follow the crystals' drift.
         """
-        at = now - self._report_wire_s(report)
+        at = now - wire_s  # the report's own time on the line
         if self._ref is not None:
             raw, ref_at = self._ref
             predicted = raw + (at - ref_at) * 1000
@@ -640,7 +655,7 @@ class HostEnd:
         hs = self._hs
         assert hs is not None
         if now >= hs.started + self._handshake_s(hs):
-            self.phase = HostPhase.DOWN
+            self.phase = _DOWN
             self._hs = None
             rate = self._pacer.baudrate or self.settings.baudrate
             baud = f"{rate} baud" if rate else "its baud rate"
@@ -678,7 +693,10 @@ class HostEnd:
         """When the connected link counts as lost: ``lost_after_s`` without a frame, or, while
         damaged ones keep coming, up to ``give_up_s`` without a good one."""
         s = self.settings
-        return self._noise.silent_after(last_rx, s.lost_after_s, max(s.lost_after_s, s.give_up_s))
+        noise = self._noise
+        if noise.last_at is None:  # nothing damaged since: what silent_after gives then
+            return last_rx + s.lost_after_s
+        return noise.silent_after(last_rx, s.lost_after_s, max(s.lost_after_s, s.give_up_s))
 
     def _retransmit_tick(self, now: float) -> None:
         timer = self._timer_at
@@ -713,7 +731,8 @@ class HostEnd:
                 frame.sent_at = now
         # A full window holds back sequenced frames, never the motors (above): SetMotors is an
         # unsequenced setpoint, sent once and never resent (the next cycle brings a newer).
-        while len(self._inflight) < self.settings.window:
+        window = self.settings.window
+        while (self._front or self._queue or self._display) and len(self._inflight) < window:
             handle = self._next_to_send(now)
             if handle is None:
                 break
@@ -806,14 +825,14 @@ class HostEnd:
         period_s = self._stream.period_ms / 1000
         return period_s if self._cycle.running(now, period_s) else None
 
-    def _report_due_at(self, report: SensorReport) -> float:
+    def _report_due_at(self, report: SensorReport, wire_s: float) -> float:
         """The host time at which the report after ``report`` arrives at the earliest."""
         assert self._ref is not None
         raw, at = self._ref
         stamped = at + ((report.time_ms - raw + 32768) % 65536 - 32768) / 1000
         stream = self._stream
         period_s = stream.period_ms / 1000 if stream is not None else 0.0
-        return stamped + period_s + self._report_wire_s(report)
+        return stamped + period_s + wire_s
 
     def _report_wire_s(self, report: SensorReport) -> float:
         return self._pacer.byte_time_s(len(report.analog) + 11)  # header, payload, CRC, COBS
@@ -924,7 +943,7 @@ class HostEnd:
             # A board fresh from reset announces last_seq 0; asking for 1 would make its
             # unasked boot Identify look like the answer to this request.
             self.next_seq = 2
-        self.phase = HostPhase.HANDSHAKING
+        self.phase = _HANDSHAKING
         self._hs = _Handshake(self.next_seq, now, now, self.settings.handshake_retry_s)
         self._stream = None if self._reset_seen else self._stream
         e = self._estop
@@ -950,14 +969,14 @@ class HostEnd:
         self._set_rto_floor()
 
     def _down(self, now: float, why: str) -> None:
-        self.phase = HostPhase.DOWN
+        self.phase = _DOWN
         self._hs = None
         self._emit(LinkDown(why))
         self._fail_inflight(f"link lost: {why}", now)
 
     def _gone(self, now: float) -> bool:
         s = self.settings
-        if not self._connected_once or self.phase is HostPhase.CONNECTED or self._last_rx is None:
+        if not self._connected_once or self.phase is _CONNECTED or self._last_rx is None:
             return False
         if now < self._last_rx + s.give_up_s:
             return False
@@ -973,9 +992,9 @@ class HostEnd:
         self._end(VersionRefused(version, why), FailReason.VERSION, why)
 
     def _end(self, event: HostEvent | None, reason: FailReason, why: str) -> None:
-        if self.phase is HostPhase.ENDED:
+        if self.phase is _ENDED:
             return
-        self.phase = HostPhase.ENDED
+        self.phase = _ENDED
         self._end_reason, self._end_why = reason, why
         if event is not None:
             self._emit(event)

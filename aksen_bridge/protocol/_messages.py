@@ -28,6 +28,7 @@ from ._constants import (
     HostType,
 )
 from ._errors import FrameErrorKind, PayloadError
+from ._quick_init import quick_init
 
 __all__ = [
     "BOARD_MESSAGES",
@@ -164,8 +165,10 @@ class Ping(Command):
 
 _MOTOR_BACKWARD = 0x80
 _MOTOR_SPEED_MASK = 0x0F
+_MOTORS = struct.Struct("<BBH")  # compiled once: three SetMotors a control cycle
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class SetMotors(Command):
     """Both wheels in one frame, so they change together. Speed -10..10; negative is backward.
@@ -190,19 +193,23 @@ class SetMotors(Command):
     deadline_ms: int
 
     def __post_init__(self) -> None:
-        _check("left", self.left, -MAX_MOTOR_SPEED, MAX_MOTOR_SPEED)
-        _check("right", self.right, -MAX_MOTOR_SPEED, MAX_MOTOR_SPEED)
+        m = MAX_MOTOR_SPEED
+        if -m <= self.left <= m and -m <= self.right <= m and 0 <= self.deadline_ms <= 0xFFFF:
+            return  # all in range: the checks below would pass (the common case, every cycle)
+        _check("left", self.left, -m, m)
+        _check("right", self.right, -m, m)
         _check("deadline_ms", self.deadline_ms, 0, 0xFFFF)
 
     def pack(self) -> bytes:
-        return struct.pack(
-            "<BBH", _pack_motor(self.left), _pack_motor(self.right), self.deadline_ms
-        )
+        return _MOTORS.pack(_pack_motor(self.left), _pack_motor(self.right), self.deadline_ms)
 
     @classmethod
     def _build(cls, payload: bytes) -> Self:
-        left, right, deadline = struct.unpack("<BBH", payload)
-        return cls._construct(_unpack_motor("left", left), _unpack_motor("right", right), deadline)
+        left, right, deadline = _MOTORS.unpack(payload)
+        speed_left, speed_right = _MOTOR_SPEED.get(left), _MOTOR_SPEED.get(right)
+        if speed_left is None or speed_right is None:  # reserved bits or too fast: say which
+            speed_left, speed_right = _unpack_motor("left", left), _unpack_motor("right", right)
+        return cls._construct(speed_left, speed_right, deadline)
 
     @property
     def stops(self) -> bool:
@@ -226,6 +233,15 @@ def _unpack_motor(name: str, byte: int) -> int:
             f"SetMotors: {name} speed must be in 0..{MAX_MOTOR_SPEED}, got {speed}",
         )
     return -speed if byte & _MOTOR_BACKWARD else speed
+
+
+# Every valid motor byte and its speed, as _unpack_motor gives them: in lockstep a SetMotors is
+# decoded twice a control cycle (by the audit and by the board).
+_MOTOR_SPEED = {
+    byte: _unpack_motor("left", byte)
+    for byte in range(256)
+    if not byte & 0x70 and byte & _MOTOR_SPEED_MASK <= MAX_MOTOR_SPEED
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -479,8 +495,10 @@ _STATUS_STALE = 0x80
 
 
 _REPORT_HEAD = 6  # time, ack, status, digital, edge counts
+_REPORT = struct.Struct("<HBBBB")
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class SensorReport(BoardMessage):
     """Streamed at the configured period. Wire: time u16 (board ms, wraps at 65536), ack u8,
@@ -517,7 +535,7 @@ class SensorReport(BoardMessage):
             | (_STATUS_STALE if self.stale else 0)
         )
         counts = (self.counts[0] % COUNTER_MODULO) | (self.counts[1] % COUNTER_MODULO) << 4
-        head = struct.pack("<HBBBB", self.time_ms, self.ack, status, self.digital, counts)
+        head = _REPORT.pack(self.time_ms, self.ack, status, self.digital, counts)
         return head + bytes(self.analog)
 
     @classmethod
@@ -528,7 +546,7 @@ class SensorReport(BoardMessage):
                 f"SensorReport payload must be {_REPORT_HEAD}..{_REPORT_HEAD + MAX_ANALOG_CHANNELS}"
                 f" bytes, got {len(payload)}",
             )
-        time_ms, ack, status, digital, counts = struct.unpack_from("<HBBBB", payload)
+        time_ms, ack, status, digital, counts = _REPORT.unpack_from(payload)
         return cls(
             time_ms,
             ack,
