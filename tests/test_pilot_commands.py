@@ -139,6 +139,41 @@ def test_smooth_w_at_a_station_backs_off_the_wall_first() -> None:
     ]
 
 
+@pytest.mark.parametrize(
+    ("plan", "spin", "motors"),
+    [("FGWL", "turn-right", (10, -10)), ("FGWR", "turn-left", (-10, 10))],
+)
+def test_brisk_w_before_a_turn_backs_onto_the_crossing_and_spins_the_other_way(
+    plan: str, spin: str, motors: tuple[int, int]
+) -> None:
+    script = _run(plan, BRISK)
+    assert script.steps() == ["follow", "stop", "back", spin, "follow", "done"]
+    back, turn = script.trace[2], script.trace[3]
+    assert back[2] == (-10, -10)
+    # Straight back by distance, counted from the station's own crossing (under the row from
+    # back_ms on): the axle, not the row, ends over the crossing behind.
+    assert turn[0] - back[0] == pytest.approx(
+        script.back_ms + BRISK.brisk.reverse_after_edge_ms, abs=script.period_ms
+    )
+    # A quarter spin on the spot, the other way (backed onto the crossing facing the old way).
+    assert turn[2] == motors
+    assert script.decisions[-1].progress.done == 4
+
+
+def test_brisk_w_backs_by_time_from_its_start_when_no_crossing_shows() -> None:
+    script = Scripted(Pilot({"A": "FGWL", "B": "FGWL"}, BRISK), back_ms=60_000)
+    script.run()
+    back, turn = script.trace[2], script.trace[3]
+    assert back[1] == "back" and turn[1] == "turn-right"
+    assert turn[0] - back[0] == pytest.approx(BRISK.brisk.reverse_fallback_ms, abs=20)
+
+
+def test_brisk_w_before_f_or_at_the_plans_end_spins_round() -> None:
+    for plan in ("FGWF", "FGW"):
+        steps = _run(plan, BRISK).steps()
+        assert steps[2:4] == ["back-off", "u-turn"], plan
+
+
 def test_smooth_turn_at_the_start_does_not_advance() -> None:
     # The robot starts with its axle on the start crossing already.
     assert _run("L", SMOOTH).steps() == ["turn-left", "follow", "done"]

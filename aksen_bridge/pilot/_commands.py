@@ -16,7 +16,7 @@ where the plan expects it.
 from __future__ import annotations
 
 from ._motion import BACKWARD, FORWARD, STOP, Side, cross_turn, drive, spin, turn
-from ._steps import Claw, Context, End, Follow, Hold, Step, Turn, Until
+from ._steps import Back, Claw, Context, End, Follow, Hold, Step, Turn, Until
 
 __all__ = ["COMMANDS", "CommandError", "build"]
 
@@ -49,7 +49,7 @@ def build(plan: str, index: int, ctx: Context) -> list[Step]:
         settle=letter != "F" or ctx.reversed,
     )
     if ctx.smooth:
-        return _smooth(letter, arrive, ctx)
+        return _smooth(letter, after, arrive, ctx)
     return _seed(letter, arrive, ctx)
 
 
@@ -105,10 +105,31 @@ def _back_to_crossing_behind(ctx: Context) -> Follow:
     return Follow(direction=BACKWARD, until=Until.BEHIND, skip=skip, label="back")
 
 
-def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
+def _smooth(letter: str, after: str, arrive: Follow, ctx: Context) -> list[Step]:
     s = ctx.config.tuning
     if letter == "F":
         return [arrive]
+    if ctx.reversed:
+        # Backed onto the crossing still facing the old way (brisk's W before L or R): the new
+        # heading's left is the old one's right, a quarter spin the other way.
+        ctx.reversed = False
+        side = _TURNS[letter].opposite
+        return [
+            Turn(
+                spin(side, s.turn_speed),
+                s.reverse_spin_blind_ms,
+                label=f"turn-{side.label}",
+                timeout_ms=s.turn_timeout_ms,
+                centre=True,
+                rearm=True,
+            ),
+            arrive,
+        ]
+    if letter == "W" and _reverses(after, ctx):
+        ctx.reversed = True
+        return [
+            Back(drive(BACKWARD, s.cruise_speed), s.reverse_after_edge_ms, s.reverse_fallback_ms)
+        ]
     if letter in _TURNS and s.arc_turns and not ctx.stop_and_go:
         # Begun the moment the side sensors see the crossing, the axle a row's length short of
         # it: standing on the inner wheel, the axle swings round the corner's inside and comes
@@ -155,6 +176,19 @@ def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
         ),
         arrive,
     ]
+
+
+def _reverses(after: str, ctx: Context) -> bool:
+    """Whether a W backs out of the station instead of spinning round at its wall: before a
+    quarter turn, at a station wall, on a clean link (a burst's distance is not its time)."""
+    s = ctx.config.tuning
+    return (
+        s.reverse_turnarounds
+        and after in _TURNS
+        and ctx.ended_by is End.BUTTON
+        and ctx.config.station_crossing
+        and not ctx.stop_and_go
+    )
 
 
 def _advance_ms(ctx: Context) -> int:

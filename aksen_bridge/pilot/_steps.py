@@ -16,7 +16,7 @@ from ._motion import FORWARD, STOP, Motors, Side, clamp_motor, drive, spin, turn
 from ._view import View
 from .config import PilotConfig
 
-__all__ = ["Claw", "Context", "End", "Follow", "Hold", "Step", "Turn", "Until"]
+__all__ = ["Back", "Claw", "Context", "End", "Follow", "Hold", "Step", "Turn", "Until"]
 
 
 class End(Enum):
@@ -94,6 +94,50 @@ class Hold(Step):
 
 
 @dataclass(slots=True)
+class Back(Step):
+    """Backing out of a station onto the crossing behind with the axle, not the sensor row,
+    over it (brisk's reversed turnaround). Backing, the row trails the axle by its length: it
+    sees the crossing behind only when the axle is that far past it, so the crossing is
+    reached by distance instead, counted from the station's own border crossing, which the
+    row passes about 7 cm after the start: ``after_edge_ms`` of full speed after that edge
+    the axle is over the crossing behind (less what the loop's latency and the wheels' lag
+    still carry it). Straight on, not following: following with the row trailing is unstable,
+    and the robot came in straight; a heading error only moves the axle along the new line.
+    Without the edge (a report lost, no taped border), ``fallback_ms`` from the start."""
+
+    motors: Motors
+    after_edge_ms: int
+    fallback_ms: int
+    label: str = "back"
+    _began: int = 0
+    _edge_at: int | None = None
+    _side_clear: bool = False
+
+    def begin(self, ctx: Context, view: View) -> None:
+        self._began = view.now
+        self._edge_at = None
+        self._side_clear = not view.side
+
+    def tick(self, ctx: Context, view: View) -> bool:
+        if self._edge_at is None:
+            edge = view.side_edges > 0 if view.counted else view.side and self._side_clear
+            if edge:
+                self._edge_at = view.now
+            if not view.side:
+                self._side_clear = True
+        due = (
+            view.now - self._began >= self.fallback_ms
+            if self._edge_at is None
+            else view.now - self._edge_at >= self.after_edge_ms
+        )
+        if due:
+            ctx.ended_by = End.CROSSING
+            return True
+        ctx.motors = self.motors
+        return False
+
+
+@dataclass(slots=True)
 class Claw(Step):
     """The seed's changeClawStatus: toggle between open and closed, stop the motors."""
 
@@ -120,6 +164,9 @@ class Turn(Step):
     label: str = "turn"
     timeout_ms: int | None = None
     centre: bool = False
+    # The crossing debounce runs from the turn's end, not its start (always in bursts): a spin
+    # whose side sensors sweep over a line near its end must not count that line.
+    rearm: bool = False
     _began: int = 0
     _left_line: bool = False
     _met: bool = False  # the middle sensor has met the new line
@@ -156,9 +203,8 @@ class Turn(Step):
         ctx.motors = self.motors
         return False
 
-    @staticmethod
-    def _done(ctx: Context, view: View) -> bool:
-        if ctx.stop_and_go:
+    def _done(self, ctx: Context, view: View) -> bool:
+        if ctx.stop_and_go or self.rearm:
             # In bursts a spin can end a few centimetres off the crossing, a side sensor over
             # the line it crosses: the debounce runs from here, not from the turn's start.
             ctx.debounce_from = view.now

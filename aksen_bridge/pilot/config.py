@@ -80,6 +80,15 @@ class SmoothConfig(BaseModel):
     # instead of an advance and a spin on the spot.
     arc_turns: bool = False
     arc_inner_speed: int = Field(default=0, ge=-10, le=10)
+    # A turnaround at a station wall before a quarter turn: back straight out onto the crossing
+    # behind (the axle over it: ``reverse_after_edge_ms`` after the row crossed the station's
+    # border line, or ``reverse_fallback_ms`` from the start without that edge) and spin the
+    # quarter turn the other way there, blind ``reverse_spin_blind_ms``, instead of a half
+    # turn at the wall, a follow back and the quarter turn.
+    reverse_turnarounds: bool = False
+    reverse_after_edge_ms: int = Field(default=1060, ge=0)
+    reverse_fallback_ms: int = Field(default=1450, ge=0)
+    reverse_spin_blind_ms: int = Field(default=350, ge=0)
     # The G stop; None: the pilot's ``claw_stop_ms``.
     claw_stop_ms: int | None = Field(default=None, ge=0)
 
@@ -100,6 +109,7 @@ BRISK = SmoothConfig(
     uturn_backoff_ms=150,
     uturn_blind_ms=550,
     claw_stop_ms=100,
+    reverse_turnarounds=True,
 )
 
 
