@@ -168,6 +168,12 @@ def test_brisk_w_backs_by_time_from_its_start_when_no_crossing_shows() -> None:
     assert turn[0] - back[0] == pytest.approx(BRISK.brisk.reverse_fallback_ms, abs=20)
 
 
+def test_brisk_w_at_the_depot_after_its_g_backs_out_too() -> None:
+    # To a station, drop, to the depot's crossing, pick up: then W L backs from the depot.
+    steps = _run("FGFGWL", BRISK).steps()
+    assert steps[3:] == ["stop", "back", "turn-right", "follow", "done"]
+
+
 def test_brisk_w_before_f_or_at_the_plans_end_spins_round() -> None:
     for plan in ("FGWF", "FGW"):
         steps = _run(plan, BRISK).steps()

@@ -49,7 +49,7 @@ def build(plan: str, index: int, ctx: Context) -> list[Step]:
         settle=letter != "F" or ctx.reversed,
     )
     if ctx.smooth:
-        return _smooth(letter, after, arrive, ctx)
+        return _smooth(letter, plan[index - 1 : index] if index else "", after, arrive, ctx)
     return _seed(letter, arrive, ctx)
 
 
@@ -105,7 +105,7 @@ def _back_to_crossing_behind(ctx: Context) -> Follow:
     return Follow(direction=BACKWARD, until=Until.BEHIND, skip=skip, label="back")
 
 
-def _smooth(letter: str, after: str, arrive: Follow, ctx: Context) -> list[Step]:
+def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) -> list[Step]:
     s = ctx.config.tuning
     if letter == "F":
         return [arrive]
@@ -125,10 +125,16 @@ def _smooth(letter: str, after: str, arrive: Follow, ctx: Context) -> list[Step]
             ),
             arrive,
         ]
-    if letter == "W" and _reverses(after, ctx):
+    if letter == "W" and _reverses(before, after, ctx):
         ctx.reversed = True
+        at_wall = ctx.ended_by is End.BUTTON
         return [
-            Back(drive(BACKWARD, s.cruise_speed), s.reverse_after_edge_ms, s.reverse_fallback_ms)
+            Back(
+                drive(BACKWARD, s.cruise_speed),
+                s.reverse_after_edge_ms,
+                s.reverse_fallback_ms if at_wall else s.reverse_after_edge_ms + s.reverse_lag_ms,
+                lag_ms=s.reverse_lag_ms,
+            )
         ]
     if letter in _TURNS and s.arc_turns and not ctx.stop_and_go:
         # Begun the moment the side sensors see the crossing, the axle a row's length short of
@@ -178,17 +184,16 @@ def _smooth(letter: str, after: str, arrive: Follow, ctx: Context) -> list[Step]
     ]
 
 
-def _reverses(after: str, ctx: Context) -> bool:
-    """Whether a W backs out of the station instead of spinning round at its wall: before a
-    quarter turn, at a station wall, on a clean link (a burst's distance is not its time)."""
+def _reverses(before: str, after: str, ctx: Context) -> bool:
+    """Whether a W backs out instead of spinning round: before a quarter turn, from a stop at a
+    station wall (its border crossing taped) or on the depot's crossing after a G, on a clean
+    link (in bursts a distance is not its time)."""
     s = ctx.config.tuning
-    return (
-        s.reverse_turnarounds
-        and after in _TURNS
-        and ctx.ended_by is End.BUTTON
-        and ctx.config.station_crossing
-        and not ctx.stop_and_go
-    )
+    if ctx.ended_by is End.BUTTON:
+        where = ctx.config.station_crossing
+    else:
+        where = ctx.ended_by is End.CROSSING and before == "G"
+    return s.reverse_turnarounds and after in _TURNS and where and not ctx.stop_and_go
 
 
 def _advance_ms(ctx: Context) -> int:

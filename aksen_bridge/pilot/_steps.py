@@ -103,11 +103,15 @@ class Back(Step):
     the axle is over the crossing behind (less what the loop's latency and the wheels' lag
     still carry it). Straight on, not following: following with the row trailing is unstable,
     and the robot came in straight; a heading error only moves the axle along the new line.
-    Without the edge (a report lost, no taped border), ``fallback_ms`` from the start."""
+    Without the edge (a report lost, no taped border), ``fallback_ms`` from the start. At the
+    depot the row stopped just past the depot's crossing, and backing it passes that crossing
+    first, or, still on it, is already there: then the edge counts from the start, ``lag_ms``
+    later (the wheels' lag from rest)."""
 
     motors: Motors
     after_edge_ms: int
     fallback_ms: int
+    lag_ms: int = 0
     label: str = "back"
     _began: int = 0
     _edge_at: int | None = None
@@ -115,8 +119,8 @@ class Back(Step):
 
     def begin(self, ctx: Context, view: View) -> None:
         self._began = view.now
-        self._edge_at = None
         self._side_clear = not view.side
+        self._edge_at = None if self._side_clear else view.now + self.lag_ms
 
     def tick(self, ctx: Context, view: View) -> bool:
         if self._edge_at is None:

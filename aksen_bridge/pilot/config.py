@@ -89,6 +89,8 @@ class SmoothConfig(BaseModel):
     reverse_after_edge_ms: int = Field(default=1060, ge=0)
     reverse_fallback_ms: int = Field(default=1450, ge=0)
     reverse_spin_blind_ms: int = Field(default=350, ge=0)
+    # Backing from the depot with the row still on its crossing: the wheels' lag from rest.
+    reverse_lag_ms: int = Field(default=80, ge=0)
     # The G stop; None: the pilot's ``claw_stop_ms``.
     claw_stop_ms: int | None = Field(default=None, ge=0)
 
