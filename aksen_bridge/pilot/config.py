@@ -80,11 +80,12 @@ class SmoothConfig(BaseModel):
     # instead of an advance and a spin on the spot.
     arc_turns: bool = False
     arc_inner_speed: int = Field(default=0, ge=-10, le=10)
-    # A turnaround at a station wall before a quarter turn: back straight out onto the crossing
-    # behind (the axle over it: ``reverse_after_edge_ms`` after the row crossed the station's
-    # border line, or ``reverse_fallback_ms`` from the start without that edge) and spin the
-    # quarter turn the other way there, blind ``reverse_spin_blind_ms``, instead of a half
-    # turn at the wall, a follow back and the quarter turn.
+    # A turnaround that stands after a G (at a station wall, on the depot's crossing) before a
+    # quarter turn: back straight out until the axle is over the crossing behind
+    # (``reverse_after_edge_ms`` after the row crossed the crossing it stopped at or past, or
+    # ``reverse_fallback_ms`` from the start without that edge) and spin the quarter turn the
+    # other way there, blind ``reverse_spin_blind_ms``, instead of a half turn, a follow back
+    # and the quarter turn.
     reverse_turnarounds: bool = False
     reverse_after_edge_ms: int = Field(default=1060, ge=0)
     reverse_fallback_ms: int = Field(default=1450, ge=0)
@@ -98,8 +99,9 @@ class SmoothConfig(BaseModel):
 # The brisk profile's tuning: no slowing down anywhere (the robot stops by the station wall or
 # within 3 cm past the depot's crossing from full speed), quarter turns about a point just
 # inside the axle (outer wheel at full speed, the inner one slightly backward) begun where the
-# crossing is seen, a turnaround at full spin speed, and a G stop of the servo's 30 degrees at
-# about 0.15 s per 60 plus a report.
+# crossing is seen, a turnaround before a quarter turn backed out onto the crossing behind and
+# others at full spin speed, and a G stop of the servo's 30 degrees at about 0.15 s per 60
+# plus a report.
 BRISK = SmoothConfig(
     approach_speed=10,
     turn_speed=10,
