@@ -122,6 +122,7 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
                 timeout_ms=s.turn_timeout_ms,
                 centre=True,
                 rearm=True,
+                early=True,
             ),
             arrive,
         ]

@@ -171,6 +171,10 @@ class Turn(Step):
     # The crossing debounce runs from the turn's end, not its start (always in bursts): a spin
     # whose side sensors sweep over a line near its end must not count that line.
     rearm: bool = False
+    # End where the middle sensor meets the new line, not once it is under the middle of the
+    # row: a spin reversing into a forward drive turns on by the wheels' lag (about 10
+    # degrees at full spin), which brings the line to the middle by itself.
+    early: bool = False
     _began: int = 0
     _left_line: bool = False
     _met: bool = False  # the middle sensor has met the new line
@@ -220,7 +224,7 @@ class Turn(Step):
         return -1.0 if right_wheel > left_wheel else 1.0
 
     def _centred(self, view: View) -> bool:
-        if not self.centre:
+        if not self.centre or self.early:
             return True
         # The row sweeps toward the side it turns to, so the new line first shows on that side
         # of the middle: stop once it is no longer there.
