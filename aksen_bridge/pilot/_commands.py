@@ -16,7 +16,7 @@ where the plan expects it.
 from __future__ import annotations
 
 from ._motion import BACKWARD, FORWARD, STOP, Side, cross_turn, drive, spin, turn
-from ._steps import Claw, Context, End, Follow, Hold, Step, Turn, Until
+from ._steps import Back, Claw, Context, End, Follow, Hold, Step, Turn, Until
 
 __all__ = ["COMMANDS", "CommandError", "build"]
 
@@ -49,7 +49,7 @@ def build(plan: str, index: int, ctx: Context) -> list[Step]:
         settle=letter != "F" or ctx.reversed,
     )
     if ctx.smooth:
-        return _smooth(letter, arrive, ctx)
+        return _smooth(letter, plan[index - 1 : index] if index else "", after, arrive, ctx)
     return _seed(letter, arrive, ctx)
 
 
@@ -105,10 +105,38 @@ def _back_to_crossing_behind(ctx: Context) -> Follow:
     return Follow(direction=BACKWARD, until=Until.BEHIND, skip=skip, label="back")
 
 
-def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
+def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) -> list[Step]:
     s = ctx.config.tuning
     if letter == "F":
         return [arrive]
+    if ctx.reversed:
+        # Backed onto the crossing still facing the old way (brisk's W before L or R): the new
+        # heading's left is the old one's right, a quarter spin the other way.
+        ctx.reversed = False
+        side = _TURNS[letter].opposite
+        return [
+            Turn(
+                spin(side, s.turn_speed),
+                s.reverse_spin_blind_ms,
+                label=f"turn-{side.label}",
+                timeout_ms=s.turn_timeout_ms,
+                centre=True,
+                rearm=True,
+                early=True,
+            ),
+            arrive,
+        ]
+    if letter == "W" and _reverses(before, after, ctx):
+        ctx.reversed = True
+        at_wall = ctx.ended_by is End.BUTTON
+        return [
+            Back(
+                drive(BACKWARD, s.cruise_speed),
+                s.reverse_after_edge_ms,
+                s.reverse_fallback_ms if at_wall else s.reverse_after_edge_ms + s.reverse_lag_ms,
+                lag_ms=s.reverse_lag_ms,
+            )
+        ]
     if letter in _TURNS and s.arc_turns and not ctx.stop_and_go:
         # Begun the moment the side sensors see the crossing, the axle a row's length short of
         # it: standing on the inner wheel, the axle swings round the corner's inside and comes
@@ -155,6 +183,18 @@ def _smooth(letter: str, arrive: Follow, ctx: Context) -> list[Step]:
         ),
         arrive,
     ]
+
+
+def _reverses(before: str, after: str, ctx: Context) -> bool:
+    """Whether a W backs out instead of spinning round: before a quarter turn, from a stop at a
+    station wall (its border crossing taped) or on the depot's crossing after a G, on a clean
+    link (in bursts a distance is not its time)."""
+    s = ctx.config.tuning
+    if ctx.ended_by is End.BUTTON:
+        where = ctx.config.station_crossing
+    else:
+        where = ctx.ended_by is End.CROSSING and before == "G"
+    return s.reverse_turnarounds and after in _TURNS and where and not ctx.stop_and_go
 
 
 def _advance_ms(ctx: Context) -> int:
