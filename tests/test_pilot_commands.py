@@ -12,8 +12,8 @@ SMOOTH = PilotConfig(profile=Profile.SMOOTH)
 BRISK = PilotConfig(profile=Profile.BRISK)
 
 
-def _run(plan: str, config: PilotConfig) -> Scripted:
-    script = Scripted(Pilot({"A": plan, "B": plan}, config))
+def _run(plan: str, config: PilotConfig, **world: int) -> Scripted:
+    script = Scripted(Pilot({"A": plan, "B": plan}, config), **world)
     script.run()
     return script
 
@@ -146,7 +146,8 @@ def test_smooth_w_at_a_station_backs_off_the_wall_first() -> None:
 def test_brisk_w_before_a_turn_backs_onto_the_crossing_and_spins_the_other_way(
     plan: str, spin: str, motors: tuple[int, int]
 ) -> None:
-    script = _run(plan, BRISK)
+    # The row reaches the station's own crossing after the time the tuned robot takes.
+    script = _run(plan, BRISK, back_ms=BRISK.brisk.reverse_edge_ms)
     assert script.steps() == ["follow", "stop", "back", spin, "follow", "done"]
     back, turn = script.trace[2], script.trace[3]
     assert back[2] == (-10, -10)
@@ -158,6 +159,26 @@ def test_brisk_w_before_a_turn_backs_onto_the_crossing_and_spins_the_other_way(
     # A quarter spin on the spot, the other way (backed onto the crossing facing the old way).
     assert turn[2] == motors
     assert script.decisions[-1].progress.done == 4
+
+
+@pytest.mark.parametrize("edge_ms", [300, 560])
+def test_brisk_backs_out_for_longer_or_shorter_when_its_robot_is_slower_or_faster(
+    edge_ms: int,
+) -> None:
+    """A row that reaches the station's own crossing sooner or later than the tuned robot's
+    (less the loop's latency and the lag) is a faster or slower robot: the rest of the back-up
+    takes that much less or more time, and so does the blind spin after it."""
+    tuning = BRISK.brisk
+    script = _run("FGWL", BRISK, back_ms=edge_ms, turn_ms=100)  # the line there at once
+    back, turn, follow = script.trace[2], script.trace[3], script.trace[4]
+    offset = tuning.reverse_edge_offset_ms
+    scale = (edge_ms - offset) / (tuning.reverse_edge_ms - offset)  # 0.67 or 1.53
+    assert turn[0] - back[0] == pytest.approx(
+        edge_ms + tuning.reverse_after_edge_ms * scale, abs=script.period_ms
+    )
+    assert follow[0] - turn[0] == pytest.approx(
+        tuning.reverse_spin_blind_ms * scale, abs=script.period_ms
+    )
 
 
 def test_brisk_w_backs_by_time_from_its_start_when_no_crossing_shows() -> None:

@@ -9,6 +9,7 @@ import asyncio
 import pytest
 
 from aksen_bridge.benchmarks.pilot import HARSH
+from aksen_bridge.config import RobotConfig
 from aksen_bridge.courses import catalogue
 from aksen_bridge.emulator import NoiseLevels, RobotSpec
 from aksen_bridge.job import JobResult, run_on_emulator
@@ -74,3 +75,31 @@ def test_reversed_turnarounds_deliver_at_the_harsh_noise(course: str, start: str
         assert result.success, (seed, result.failure)
         assert result.collisions == [], seed
         assert "back" in steps, seed
+
+
+def _seed_course(max_speed: float, tolerance: float) -> JobResult:
+    config = RobotConfig()
+    brisk = config.pilot.brisk.model_copy(update={"speed_tolerance": tolerance})
+    config = config.model_copy(update={"pilot": config.pilot.model_copy(update={"brisk": brisk})})
+    result, _ = asyncio.run(
+        run_on_emulator(
+            catalogue.course("seed", "A"), profile="brisk", seed=0, config=config,
+            robot=RobotSpec(max_speed=max_speed),
+        )
+    )  # fmt: skip
+    return result
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("max_speed", [0.15, 0.26], ids=["25%-slower", "30%-faster"])
+def test_a_robot_faster_or_slower_than_tuned_backs_out_as_far_and_delivers(
+    max_speed: float,
+) -> None:
+    """The back-up and the blind spins are timed for the emulated robot's 0.2 m/s; a real one
+    on a fresh or a tired battery is not that robot. Its own first back-up (the time to the
+    station's border line) tells the pilot how much longer or shorter to back out and spin."""
+    adapted = _seed_course(max_speed, 0.1)
+    assert adapted.success, adapted.failure
+    assert not adapted.collisions
+    fixed = _seed_course(max_speed, 0.5)  # the same timings whatever the robot: it goes astray
+    assert not fixed.success

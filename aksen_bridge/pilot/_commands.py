@@ -16,7 +16,7 @@ where the plan expects it.
 from __future__ import annotations
 
 from ._motion import BACKWARD, FORWARD, STOP, Side, cross_turn, drive, spin, turn
-from ._steps import Back, Claw, Context, End, Follow, Hold, Step, Turn, Until
+from ._steps import Back, Claw, Context, End, Follow, Hold, Step, Turn, Until, within
 
 __all__ = ["COMMANDS", "CommandError", "build"]
 
@@ -117,7 +117,7 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
         return [
             Turn(
                 spin(side, s.turn_speed),
-                s.reverse_spin_blind_ms,
+                round(s.reverse_spin_blind_ms * (speed_scale(ctx) or 1.0)),
                 label=f"turn-{side.label}",
                 timeout_ms=s.turn_timeout_ms,
                 centre=True,
@@ -135,6 +135,10 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
                 s.reverse_after_edge_ms,
                 s.reverse_fallback_ms if at_wall else s.reverse_after_edge_ms + s.reverse_lag_ms,
                 lag_ms=s.reverse_lag_ms,
+                scale=speed_scale(ctx),
+                edge_ms=s.reverse_edge_ms,
+                edge_offset_ms=s.reverse_edge_offset_ms,
+                tolerance=s.speed_tolerance,
             )
         ]
     if letter in _TURNS and s.arc_turns and not ctx.stop_and_go:
@@ -212,7 +216,7 @@ def _uturn_blind_ms(ctx: Context) -> int:
     the line behind (180)."""
     s = ctx.config.tuning
     if not ctx.stop_and_go:
-        return s.uturn_blind_ms
+        return round(s.uturn_blind_ms * (speed_scale(ctx) or 1.0))
     return max(s.uturn_blind_ms, ctx.config.lossy.uturn_blind_ms)
 
 
@@ -222,3 +226,17 @@ def _spin_blind_ms(ctx: Context) -> int:
     if not ctx.stop_and_go:
         return s.spin_blind_ms
     return min(s.spin_blind_ms, ctx.config.lossy.spin_blind_ms)
+
+
+def speed_scale(ctx: Context) -> float | None:
+    """How much longer than the profile's timings say this robot takes to cover a distance
+    or an angle at full drive: its learned crossing-to-crossing time against the one the
+    timings were tuned for, else what its first back-up showed, else None (unknown: the
+    timings as they stand). Within the profile's tolerance it is 1, so a robot like the one
+    tuned on runs exactly as tuned."""
+    s = ctx.config.tuning
+    if s.cruise_segment_ms is None:
+        return None
+    if ctx.segment_ms is not None:
+        return within(ctx.segment_ms / s.cruise_segment_ms, s.speed_tolerance)
+    return ctx.time_scale

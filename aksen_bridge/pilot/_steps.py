@@ -16,7 +16,7 @@ from ._motion import FORWARD, STOP, Motors, Side, clamp_motor, drive, spin, turn
 from ._view import View
 from .config import PilotConfig
 
-__all__ = ["Back", "Claw", "Context", "End", "Follow", "Hold", "Step", "Turn", "Until"]
+__all__ = ["Back", "Claw", "Context", "End", "Follow", "Hold", "Step", "Turn", "Until", "within"]
 
 
 class End(Enum):
@@ -46,6 +46,9 @@ class Context:
     debounce_from: int = 0  # start of the current command or turn: crossings ignored until +500
     last_position: float = 0.0  # where the line was last seen, for the search direction
     segment_ms: float | None = None  # learned crossing-to-crossing time at cruise (smooth)
+    # The robot's speed against the one the profile was tuned for, as a time factor (2: half
+    # as fast); None until a segment or a back-up has shown it (speed_scale in _commands).
+    time_scale: float | None = None
     report_gap_ms: float = 0.0  # board time between the reports that arrive, averaged
     stop_and_go: bool = False  # a lossy link: the robot drives in bursts (pilot/_lossy.py)
 
@@ -112,6 +115,13 @@ class Back(Step):
     after_edge_ms: int
     fallback_ms: int
     lag_ms: int = 0
+    # Time factor for the robot's speed (Context.time_scale); None: unknown yet, then the edge's
+    # own time tells it, ``edge_ms`` (of which ``edge_offset_ms`` latency and lag) for the
+    # speed the timings are tuned for, within ``tolerance`` taken as that speed.
+    scale: float | None = None
+    edge_ms: int = 400
+    edge_offset_ms: int = 100
+    tolerance: float = 0.1
     label: str = "back"
     _began: int = 0
     _edge_at: int | None = None
@@ -127,18 +137,33 @@ class Back(Step):
             edge = view.side_edges > 0 if view.counted else view.side and self._side_clear
             if edge:
                 self._edge_at = view.now
+                if self.scale is None:
+                    self.scale = ctx.time_scale = within(
+                        (view.now - self._began - self.edge_offset_ms)
+                        / (self.edge_ms - self.edge_offset_ms),
+                        self.tolerance,
+                    )
             if not view.side:
                 self._side_clear = True
+        scale = 1.0 if self.scale is None else self.scale
         due = (
-            view.now - self._began >= self.fallback_ms
+            view.now - self._began >= self.fallback_ms * scale
             if self._edge_at is None
-            else view.now - self._edge_at >= self.after_edge_ms
+            else view.now - self._edge_at >= self.after_edge_ms * scale
         )
         if due:
             ctx.ended_by = End.CROSSING
             return True
         ctx.motors = self.motors
         return False
+
+
+def within(scale: float, tolerance: float) -> float:
+    """A measured time factor: 1 within ``tolerance`` (what the timings stand), else kept
+    between 0.5 and 2 (a measurement that far out is more likely a glitch than the robot)."""
+    if abs(scale - 1.0) <= tolerance:
+        return 1.0
+    return min(2.0, max(0.5, scale))
 
 
 @dataclass(slots=True)

@@ -92,6 +92,18 @@ class SmoothConfig(BaseModel):
     reverse_spin_blind_ms: int = Field(default=350, ge=0)
     # Backing from the depot with the row still on its crossing: the wheels' lag from rest.
     reverse_lag_ms: int = Field(default=80, ge=0)
+    # The timings of the reversed turnaround and the turnaround's blind spin hold for the
+    # robot they were tuned on: ``cruise_segment_ms`` from crossing to crossing at cruise (the
+    # emulated robot's 0.2 m/s) and ``reverse_edge_ms`` from the start of a back-up to the
+    # row crossing the station's border line, of which ``reverse_edge_offset_ms`` is the
+    # control loop's latency and the wheels' lag. A robot more than ``speed_tolerance`` faster
+    # or slower (its learned segment time, or before it has one its first back-up's edge)
+    # backs out and spins blind for that much less or more time, so it covers the same
+    # distance and angle (docs/pilot.md, brisk).
+    cruise_segment_ms: int | None = Field(default=None, gt=0)  # None: no such adaptation
+    reverse_edge_ms: int = Field(default=400, gt=0)
+    reverse_edge_offset_ms: int = Field(default=100, ge=0)
+    speed_tolerance: float = Field(default=0.1, ge=0.0, le=0.5)
     # The G stop; None: the pilot's ``claw_stop_ms``.
     claw_stop_ms: int | None = Field(default=None, ge=0)
 
@@ -114,6 +126,7 @@ BRISK = SmoothConfig(
     uturn_blind_ms=550,
     claw_stop_ms=100,
     reverse_turnarounds=True,
+    cruise_segment_ms=1545,
 )
 
 
