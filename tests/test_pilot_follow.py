@@ -85,6 +85,20 @@ def test_smooth_searches_toward_the_side_the_line_was_last_seen_then_fails() -> 
     assert "command 1 of 1" in d.failure
 
 
+def test_a_line_under_the_middle_does_not_change_the_side_the_search_takes() -> None:
+    """Only a line off the middle says where it went: a centred reading with a little noise
+    on the other side (a spin overshooting onto it, a setpoint lost on the wire) must not turn
+    the search away from the side the line was last off to."""
+    config = SMOOTH
+    s = config.smooth
+    pilot = _driving(config)
+    pilot.step(snap(20, middle=BLACK, right=BLACK))  # line drifting right
+    pilot.step(snap(40, middle=BLACK, left=60))  # centred, a faint grey on the left
+    pilot.step(snap(60))  # lost: grace, keeps going
+    left, right = pilot.step(snap(60 + s.lost_grace_ms + 20)).motors
+    assert left > 0 > right  # spinning right, where the line was last off to
+
+
 def test_smooth_recovers_when_the_search_finds_the_line() -> None:
     pilot = _driving(SMOOTH)
     pilot.step(snap(20, middle=BLACK, left=BLACK))

@@ -230,13 +230,13 @@ def _spin_blind_ms(ctx: Context) -> int:
 
 def speed_scale(ctx: Context) -> float | None:
     """How much longer than the profile's timings say this robot takes to cover a distance
-    or an angle at full drive: its learned crossing-to-crossing time against the one the
-    timings were tuned for, else what its first back-up showed, else None (unknown: the
-    timings as they stand). Within the profile's tolerance it is 1, so a robot like the one
-    tuned on runs exactly as tuned."""
+    or an angle at full drive: its crossing-to-crossing time on straight runs at cruise
+    (Context.cruise_ms) against the one the timings were tuned for, else what its first
+    back-up showed, else None (unknown: the timings as they stand). Within the profile's
+    tolerance it is 1, so a robot like the one tuned on runs exactly as tuned."""
     s = ctx.config.tuning
     if s.cruise_segment_ms is None:
         return None
-    if ctx.segment_ms is not None:
-        return within(ctx.segment_ms / s.cruise_segment_ms, s.speed_tolerance)
+    if ctx.cruise_ms is not None:
+        return within(ctx.cruise_ms / s.cruise_segment_ms, s.speed_tolerance)
     return ctx.time_scale

@@ -49,6 +49,9 @@ class Context:
     # The robot's speed against the one the profile was tuned for, as a time factor (2: half
     # as fast); None until a segment or a back-up has shown it (speed_scale in _commands).
     time_scale: float | None = None
+    # The crossing-to-crossing time of straight runs driven at cruise throughout (no lossy-link
+    # cap, no bursts): the robot's own speed, where ``segment_ms`` is also the pilot's.
+    cruise_ms: float | None = None
     report_gap_ms: float = 0.0  # board time between the reports that arrive, averaged
     stop_and_go: bool = False  # a lossy link: the robot drives in bursts (pilot/_lossy.py)
 
@@ -126,9 +129,10 @@ class Back(Step):
     _began: int = 0
     _edge_at: int | None = None
     _side_clear: bool = False
+    _prev: int = 0  # the report before, for how well the edge is timed
 
     def begin(self, ctx: Context, view: View) -> None:
-        self._began = view.now
+        self._began = self._prev = view.now
         self._side_clear = not view.side
         self._edge_at = None if self._side_clear else view.now + self.lag_ms
 
@@ -137,7 +141,10 @@ class Back(Step):
             edge = view.side_edges > 0 if view.counted else view.side and self._side_clear
             if edge:
                 self._edge_at = view.now
-                if self.scale is None:
+                # Timed only from a report that follows the one before closely: under lost
+                # reports the edge shows late (a counted one, later still), which would read
+                # as a slow robot.
+                if self.scale is None and view.now - self._prev <= _EDGE_TIMING_MS:
                     self.scale = ctx.time_scale = within(
                         (view.now - self._began - self.edge_offset_ms)
                         / (self.edge_ms - self.edge_offset_ms),
@@ -145,6 +152,7 @@ class Back(Step):
                     )
             if not view.side:
                 self._side_clear = True
+        self._prev = view.now
         scale = 1.0 if self.scale is None else self.scale
         due = (
             view.now - self._began >= self.fallback_ms * scale
@@ -156,6 +164,9 @@ class Back(Step):
             return True
         ctx.motors = self.motors
         return False
+
+
+_EDGE_TIMING_MS = 30  # a report period and a half at the default 20 ms
 
 
 def within(scale: float, tolerance: float) -> float:
@@ -297,6 +308,7 @@ class Follow(Step):
     _prev_position: float = 0.0
     _prev_ms: int = 0
     _started_on_crossing: bool = field(default=False)
+    _capped: bool = False  # drove below cruise at some point (the lossy-link cap, bursts)
 
     def begin(self, ctx: Context, view: View) -> None:
         self._began = view.now
@@ -306,6 +318,7 @@ class Follow(Step):
         self._prev_ms = view.now
         self._prev_position = view.position
         self._started_on_crossing = ctx.ended_by is End.CROSSING
+        self._capped = ctx.stop_and_go
         if not ctx.smooth and ctx.motors == STOP:
             # The seed drives off (drive(dir)) before it follows: its followLine only changes
             # the motors when a sensor sees black, so a robot standing where no sensor does
@@ -377,16 +390,23 @@ class Follow(Step):
             return
         took = float(view.now - self._began)
         ctx.segment_ms = took if ctx.segment_ms is None else 0.7 * ctx.segment_ms + 0.3 * took
+        if not (self._capped or ctx.stop_and_go):
+            ctx.cruise_ms = took if ctx.cruise_ms is None else 0.7 * ctx.cruise_ms + 0.3 * took
 
     def _smooth(self, ctx: Context, view: View) -> bool:
         s = ctx.config.tuning
         if view.seen:
             self._lost_since = None
-            if view.position or not ctx.stop_and_go:
-                # (In bursts a line dead centre keeps the side it was last off to: a spin
-                # that ran on past it, stops lost on the wire, left it on that side.)
+            if abs(view.position) >= _CENTRED:
+                # Only a line off the middle says which side it would be lost to; one under
+                # the middle keeps the side it was last off to (or a turn's hint: a spin that
+                # ran on past it, setpoints lost on the wire, left it behind the spin). Noise
+                # on a centred reading picked the side before, and at 1 % byte noise sent the
+                # search away from a line a spin had overshot.
                 ctx.last_position = view.position
             speed = self._speed(ctx, view)
+            if speed < ctx.config.tuning.cruise_speed and not (self.settle or self.approach):
+                self._capped = True
             dt = max(1, view.now - self._prev_ms)
             rate = (view.position - self._prev_position) * 100.0 / dt
             self._prev_position = view.position
