@@ -180,6 +180,24 @@ def test_brisk_w_before_f_or_at_the_plans_end_spins_round() -> None:
         assert steps[2:4] == ["back-off", "u-turn"], plan
 
 
+@pytest.mark.parametrize("early", [True, False])
+def test_brisk_turnaround_spin_ends_where_the_middle_sensor_meets_the_line_behind(
+    early: bool,
+) -> None:
+    tuning = BRISK.brisk.model_copy(update={"uturn_early": early})
+    pilot = Pilot({"A": "W", "B": "W"}, BRISK.model_copy(update={"brisk": tuning}))
+    d = pilot.step(snap(0, middle=True, dips=GO))
+    assert d.progress.step == "u-turn" and d.motors == (-10, 10)
+    for t in range(20, 600, 20):  # blind, then off the line it started on
+        d = pilot.step(snap(t, middle=t < 200))
+        assert d.progress.step == "u-turn", t
+    # The line behind under the middle sensor, still on the side the spin sweeps toward: the
+    # wheels' reversal into the follow carries the robot on onto it, so brisk stops here.
+    d = pilot.step(snap(600, left=True, middle=True))
+    assert (d.progress.step == "follow") is early
+    assert (d.motors == (-10, 10)) is not early
+
+
 def test_smooth_turn_at_the_start_does_not_advance() -> None:
     # The robot starts with its axle on the start crossing already.
     assert _run("L", SMOOTH).steps() == ["turn-left", "follow", "done"]

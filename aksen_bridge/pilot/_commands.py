@@ -180,6 +180,7 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
             label="u-turn",
             timeout_ms=s.turn_timeout_ms,
             centre=True,
+            early=s.uturn_early,
         ),
         arrive,
     ]

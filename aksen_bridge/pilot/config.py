@@ -92,6 +92,10 @@ class SmoothConfig(BaseModel):
     reverse_spin_blind_ms: int = Field(default=350, ge=0)
     # Backing from the depot with the row still on its crossing: the wheels' lag from rest.
     reverse_lag_ms: int = Field(default=80, ge=0)
+    # A turnaround's spin ends where the middle sensor meets the line behind, not once it is
+    # under the row's middle: the wheels' reversal into the follow turns the robot on by
+    # about 10 degrees, which brings it there by itself (as ``early`` for the quarter spin).
+    uturn_early: bool = False
     # The G stop; None: the pilot's ``claw_stop_ms``.
     claw_stop_ms: int | None = Field(default=None, ge=0)
 
@@ -100,8 +104,8 @@ class SmoothConfig(BaseModel):
 # within 3 cm past the depot's crossing from full speed), quarter turns about a point just
 # inside the axle (outer wheel at full speed, the inner one slightly backward) begun where the
 # crossing is seen, a turnaround before a quarter turn backed out onto the crossing behind and
-# others at full spin speed, and a G stop of the servo's 30 degrees at about 0.15 s per 60
-# plus a report.
+# others at full spin speed ended where the middle sensor meets the line behind, and a G stop
+# of the servo's 30 degrees at about 0.15 s per 60 plus a report.
 BRISK = SmoothConfig(
     approach_speed=10,
     turn_speed=10,
@@ -114,6 +118,7 @@ BRISK = SmoothConfig(
     uturn_blind_ms=550,
     claw_stop_ms=100,
     reverse_turnarounds=True,
+    uturn_early=True,
 )
 
 
