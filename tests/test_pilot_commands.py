@@ -226,7 +226,7 @@ def test_the_way_to_the_depot_ends_at_its_crossing() -> None:
 
 @pytest.mark.parametrize(
     ("config", "stop_ms"),
-    [(SEED, 1000), (SMOOTH, 1000 + 20), (BRISK, 100 + 20)],
+    [(SEED, 1000), (SMOOTH, 1000 + 20), (BRISK, 80 + 20)],
     ids=["seed", "smooth", "brisk"],
 )
 def test_g_stops_the_robot_while_the_claw_moves_and_toggles_it(
@@ -250,9 +250,9 @@ def test_brisk_holds_the_g_stop_until_the_board_has_confirmed_the_claw() -> None
     for t in range(20, 1000, 20):
         d = pilot.step(snap(t, claw_pending=True))
         assert d.phase is Phase.DRIVING and d.motors == (0, 0)
-    assert pilot.step(snap(1000)).phase is Phase.DRIVING  # confirmed: the servo's 100 ms now
-    assert pilot.step(snap(1080)).phase is Phase.DRIVING
-    assert pilot.step(snap(1100)).phase is Phase.DONE
+    assert pilot.step(snap(1000)).phase is Phase.DRIVING  # confirmed: the servo's 75 ms now
+    assert pilot.step(snap(1060)).phase is Phase.DRIVING
+    assert pilot.step(snap(1080)).phase is Phase.DONE
 
 
 def test_g_stop_is_timed_by_board_time_alone() -> None:

@@ -105,7 +105,9 @@ class SmoothConfig(BaseModel):
 # inside the axle (outer wheel at full speed, the inner one slightly backward) begun where the
 # crossing is seen, a turnaround before a quarter turn backed out onto the crossing behind and
 # others at full spin speed ended where the middle sensor meets the line behind, and a G stop
-# of the servo's 30 degrees at about 0.15 s per 60 plus a report.
+# of the servo's 30 degrees at about 0.15 s per 60: counted from the report that confirms the
+# claw command, sampled after the board set the servo, and the wheels get the next SetMotors
+# later still.
 BRISK = SmoothConfig(
     approach_speed=10,
     turn_speed=10,
@@ -116,7 +118,7 @@ BRISK = SmoothConfig(
     spin_blind_ms=300,
     uturn_backoff_ms=150,
     uturn_blind_ms=550,
-    claw_stop_ms=100,
+    claw_stop_ms=75,
     reverse_turnarounds=True,
     uturn_early=True,
 )
