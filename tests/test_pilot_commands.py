@@ -201,6 +201,24 @@ def test_brisk_w_before_f_or_at_the_plans_end_spins_round() -> None:
         assert steps[2:4] == ["back-off", "u-turn"], plan
 
 
+@pytest.mark.parametrize("early", [True, False])
+def test_brisk_turnaround_spin_ends_where_the_middle_sensor_meets_the_line_behind(
+    early: bool,
+) -> None:
+    tuning = BRISK.brisk.model_copy(update={"uturn_early": early})
+    pilot = Pilot({"A": "W", "B": "W"}, BRISK.model_copy(update={"brisk": tuning}))
+    d = pilot.step(snap(0, middle=True, dips=GO))
+    assert d.progress.step == "u-turn" and d.motors == (-10, 10)
+    for t in range(20, 600, 20):  # blind, then off the line it started on
+        d = pilot.step(snap(t, middle=t < 200))
+        assert d.progress.step == "u-turn", t
+    # The line behind under the middle sensor, still on the side the spin sweeps toward: the
+    # wheels' reversal into the follow carries the robot on onto it, so brisk stops here.
+    d = pilot.step(snap(600, left=True, middle=True))
+    assert (d.progress.step == "follow") is early
+    assert (d.motors == (-10, 10)) is not early
+
+
 def test_smooth_turn_at_the_start_does_not_advance() -> None:
     # The robot starts with its axle on the start crossing already.
     assert _run("L", SMOOTH).steps() == ["turn-left", "follow", "done"]
@@ -229,7 +247,7 @@ def test_the_way_to_the_depot_ends_at_its_crossing() -> None:
 
 @pytest.mark.parametrize(
     ("config", "stop_ms"),
-    [(SEED, 1000), (SMOOTH, 1000 + 20), (BRISK, 100 + 20)],
+    [(SEED, 1000), (SMOOTH, 1000 + 20), (BRISK, 80 + 20)],
     ids=["seed", "smooth", "brisk"],
 )
 def test_g_stops_the_robot_while_the_claw_moves_and_toggles_it(
@@ -253,9 +271,9 @@ def test_brisk_holds_the_g_stop_until_the_board_has_confirmed_the_claw() -> None
     for t in range(20, 1000, 20):
         d = pilot.step(snap(t, claw_pending=True))
         assert d.phase is Phase.DRIVING and d.motors == (0, 0)
-    assert pilot.step(snap(1000)).phase is Phase.DRIVING  # confirmed: the servo's 100 ms now
-    assert pilot.step(snap(1080)).phase is Phase.DRIVING
-    assert pilot.step(snap(1100)).phase is Phase.DONE
+    assert pilot.step(snap(1000)).phase is Phase.DRIVING  # confirmed: the servo's 75 ms now
+    assert pilot.step(snap(1060)).phase is Phase.DRIVING
+    assert pilot.step(snap(1080)).phase is Phase.DONE
 
 
 def test_g_stop_is_timed_by_board_time_alone() -> None:

@@ -104,6 +104,10 @@ class SmoothConfig(BaseModel):
     reverse_edge_ms: int = Field(default=400, gt=0)
     reverse_edge_offset_ms: int = Field(default=100, ge=0)
     speed_tolerance: float = Field(default=0.1, ge=0.0, le=0.5)
+    # A turnaround's spin ends where the middle sensor meets the line behind, not once it is
+    # under the row's middle: the wheels' reversal into the follow turns the robot on by
+    # about 10 degrees, which brings it there by itself (as ``early`` for the quarter spin).
+    uturn_early: bool = False
     # The G stop; None: the pilot's ``claw_stop_ms``.
     claw_stop_ms: int | None = Field(default=None, ge=0)
 
@@ -112,8 +116,10 @@ class SmoothConfig(BaseModel):
 # within 3 cm past the depot's crossing from full speed), quarter turns about a point just
 # inside the axle (outer wheel at full speed, the inner one slightly backward) begun where the
 # crossing is seen, a turnaround before a quarter turn backed out onto the crossing behind and
-# others at full spin speed, and a G stop of the servo's 30 degrees at about 0.15 s per 60
-# plus a report.
+# others at full spin speed ended where the middle sensor meets the line behind, and a G stop
+# of the servo's 30 degrees at about 0.15 s per 60: counted from the report that confirms the
+# claw command, sampled after the board set the servo, and the wheels get the next SetMotors
+# later still.
 BRISK = SmoothConfig(
     approach_speed=10,
     turn_speed=10,
@@ -124,9 +130,10 @@ BRISK = SmoothConfig(
     spin_blind_ms=300,
     uturn_backoff_ms=150,
     uturn_blind_ms=550,
-    claw_stop_ms=100,
+    claw_stop_ms=75,
     reverse_turnarounds=True,
     cruise_segment_ms=1545,
+    uturn_early=True,
 )
 
 
