@@ -42,6 +42,17 @@ def test_a_straight_run_at_cruise_tells_the_robots_speed() -> None:
 def test_a_run_the_lossy_cap_slowed_does_not_count_as_a_slow_robot() -> None:
     ctx = Context(config=BRISK, wiring=Wiring(), smooth=True)
     ctx.report_gap_ms = 60.0  # reports twice as far apart as sensing needs: the cap drives slower
+    ctx.fastest_gap_ms = 60  # (at that period: no reports lost, so the pilot measures)
     _segment(ctx, 2008)
     assert ctx.segment_ms is not None  # the smooth profile's approach still learns it
     assert speed_scale(ctx) is None
+
+
+def test_while_reports_are_lost_the_timings_stand() -> None:
+    """Every time the pilot measures reads late under lost reports: no adaptation then."""
+    ctx = Context(config=BRISK, wiring=Wiring(), smooth=True)
+    _segment(ctx, 2008)
+    ctx.fastest_gap_ms, ctx.report_gap_ms = 20, 20.0
+    assert speed_scale(ctx) == 2008 / 1545
+    ctx.report_gap_ms = 24.0  # about one report in six lost
+    assert speed_scale(ctx) == 1.0

@@ -184,7 +184,7 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
             label="u-turn",
             timeout_ms=s.turn_timeout_ms,
             centre=True,
-            early=s.uturn_early,
+            early=s.uturn_early and not ctx.stop_and_go,
         ),
         arrive,
     ]
@@ -234,10 +234,15 @@ def speed_scale(ctx: Context) -> float | None:
     or an angle at full drive: its crossing-to-crossing time on straight runs at cruise
     (Context.cruise_ms) against the one the timings were tuned for, else what its first
     back-up showed, else None (unknown: the timings as they stand). Within the profile's
-    tolerance it is 1, so a robot like the one tuned on runs exactly as tuned."""
+    tolerance it is 1, so a robot like the one tuned on runs exactly as tuned; 1 too while
+    reports are being lost."""
     s = ctx.config.tuning
     if s.cruise_segment_ms is None:
         return None
+    if ctx.report_gap_ms > 1.1 * ctx.fastest_gap_ms:
+        # Reports lost (a noisy line): every time the pilot measures reads late, and a run
+        # that did not deliver at 1 % byte noise read as a robot 20 % slow. The timings stand.
+        return 1.0
     if ctx.cruise_ms is not None:
         return within(ctx.cruise_ms / s.cruise_segment_ms, s.speed_tolerance)
     return ctx.time_scale

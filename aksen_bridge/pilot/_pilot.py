@@ -117,6 +117,8 @@ class Pilot:
             gap = sensors.time_ms - self._last_report_ms
             before = ctx.report_gap_ms
             ctx.report_gap_ms = 0.9 * before + 0.1 * gap if before else float(gap)
+            if gap > 0:
+                ctx.fastest_gap_ms = min(ctx.fastest_gap_ms or gap, gap)
             # Stood still after a burst: the pilot's clock stands too, as in a hold, so a
             # blind time or a debounce still means the distance or angle it means.
             self._paused_ms += self._bursts.stood_ms(gap)

@@ -53,6 +53,7 @@ class Context:
     # cap, no bursts): the robot's own speed, where ``segment_ms`` is also the pilot's.
     cruise_ms: float | None = None
     report_gap_ms: float = 0.0  # board time between the reports that arrive, averaged
+    fastest_gap_ms: int = 0  # the shortest gap seen: the report period (0: none yet)
     stop_and_go: bool = False  # a lossy link: the robot drives in bursts (pilot/_lossy.py)
 
     def fail(self, reason: str) -> bool:
@@ -308,7 +309,11 @@ class Follow(Step):
     _prev_position: float = 0.0
     _prev_ms: int = 0
     _started_on_crossing: bool = field(default=False)
-    _capped: bool = False  # drove below cruise at some point (the lossy-link cap, bursts)
+    # Not a measure of the robot's speed: drove below cruise at some point (the lossy-link
+    # cap, bursts), lost the line, or went without a report for longer than a period and a
+    # half (a crossing under lost reports shows late).
+    _capped: bool = False
+    _last: int = 0
 
     def begin(self, ctx: Context, view: View) -> None:
         self._began = view.now
@@ -319,6 +324,7 @@ class Follow(Step):
         self._prev_position = view.position
         self._started_on_crossing = ctx.ended_by is End.CROSSING
         self._capped = ctx.stop_and_go
+        self._last = view.now
         if not ctx.smooth and ctx.motors == STOP:
             # The seed drives off (drive(dir)) before it follows: its followLine only changes
             # the motors when a sensor sees black, so a robot standing where no sensor does
@@ -327,6 +333,9 @@ class Follow(Step):
 
     def tick(self, ctx: Context, view: View) -> bool:
         cfg = ctx.config
+        if view.now - self._last > _EDGE_TIMING_MS:
+            self._capped = True
+        self._last = view.now
         if self.until is Until.TIME and view.now - self._began >= self.ms:
             return True
         if self.direction == FORWARD and view.button and self._button_clear:
@@ -422,6 +431,7 @@ class Follow(Step):
             return False
         if self._lost_since is None:
             self._lost_since = view.now
+            self._capped = True
         lost_for = view.now - self._lost_since
         if lost_for < s.lost_grace_ms:
             return False  # keep the last motors: noise or a lighter patch, not yet a loss
