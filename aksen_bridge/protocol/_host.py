@@ -302,6 +302,8 @@ class HostEnd:
                 self._retransmit_tick(now)
                 self._nudge(now)
             self._send_due(now, out)
+            # The same sum as next_deadline's: 0.79 + 0.1 is due at 0.89, where 0.89 - 0.79 < 0.1
+            # would wait forever on a virtual clock that stops there.
             if now >= self._last_tx + self.settings.keepalive_s:
                 self._keepalive(now, out)
         return bytes(out)
@@ -858,10 +860,9 @@ class HostEnd:
         return SetMotors(command.left, command.right, deadline)
 
     def _keepalive(self, now: float, out: bytearray) -> None:
-        # With reports off nothing else proves the board alive, and the watchdog wants feeding.
-        # The same sum as next_deadline's: 0.79 + 0.1 is due at 0.89, where 0.89 - 0.79 < 0.1
-        # would wait forever on a virtual clock that stops there.
-        if now >= self._last_tx + self.settings.keepalive_s and self._keepalive_possible():
+        """A keepalive, now that one is due (poll asks): with reports off nothing else proves
+        the board alive, and the watchdog wants feeding."""
+        if self._keepalive_possible():
             self.counters["keepalives"] += 1
             if self._inflight:
                 # Behind an unacked frame a new Ping is refused (SEQ_GAP) when that frame was
