@@ -145,7 +145,7 @@ class Back(Step):
                 # Timed only from a report that follows the one before closely: under lost
                 # reports the edge shows late (a counted one, later still), which would read
                 # as a slow robot.
-                if self.scale is None and view.now - self._prev <= _EDGE_TIMING_MS:
+                if self.scale is None and view.now - self._prev <= _TIMED_GAP_MS:
                     self.scale = ctx.time_scale = within(
                         (view.now - self._began - self.edge_offset_ms)
                         / (self.edge_ms - self.edge_offset_ms),
@@ -167,7 +167,9 @@ class Back(Step):
         return False
 
 
-_EDGE_TIMING_MS = 30  # a report period and a half at the default 20 ms
+# A report gap over which a time the pilot takes reads late (a period and a half at the
+# default 20 ms): an edge under lost reports shows after it passed.
+_TIMED_GAP_MS = 30
 
 
 def within(scale: float, tolerance: float) -> float:
@@ -312,7 +314,7 @@ class Follow(Step):
     # Not a measure of the robot's speed: drove below cruise at some point (the lossy-link
     # cap, bursts), lost the line, or went without a report for longer than a period and a
     # half (a crossing under lost reports shows late).
-    _capped: bool = False
+    _untimed: bool = False
     _last: int = 0
 
     def begin(self, ctx: Context, view: View) -> None:
@@ -323,7 +325,7 @@ class Follow(Step):
         self._prev_ms = view.now
         self._prev_position = view.position
         self._started_on_crossing = ctx.ended_by is End.CROSSING
-        self._capped = ctx.stop_and_go
+        self._untimed = ctx.stop_and_go
         self._last = view.now
         if not ctx.smooth and ctx.motors == STOP:
             # The seed drives off (drive(dir)) before it follows: its followLine only changes
@@ -333,8 +335,8 @@ class Follow(Step):
 
     def tick(self, ctx: Context, view: View) -> bool:
         cfg = ctx.config
-        if view.now - self._last > _EDGE_TIMING_MS:
-            self._capped = True
+        if view.now - self._last > _TIMED_GAP_MS:
+            self._untimed = True
         self._last = view.now
         if self.until is Until.TIME and view.now - self._began >= self.ms:
             return True
@@ -399,7 +401,7 @@ class Follow(Step):
             return
         took = float(view.now - self._began)
         ctx.segment_ms = took if ctx.segment_ms is None else 0.7 * ctx.segment_ms + 0.3 * took
-        if not (self._capped or ctx.stop_and_go):
+        if not (self._untimed or ctx.stop_and_go):
             ctx.cruise_ms = took if ctx.cruise_ms is None else 0.7 * ctx.cruise_ms + 0.3 * took
 
     def _smooth(self, ctx: Context, view: View) -> bool:
@@ -415,7 +417,7 @@ class Follow(Step):
                 ctx.last_position = view.position
             speed = self._speed(ctx, view)
             if speed < ctx.config.tuning.cruise_speed and not (self.settle or self.approach):
-                self._capped = True
+                self._untimed = True
             dt = max(1, view.now - self._prev_ms)
             rate = (view.position - self._prev_position) * 100.0 / dt
             self._prev_position = view.position
@@ -431,7 +433,7 @@ class Follow(Step):
             return False
         if self._lost_since is None:
             self._lost_since = view.now
-            self._capped = True
+            self._untimed = True
         lost_for = view.now - self._lost_since
         if lost_for < s.lost_grace_ms:
             return False  # keep the last motors: noise or a lighter patch, not yet a loss
