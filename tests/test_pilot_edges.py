@@ -105,3 +105,28 @@ def test_a_seed_back_up_does_not_count_the_crossing_it_rolled_past() -> None:
     # The crossing behind, well after the window.
     behind = pilot.step(snap(1900, middle=True, side=True, counts=(3, 0)))
     assert behind.progress.done == 2 and behind.progress.step == "undo-latency"
+
+
+def test_a_late_arc_turn_does_not_count_the_line_it_leaves_as_the_next_crossing() -> None:
+    """Under lost reports an arc quarter turn can end half a second after it began, still
+    askew, its side sensors yet to sweep over the line it is leaving: the crossing debounce
+    runs from the turn's end (maze, seed 8 at 1 % byte noise took that line for the next
+    crossing, ran the plan a cell ahead of the robot and met a barrier)."""
+    brisk = PilotConfig(profile=Profile.BRISK, lossy=LossyConfig(enabled=False))
+    pilot = _driving(brisk, "FLF")
+    t = 20
+    while pilot.step(snap(t, middle=True, counts=(0, 0))).progress.done == 0 and t < 600:
+        t += 20
+    d = pilot.step(snap(t, middle=True, side=True, counts=(1, 0)))
+    assert (d.progress.done, d.progress.step) == (1, "turn-left")
+    began = t
+    for t in range(began + 20, began + 460, 20):  # blind, off the old line, then the new one
+        d = pilot.step(snap(t, middle=t > began + 360, counts=(1, 1 if t > began + 360 else 0)))
+    assert d.progress.step == "follow"
+    ended = t
+    # Past the debounce counted from the turn's start, within the one from its end: the old
+    # line under a side sensor is no crossing.
+    d = pilot.step(snap(began + 520, middle=True, side=True, counts=(2, 1)))
+    assert d.progress.done == 1
+    d = pilot.step(snap(ended + 520, middle=True, side=True, counts=(3, 1)))
+    assert d.progress.done == 2

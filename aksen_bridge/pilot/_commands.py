@@ -152,6 +152,9 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
                 s.spin_blind_ms,
                 label=f"turn-{side.label}",
                 timeout_ms=s.turn_timeout_ms,
+                # Under lost reports an arc can end late, still 45 degrees short of the new
+                # heading, its side sensors yet to sweep over the line it leaves.
+                rearm=True,
             ),
             arrive,
         ]
