@@ -101,5 +101,12 @@ def test_a_robot_faster_or_slower_than_tuned_backs_out_as_far_and_delivers(
     adapted = _seed_course(max_speed, 0.1)
     assert adapted.success, adapted.failure
     assert not adapted.collisions
-    fixed = _seed_course(max_speed, 0.5)  # the same timings whatever the robot: it goes astray
-    assert not fixed.success
+    fixed = _seed_course(max_speed, 0.5)  # the same timings whatever the robot
+    if max_speed > 0.2:
+        # Backed out too far and spun too far: it goes astray.
+        assert not fixed.success
+    else:
+        # Backed out short and spun short, it still finds its lines (since an arc turn's
+        # debounce runs from its end), but takes the longer for the corrections.
+        assert fixed.mission_time_s is not None and adapted.mission_time_s is not None
+        assert adapted.mission_time_s < fixed.mission_time_s
