@@ -338,8 +338,14 @@ class Follow(Step):
         if view.now - self._last > _TIMED_GAP_MS:
             self._untimed = True
         self._last = view.now
-        if self.until is Until.TIME and view.now - self._began >= self.ms:
-            return True
+        if self.until is Until.TIME:
+            if view.now - self._began >= self.ms:
+                return True
+        elif view.now - self._began > cfg.follow_timeout_ms:
+            return ctx.fail(
+                f"{self.label}: no crossing within {cfg.follow_timeout_ms} ms: the robot is "
+                "blocked or lost (a barrier ahead, or on the wrong line); stopped"
+            )
         if self.direction == FORWARD and view.button and self._button_clear:
             ctx.ended_by = End.BUTTON
             return True
