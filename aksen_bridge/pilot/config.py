@@ -162,8 +162,8 @@ class PilotConfig(BaseModel):
     # Safety net for both profiles: a command that runs longer than this fails the plan.
     command_timeout_ms: int = Field(default=30_000, ge=1000)
     # A follow that finds no crossing (nor the wall it drives to) within this long stops the
-    # robot and fails: a segment takes about 1.5 s, the longest follow in a delivered run
-    # (3 % byte noise, the harsh setting, the seed profile) 4.3 s, and a robot that pushes
+    # robot and fails: a segment takes about 1.5 s, the longest moving command of a delivered
+    # run (3 % byte noise, the harsh setting, every profile) 5.8 s, and a robot that pushes
     # against a barrier, or follows the wrong line to one, finds none. Counted on the pilot's
     # clock, which stands with the robot (a hold, stop-and-go's stops): time with the motors on.
     follow_timeout_ms: int = Field(default=10_000, ge=1000)
