@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 # Debian packages the test suite needs (SDCC and uCsim for the firmware, Chromium for the page).
 DEB_PACKAGES := sdcc sdcc-ucsim chromium
 
-.PHONY: run test test-fast check venv deb-deps firmware bench clean
+.PHONY: run test test-fast check venv deb-deps firmware bench clean fast-lockstep
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -45,6 +45,11 @@ test: deb-deps venv
 # million-frame campaigns); well under a minute. CI runs `make test`, which runs them all.
 test-fast: venv
 	$(BIN)/python -m pytest -q -m "not slow"
+
+# Opt in: the lockstep's hot modules compiled with mypyc into build/fast-lockstep/ (about two
+# minutes); AKSEN_BRIDGE_COMPILED=1 runs them while every source is as built, else pure Python.
+fast-lockstep: venv
+	$(BIN)/python -m aksen_bridge._compiled
 
 firmware:
 	$(MAKE) -C firmware_stub

@@ -4,6 +4,8 @@ scripted host in the same process; a whole seed-course delivery job (planner, pi
 board, world), on the asyncio lockstep and on the direct driver, with the share of world and
 board in it; and a sweep of noisy seed-course missions on two processes (direct driver),
 extrapolated to 1,000. ``AKSEN_BENCH_SWEEP=1000`` runs the whole sweep (default 100, 2 quick).
+``compiled`` says whether the opt-in mypyc build ran (``make fast-lockstep``, then
+``AKSEN_BRIDGE_COMPILED=1``; aksen_bridge/_compiled.py).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from .. import _compiled
 from ..emulator import Scenario, emulate_in_memory, run_virtual, seed_course
 from ..emulator.machine import Machine
 from ..emulator.scripted import ScriptedHost, open_loop
@@ -194,6 +197,7 @@ def run(quick: bool) -> dict[str, Any]:
     return {
         "course": "seed",
         "clock": "lockstep",
+        "compiled": _compiled.active(),
         "substep_ms": Scenario().substep_ms,
         "pattern": PATTERN,
         "period_20ms": _best(20, world_ms, repeats),

@@ -9,6 +9,7 @@ import os
 import random
 from collections.abc import Callable
 from math import ceil
+from typing import TypeVar
 
 from .audit import Audit
 from .emulated_board import EmulatedBoard, PythonEmulatedBoard
@@ -45,6 +46,16 @@ def make_emulated_board(scenario: Scenario) -> EmulatedBoard:
     return PythonEmulatedBoard(rng, power_up_servos=servos)
 
 
+_C = TypeVar("_C", bound=type)
+
+
+def _python_class(cls: _C) -> _C:
+    """Nothing at run time; a class decorator mypyc does not know keeps a compiled module's
+    class a Python class, whose methods the benchmarks time by wrapping them."""
+    return cls
+
+
+@_python_class
 class Machine:
     def __init__(
         self,

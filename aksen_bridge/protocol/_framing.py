@@ -233,8 +233,8 @@ class FrameDecoder:
             )
         try:
             message = cls.unpack(payload)
-        except PayloadError as exc:
-            return FrameError(exc.kind, exc.detail, frame_type, seq, got)
+        except PayloadError as error:  # not ``exc`` again: mypyc gives it the first one's type
+            return FrameError(error.kind, error.detail, frame_type, seq, got)
         if seq is not None:
             assert isinstance(message, Command)
             return Received(seq, message, got)

@@ -1,0 +1,75 @@
+"""The opt-in compiled build (aksen_bridge/_compiled.py) is used only while it matches the
+sources: a missing, foreign or stale build is refused with the reason, and nothing changes."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from aksen_bridge import _compiled
+
+
+def _manifest(where: Path, **fields: object) -> None:
+    where.mkdir(parents=True, exist_ok=True)
+    manifest = {
+        "ext_suffix": _compiled._ext_suffix(),
+        "modules": {"aksen_bridge.emulator.world": "emulator/world.so"},
+        "sources": _compiled._sources(),
+        **fields,
+    }
+    (where / "manifest.json").write_text(json.dumps(manifest))
+
+
+def _refused(where: Path, capsys: pytest.CaptureFixture[str]) -> str:
+    finders = list(sys.meta_path)
+    assert _compiled.install(where) is False
+    assert sys.meta_path == finders and not _compiled.active()
+    return capsys.readouterr().err
+
+
+def test_no_build_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    err = _refused(tmp_path / "nothing", capsys)
+    assert "holds no compiled build (make fast-lockstep builds one); running pure Python" in err
+
+
+def test_a_build_for_another_python_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _manifest(tmp_path, ext_suffix=".cpython-39-x86_64-linux-gnu.so")
+    assert "is for .cpython-39-x86_64-linux-gnu.so, not this Python" in _refused(tmp_path, capsys)
+
+
+def test_a_build_of_other_sources_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    sources = _compiled._sources()
+    sources["emulator/world.py"] = "0" * 64  # as if world.py was edited after the build
+    sources["gone.py"] = "0" * 64  # and a module was removed
+    _manifest(tmp_path, sources=sources)
+    err = _refused(tmp_path, capsys)
+    assert "the sources changed since the build (emulator/world.py, gone.py)" in err
+    assert "make fast-lockstep again; running pure Python" in err
+
+
+def test_a_build_too_late_to_load_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import aksen_bridge.emulator.world  # noqa: F401  (imported as pure Python already)
+
+    _manifest(tmp_path)
+    assert "imported before the build could be put in front" in _refused(tmp_path, capsys)
+
+
+def test_the_package_runs_pure_python_when_the_build_is_missing(tmp_path: Path) -> None:
+    env = {**os.environ, _compiled.ENV: str(tmp_path / "nothing")}
+    code = "import aksen_bridge._compiled as c, aksen_bridge.job; print(c.active())"
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    assert done.stdout.strip() == "False"
+    assert "running pure Python" in done.stderr
