@@ -26,9 +26,9 @@ def _manifest(where: Path, **fields: object) -> None:
 
 
 def _refused(where: Path, capsys: pytest.CaptureFixture[str]) -> str:
-    finders = list(sys.meta_path)
+    finders, was = list(sys.meta_path), _compiled.active()  # True under a build already in use
     assert _compiled.install(where) is False
-    assert sys.meta_path == finders and not _compiled.active()
+    assert sys.meta_path == finders and _compiled.active() is was
     return capsys.readouterr().err
 
 
