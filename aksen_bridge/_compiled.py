@@ -186,18 +186,23 @@ def _compile(sources: Sequence[str], work: Path) -> None:
         os.chdir(cwd)
 
 
-def build(where: Path = BUILD) -> None:
-    """Compile ``COMPILED`` and ``ALSO`` (or, when those fail, ``COMPILED`` alone) into
-    ``where``, replacing what was there. Needs mypyc (the test extras' mypy) and a C compiler."""
+def build(where: Path = BUILD, only: Sequence[str] | None = None) -> None:
+    """Compile ``COMPILED`` and ``ALSO`` (or, when those fail, ``COMPILED`` alone; or just
+    ``only``, the test's small build) into ``where``, replacing what was there. Needs mypyc
+    (the test extras' mypy) and a C compiler."""
     before = _sources()
     work = where.with_name(where.name + ".tmp")
-    chosen = [*COMPILED, *(source for source in ALSO if source in before)]
-    try:
+    if only is not None:
+        chosen = list(only)
         _compile(chosen, work)
-    except (SystemExit, Exception) as exc:  # mypyc reports a module it cannot take this way
-        sys.stderr.write(f"with {', '.join(ALSO)}: {exc}; building without them\n")
-        chosen = list(COMPILED)
-        _compile(chosen, work)
+    else:
+        chosen = [*COMPILED, *(source for source in ALSO if source in before)]
+        try:
+            _compile(chosen, work)
+        except (SystemExit, Exception) as exc:  # mypyc reports a module it cannot take so
+            sys.stderr.write(f"with {', '.join(ALSO)}: {exc}; building without them\n")
+            chosen = list(COMPILED)
+            _compile(chosen, work)
     if _sources() != before:
         raise SystemExit("the sources changed during the build: run it again")
     suffix = _ext_suffix()
@@ -213,7 +218,8 @@ def build(where: Path = BUILD) -> None:
     shutil.rmtree(where, ignore_errors=True)
     out.rename(where)
     shutil.rmtree(work, ignore_errors=True)
-    print(f"compiled {len(chosen)} modules into {where}; {ENV}=1 runs them")
+    how = "1" if where == BUILD else str(where)
+    print(f"compiled {len(chosen)} modules into {where}; {ENV}={how} runs them")
 
 
 if __name__ == "__main__":

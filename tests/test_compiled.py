@@ -73,3 +73,52 @@ def test_the_package_runs_pure_python_when_the_build_is_missing(tmp_path: Path) 
     )
     assert done.stdout.strip() == "False"
     assert "running pure Python" in done.stderr
+
+
+_PROBE = """
+import json, sys
+import aksen_bridge._compiled as c
+from aksen_bridge.protocol import _cobs, _crc
+frames = [bytes.fromhex(h) for h in json.loads(sys.stdin.read())]
+print(json.dumps({
+    "active": c.active(),
+    "files": [_cobs.__file__, _crc.__file__],
+    "encoded": [_cobs.cobs_encode(f).hex() for f in frames],
+    "crc": [_crc.crc16(f) for f in frames],
+}))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.filterwarnings(r"ignore:Support for .+ is still \*beta\*")  # setuptools' beta notice
+def test_a_real_build_is_loaded_and_computes_what_the_sources_do(tmp_path: Path) -> None:
+    """mypyc and the C compiler for real, on two small modules (the whole build takes about
+    1.5 minutes): a process asked to use the build runs the compiled COBS and CRC, and they
+    give the pure Python's bytes."""
+    from aksen_bridge.protocol import _cobs, _crc
+
+    where = tmp_path / "fast"
+    _compiled.build(where, only=["protocol/_crc.py", "protocol/_cobs.py"])
+    rng = __import__("random").Random(5)
+    frames = [bytes(rng.randrange(256) for _ in range(rng.randrange(1, 40))) for _ in range(200)]
+    frames += [b"\x00" * 30, b"\x01\x00\x02", bytes(range(1, 255))]
+    env = {**os.environ, _compiled.ENV: str(where)}
+    done = subprocess.run(
+        [sys.executable, "-c", _PROBE], env=env, input=json.dumps([f.hex() for f in frames]),
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    seen = json.loads(done.stdout)
+    assert seen["active"] is True, done.stderr
+    assert all(file.endswith(_compiled._ext_suffix()) for file in seen["files"]), seen["files"]
+    assert seen["encoded"] == [_cobs.cobs_encode(f).hex() for f in frames]
+    assert seen["crc"] == [_crc.crc16(f) for f in frames]
+    # Edited after the build: the next process says so and runs pure Python.
+    manifest = json.loads((where / "manifest.json").read_text())
+    manifest["sources"]["protocol/_cobs.py"] = "0" * 64
+    (where / "manifest.json").write_text(json.dumps(manifest))
+    again = subprocess.run(
+        [sys.executable, "-c", _PROBE], env=env, input="[]",
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    assert json.loads(again.stdout)["active"] is False
+    assert "the sources changed since the build (protocol/_cobs.py)" in again.stderr
