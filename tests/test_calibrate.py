@@ -13,7 +13,13 @@ from aksen_bridge.cli import main
 from aksen_bridge.config import ConfigError, RobotConfig, load_config, write_costs
 from aksen_bridge.courses import catalogue
 from aksen_bridge.job import run_on_emulator
-from aksen_bridge.job.calibrate import CalibrationError, measure_run, timed_from_record
+from aksen_bridge.job.calibrate import (
+    CalibrationError,
+    TimedRun,
+    calibrate,
+    measure_run,
+    timed_from_record,
+)
 from aksen_bridge.link import Report
 from aksen_bridge.pilot import Decision
 from aksen_bridge.planner import COST_TERMS, CostModel, command_terms, plan
@@ -59,6 +65,28 @@ def test_the_fit_keeps_what_no_command_shows_and_never_goes_negative() -> None:
     assert fitted.approach_s >= 0  # noise around zero may not make it negative
     with pytest.raises(ValueError, match="no measured commands"):
         fit_costs([], [], base)
+
+
+def test_a_turnaround_is_fitted_with_the_command_after_it() -> None:
+    # Brisk's way: a W before a quarter turn backs out (short), before F it spins round (long),
+    # and a turn from a standstill leaves part of its time to the follow after it. Per
+    # command no figure can say so; fitted in pairs, every run's total comes out right.
+    runs = []
+    for name in catalogue.names():
+        for start in "AB":
+            for strategy in ("fast", "seed"):
+                commands = plan(catalogue.course(name, start), strategy).commands
+                seconds = [1.5 if c in "FLR" else 0.1 if c == "G" else 0.0 for c in commands]
+                for i, c in enumerate(commands[:-1]):
+                    if c == "W":
+                        seconds[i] = 2.1 if commands[i + 1] == "F" else 1.2
+                    elif c in "LR" and (i == 0 or commands[i - 1] == "G"):
+                        seconds[i], seconds[i + 1] = 2.0, 1.7
+                if commands:
+                    runs.append(TimedRun(f"{name} {start} {strategy}", commands, tuple(seconds)))
+    fitted = calibrate(runs, CostModel()).costs
+    assert fitted.three_point_s - fitted.cross_turn_s == pytest.approx(0.9, abs=0.01)
+    assert max(abs(run.error(fitted)) for run in runs) < 0.002
 
 
 def test_the_costs_go_into_a_config_and_the_rest_stays(tmp_path: Path) -> None:

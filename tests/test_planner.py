@@ -127,18 +127,18 @@ def test_station_behind_with_nowhere_to_turn_is_unreachable() -> None:
 def test_fast_orders_trips_to_turn_without_w_on_the_depot() -> None:
     # On the beside-start course fast saves the turn-arounds the seed's order forces.
     course = catalogue.course("beside-start", "A")
-    every_gain = CostModel(min_gain_s=0, min_gain_fraction=0)  # the gain is a tenth of a second
+    every_gain = CostModel(min_gain_s=0, min_gain_fraction=0)  # the gain is about half a second
     assert plan(course, costs=every_gain).expected_time_s < plan(course, "seed").expected_time_s
 
 
 def test_fast_keeps_the_seed_plan_for_a_gain_the_model_cannot_resolve() -> None:
     course = catalogue.course("beside-start", "A")
     seed = plan(course, "seed")
-    for margin, same in ((0.0, False), (0.5, True)):
+    for margin, same in ((0.0, False), (1.0, True)):  # the model's gain there: 0.58 s
         fast = plan(course, costs=CostModel(min_gain_s=margin, min_gain_fraction=0))
         assert fast.strategy == "fast"
         assert (fast.commands == seed.commands) is same
-    large_gain = catalogue.course("seed", "A")  # 1.4 s of 83 s: over 1 %
+    large_gain = catalogue.course("wide", "A")  # 1.7 s of 87 s: over 1 %
     assert plan(large_gain).commands != plan(large_gain, "seed").commands
 
 
@@ -147,9 +147,11 @@ def test_fast_prefers_fewer_turns_among_shortest_paths() -> None:
     course = Course.build(
         cells=".x..F" + "....." * 2 + "x...." + ".....", columns=5, rows=5, start=20
     )
-    fast, seed = plan(course), plan(course, "seed")
+    # Every gain taken: fast's is 0.4 s, under min_gain_s.
+    fast = plan(course, costs=CostModel(min_gain_s=0, min_gain_fraction=0))
+    seed = plan(course, "seed")
     assert seed.commands == "RLFFRFFLGWRFFLFFR"
-    assert fast.commands == "RFFFLFFFGWFFFRFFF"
+    assert fast.commands == "RFFFLFFFGWRFFLFFR"
     assert len(fast.path) == len(seed.path)
     assert fast.expected_time_s < seed.expected_time_s
 
@@ -158,6 +160,7 @@ def test_expected_time_follows_the_cost_model() -> None:
     costs = CostModel(
         segment_s=1,
         turn_s=10,
+        start_turn_s=10,
         approach_s=0,
         turnaround_s=100,
         cross_turn_s=10,

@@ -272,9 +272,34 @@ def timed_from_record(path: str | Path) -> TimedRun:
 
 def calibrate(runs: Sequence[TimedRun], base: CostModel) -> Calibration:
     """The costs fitted to every command of ``runs``."""
-    terms = [row for run in runs for row in command_terms(run.commands)]
-    seconds = [s for run in runs for s in run.seconds]
+    rows = [row for run in runs for row in _equations(run)]
+    terms = [terms for terms, _ in rows]
+    seconds = [s for _, s in rows]
     return Calibration(fit_costs(terms, seconds, base), tuple(runs), base)
+
+
+def _equations(run: TimedRun) -> Iterable[tuple[tuple[float, ...], float]]:
+    """One equation per command, except that a ``W``, or a quarter turn out of the depot from
+    a standstill, makes one with the command after it. How long a turnaround takes depends on
+    what follows (brisk backs out before a quarter turn and spins round before ``F``), which
+    the charging rules put on the follower (``cross_turn_s``, ``three_point_s``); a turn from
+    a standstill ends before the robot is aligned and up to speed, which the follow after it
+    pays. Only the pair's sum measures either."""
+    pending: tuple[list[float], float] | None = None
+    previous = ""
+    rows = zip(run.commands, command_terms(run.commands), run.seconds, strict=True)
+    for letter, row, took in rows:
+        if pending is not None:
+            merged = [a + b for a, b in zip(pending[0], row, strict=True)]
+            row, took, pending = tuple(merged), pending[1] + took, None
+        standing = letter in ("L", "R") and previous in ("", "G")
+        previous = letter
+        if letter == "W" or standing:
+            pending = (list(row), took)
+            continue
+        yield row, took
+    if pending is not None:
+        yield tuple(pending[0]), pending[1]
 
 
 def calibrate_catalogue(

@@ -22,27 +22,32 @@ class CostModel(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     segment_s: float = Field(
-        default=1.537, gt=0, description="follow the line to the next crossing"
+        default=1.539, gt=0, description="follow the line to the next crossing"
     )
-    turn_s: float = Field(default=0.204, ge=0, description="a quarter turn on a crossing")
+    turn_s: float = Field(default=0.201, ge=0, description="a quarter turn on a crossing")
+    start_turn_s: float = Field(
+        default=0.579,
+        ge=0,
+        description="a quarter turn out of the depot from a standstill (the start, a pickup)",
+    )
     approach_s: float = Field(
         default=0.0, ge=0, description="slowing on the way to a crossing where a turn follows"
     )
     turnaround_s: float = Field(
-        default=2.125, ge=0, description="W: drive backward onto the crossing just left"
+        default=1.244, ge=0, description="W: drive backward onto the crossing just left"
     )
     cross_turn_s: float = Field(
-        default=0.209, ge=0, description="L or R after W: the crossing turn on that crossing"
+        default=0.434, ge=0, description="L or R after W: the crossing turn on that crossing"
     )
     three_point_s: float = Field(
-        default=0.014, ge=0, description="F after W, or a W on its own: the three-point turn"
+        default=0.81, ge=0, description="F after W, or a W on its own: the three-point turn"
     )
-    claw_s: float = Field(default=0.14, ge=0, description="G: stop and open or close the claw")
+    claw_s: float = Field(default=0.12, ge=0, description="G: stop and open or close the claw")
     station_s: float = Field(
-        default=0.413, ge=0, description="driving into a station up to the wall, beyond a segment"
+        default=0.393, ge=0, description="driving into a station up to the wall, beyond a segment"
     )
     pickup_s: float = Field(
-        default=0.0,
+        default=0.005,
         ge=0,
         description="stopping on the depot for the next pizza, beyond a segment",
     )
@@ -58,7 +63,7 @@ class CostModel(BaseModel):
         description="... and faster by this fraction of the seed plan's expected time",
     )
     plan_s: float = Field(
-        default=-0.363,
+        default=-0.304,
         ge=-10,
         le=10,
         description="once per plan: starting on the depot and stopping at the end",
@@ -88,8 +93,9 @@ class TurnCosts:
     def __init__(self, costs: CostModel) -> None:
         self.segment = costs.segment_s
         self.quarter = costs.turn_s + costs.approach_s
-        # Leaving the depot the robot stands still before the turn: nothing to slow down from.
-        self.start_quarter = costs.turn_s
+        # Leaving the depot the robot stands still before the turn: nothing to slow down from,
+        # and no speed to carry round the corner (brisk's arc is begun on the move).
+        self.start_quarter = costs.start_turn_s
         self.straight_after_w = costs.three_point_s
         self.quarter_after_w = costs.cross_turn_s
         self.w = costs.turnaround_s
@@ -109,6 +115,7 @@ COST_TERMS = (
     "station_s",
     "pickup_s",
     "plan_s",
+    "start_turn_s",
 )
 """The cost model's fields in the order of :func:`command_terms`' rows."""
 
@@ -117,7 +124,9 @@ Terms = tuple[float, ...]
 
 def _charges(commands: str) -> Iterator[tuple[int, int, float]]:
     """(command index, index into COST_TERMS, how many): every charge of every command."""
-    seg, turn, approach, w, cross, three, claw, station, pickup, whole = range(len(COST_TERMS))
+    seg, turn, approach, w, cross, three, claw, station, pickup, whole, start_turn = range(
+        len(COST_TERMS)
+    )
     previous = ""
     claws = 0
     last = len(commands) - 1
@@ -128,7 +137,8 @@ def _charges(commands: str) -> Iterator[tuple[int, int, float]]:
             if previous == "W":
                 yield index, three if command == "F" else cross, 1.0
             elif command != "F":
-                yield index, turn, 1.0
+                # Out of the depot (the start, or after the pickup's G) from a standstill.
+                yield index, start_turn if previous in ("", "G") else turn, 1.0
             if following in ("L", "R"):
                 yield index, approach, 1.0
             elif following == "G":
