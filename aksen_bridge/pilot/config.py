@@ -112,7 +112,9 @@ class SmoothConfig(BaseModel):
     claw_stop_ms: int | None = Field(default=None, ge=0)
 
 
-# The brisk profile's tuning: no slowing down anywhere (the robot stops by the station wall or
+# The brisk profile's tuning: gentler steering than smooth's (kp 5, kd 0.5: at full speed
+# through every turn the follow weaves less on the way onto the new line, 0.1 to 1 s a course,
+# the harsh seeds unchanged), no slowing down anywhere (the robot stops by the station wall or
 # within 3 cm past the depot's crossing from full speed), quarter turns about a point just
 # inside the axle (outer wheel at full speed, the inner one slightly backward) begun where the
 # crossing is seen, a turnaround before a quarter turn backed out onto the crossing behind and
@@ -121,6 +123,8 @@ class SmoothConfig(BaseModel):
 # claw command, sampled after the board set the servo, and the wheels get the next SetMotors
 # later still.
 BRISK = SmoothConfig(
+    kp=5.0,
+    kd=0.5,
     approach_speed=10,
     turn_speed=10,
     settle_ms=0,
