@@ -52,12 +52,12 @@ class CostModel(BaseModel):
         description="stopping on the depot for the next pizza, beyond a segment",
     )
     min_gain_s: float = Field(
-        default=0.5,
+        default=0.1,
         ge=0,
         description="fast keeps the seed's plan unless its own is expected this much faster",
     )
     min_gain_fraction: float = Field(
-        default=0.01,
+        default=0.0,
         ge=0,
         le=1,
         description="... and faster by this fraction of the seed plan's expected time",
