@@ -115,8 +115,8 @@ class SmoothConfig(BaseModel):
 # The brisk profile's tuning: gentler steering than smooth's (kp 5, kd 0.5: at full speed
 # through every turn the follow weaves less on the way onto the new line, 0.1 to 1 s a course,
 # the harsh seeds unchanged), no slowing down anywhere (the robot stops by the station wall or
-# within 3 cm past the depot's crossing from full speed), quarter turns about a point just
-# inside the axle (outer wheel at full speed, the inner one slightly backward) begun where the
+# within 3 cm past the depot's crossing from full speed), quarter turns about a point 2 cm
+# inside the axle (outer wheel at full speed, the inner one at -6, backward) begun where the
 # crossing is seen, a turnaround before a quarter turn backed out onto the crossing behind and
 # others at full spin speed ended where the middle sensor meets the line behind, and a G stop
 # of the servo's 30 degrees at about 0.15 s per 60: counted from the report that confirms the
@@ -130,7 +130,7 @@ BRISK = SmoothConfig(
     settle_ms=0,
     turn_advance_ms=0,
     arc_turns=True,
-    arc_inner_speed=-5,
+    arc_inner_speed=-6,
     spin_blind_ms=300,
     uturn_backoff_ms=150,
     uturn_blind_ms=550,
