@@ -77,13 +77,13 @@ def test_reversed_turnarounds_deliver_at_the_harsh_noise(course: str, start: str
         assert "back" in steps, seed
 
 
-def _seed_course(max_speed: float, tolerance: float) -> JobResult:
+def _course(name: str, max_speed: float, tolerance: float) -> JobResult:
     config = RobotConfig()
     brisk = config.pilot.brisk.model_copy(update={"speed_tolerance": tolerance})
     config = config.model_copy(update={"pilot": config.pilot.model_copy(update={"brisk": brisk})})
     result, _ = asyncio.run(
         run_on_emulator(
-            catalogue.course("seed", "A"), profile="brisk", seed=0, config=config,
+            catalogue.course(name, "A"), profile="brisk", seed=0, config=config,
             robot=RobotSpec(max_speed=max_speed),
         )
     )  # fmt: skip
@@ -91,15 +91,19 @@ def _seed_course(max_speed: float, tolerance: float) -> JobResult:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("max_speed", [0.15, 0.26], ids=["25%-slower", "30%-faster"])
+@pytest.mark.parametrize(
+    ("max_speed", "name"), [(0.15, "maze"), (0.26, "seed")], ids=["25%-slower", "30%-faster"]
+)
 def test_a_robot_faster_or_slower_than_tuned_backs_out_as_far_and_delivers(
-    max_speed: float,
+    max_speed: float, name: str
 ) -> None:
     """The back-up and the blind spins are timed for the emulated robot's 0.2 m/s; a real one
     on a fresh or a tired battery is not that robot. Its own first back-up (the time to the
-    station's border line) tells the pilot how much longer or shorter to back out and spin."""
-    adapted = _seed_course(max_speed, 0.1)
+    station's border line) tells the pilot how much longer or shorter to back out and spin.
+    (A slower robot with fixed timings still delivers the seed course's plan since the costs
+    were fitted in pairs; on the maze it goes astray at every seed tried.)"""
+    adapted = _course(name, max_speed, 0.1)
     assert adapted.success, adapted.failure
     assert not adapted.collisions
-    fixed = _seed_course(max_speed, 0.5)  # the same timings whatever the robot: it goes astray
+    fixed = _course(name, max_speed, 0.5)  # the same timings whatever the robot: it goes astray
     assert not fixed.success
