@@ -68,6 +68,23 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _count(text: str) -> int:
+    """A whole number of things, 0 or more (argparse's type: its error names the option)."""
+    try:
+        number = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if number < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {number}")
+    return number
+
+
+def _is_generated(name: str) -> bool:
+    """``generated-N``: the generated course N (courses.generated_course), not a catalogue name."""
+    number = name.removeprefix("generated-")
+    return number != name and number.isdigit()
+
+
 def _cmd_calibrate_costs(args: argparse.Namespace) -> int:
     from .config import ConfigError, load_config, write_costs
     from .courses import CourseError, catalogue
@@ -76,14 +93,19 @@ def _cmd_calibrate_costs(args: argparse.Namespace) -> int:
     try:
         config = load_config(args.config)
         if args.record:
+            if args.generated:
+                raise UsageError("--generated fits emulated runs; it does not go with --record")
             result = calibrate([timed_from_record(path) for path in args.record], config.costs)
         else:
             names = args.courses.split(",") if args.courses else None
             for name in names or ():
-                catalogue.template(name)
+                if not _is_generated(name):
+                    catalogue.template(name)
             profile = args.profile or config.pilot.profile.value
             seeds = range(args.seeds)
-            result = calibrate_catalogue(config=config, profile=profile, names=names, seeds=seeds)
+            result = calibrate_catalogue(
+                config=config, profile=profile, names=names, seeds=seeds, generated=args.generated
+            )
         if args.write:
             write_costs(args.write, result.costs)
     except (CalibrationError, ConfigError, CourseError) as exc:
@@ -497,11 +519,14 @@ def build_parser() -> argparse.ArgumentParser:
     cal = sub.add_parser("calibrate-costs", help="fit the planner's costs to measured runs")
     cal.add_argument("--record", metavar="FILE", action="append",
                      help="fit to run records (JSONL), not emulated runs; repeatable")  # fmt: skip
-    cal.add_argument("--courses", metavar="A,B", help="catalogue courses (default: all)")
+    cal.add_argument("--courses", metavar="A,B",
+                     help="catalogue courses or generated-N (default: the catalogue)")  # fmt: skip
     cal.add_argument(
         "--profile", choices=("brisk", "smooth", "seed"), help="pilot profile (default: own)"
     )
     cal.add_argument("--seeds", type=int, default=1, metavar="N", help="noise seeds 0..N-1 each")
+    cal.add_argument("--generated", type=_count, default=0, metavar="N",
+                     help="also generated courses 0..N-1 (they fit start_turn_s)")  # fmt: skip
     cal.add_argument("--config", metavar="FILE", help="robot configuration to start from")
     cal.add_argument("--write", metavar="FILE", help="write the fitted costs into this config")
     cal.add_argument("--json", action="store_true", help="print the calibration as JSON")

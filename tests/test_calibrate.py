@@ -189,3 +189,26 @@ def test_a_record_with_the_pilots_decisions_is_timed_by_them(tmp_path: Path) -> 
     drive = asyncio.run(measure_run(course, config=RobotConfig(), profile="brisk", strategy="fast"))
     record = timed_from_record(path)
     assert record.commands == drive.commands and record.seconds == drive.seconds
+
+
+@pytest.mark.slow
+def test_generated_courses_fit_the_turn_from_a_standstill(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """No delivering catalogue course turns out of the depot from a standstill (a pickup, then
+    L or R), so a fit to the catalogue keeps what it was given for ``start_turn_s``; generated
+    course 8 does, and measures it."""
+    config = tmp_path / "robot.toml"
+    write_costs(config, RobotConfig().costs.model_copy(update={"start_turn_s": 5.0}))
+    fits = {}
+    for courses in ("single", "single,generated-8"):
+        argv = ["calibrate-costs", "--courses", courses, "--config", str(config), "--json"]
+        assert main(argv) == 0
+        fits[courses] = json.loads(capsys.readouterr().out)
+    assert fits["single"]["costs"]["start_turn_s"] == 5.0
+    fitted = fits["single,generated-8"]
+    assert 0.1 < fitted["costs"]["start_turn_s"] < 2.0
+    assert any(r["source"].startswith("generated-8 from A") for r in fitted["runs"])
+    assert abs(fitted["worst_error_pct"]) < 5
+    assert main(["calibrate-costs", "--courses", "generated-x"]) == 2
+    assert "no course named 'generated-x'" in capsys.readouterr().err

@@ -2,6 +2,7 @@
 
 from . import catalogue
 from .files import CourseTemplate, load_course_file, parse_course_text
+from .generated import generated_course
 from .model import BLOCKED, FREE, STATION, Course, CourseError, start_cell
 
 __all__ = [
@@ -12,6 +13,7 @@ __all__ = [
     "CourseError",
     "CourseTemplate",
     "catalogue",
+    "generated_course",
     "load_course_file",
     "parse_course_text",
     "start_cell",

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import RobotConfig
-from ..courses import Course, CourseError, catalogue
+from ..courses import Course, CourseError, catalogue, generated_course
 from ..link import Report
 from ..pilot import Decision, Phase
 from ..planner import CostModel, command_terms, command_time, plan
@@ -152,13 +152,20 @@ async def measure_run(
 
 
 def _letter(course: Course) -> str:
+    if course.name.startswith(_GENERATED):
+        return "A"
     for letter in "AB":
         if catalogue.course(course.name, letter).start == course.start:
             return letter
     return str(course.start)
 
 
+_GENERATED = "generated-"
+
+
 def _starts(course_name: str) -> list[Course]:
+    if course_name.startswith(_GENERATED):
+        return [generated_course(int(course_name.removeprefix(_GENERATED)))]
     out = []
     for letter in "AB":
         try:
@@ -177,7 +184,8 @@ def measure_catalogue(
     seeds: Sequence[int] = (0,),
     failed: list[str] | None = None,
 ) -> list[TimedRun]:
-    """Every catalogue course (or ``names``) from both starts, each strategy and noise seed.
+    """Every catalogue course (or ``names``; ``generated-N`` names a generated course, from A)
+    from both starts, each strategy and noise seed.
     Courses that serve no station have nothing to time and are left out; so are runs that fail
     (the seed profile loses the line on some), each named in ``failed`` with its reason."""
     runs: list[TimedRun] = []
@@ -308,10 +316,14 @@ def calibrate_catalogue(
     profile: str,
     names: Iterable[str] | None = None,
     seeds: Sequence[int] = (0,),
+    generated: int = 0,
 ) -> Calibration:
-    """Fit the costs to ``fast`` and ``seed`` runs on the catalogue, then drive ``fast`` again
-    with the fitted costs: its plans change, and each must not be slower than ``seed``'s."""
-    chosen = list(names or catalogue.names())
+    """Fit the costs to ``fast`` and ``seed`` runs on the catalogue (or ``names``) and on
+    ``generated`` generated courses (0..N-1: some plans there pick up at the depot and turn
+    out of it from a standstill, which no delivering catalogue course does, so only they
+    measure ``start_turn_s``), then drive ``fast`` again with the fitted costs: its plans
+    change, and each must not be slower than ``seed``'s."""
+    chosen = [*(names or catalogue.names()), *(f"{_GENERATED}{n}" for n in range(generated))]
     failed: list[str] = []
     runs = measure_catalogue(
         config=config, profile=profile, names=chosen, seeds=seeds, failed=failed

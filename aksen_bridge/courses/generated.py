@@ -1,0 +1,32 @@
+"""Courses of the seed's kind made from a number: the ones the pace and calibration figures are
+measured on beside the catalogue (docs/pilot.md), and that start with a turn, which no
+catalogue course does."""
+
+from __future__ import annotations
+
+import random
+
+from .model import Course
+
+__all__ = ["generated_course"]
+
+
+def generated_course(seed: int) -> Course:
+    """A 7 x 10 course of the seed's kind: a fifth of the inner crossings blocked, three to
+    five stations on the border, start A; its unreachable stations are the planner's to say."""
+    rng = random.Random(seed)
+    columns, rows = 7, 10
+    cells = []
+    for row in range(rows):
+        for col in range(columns):
+            border = row == 0 or col in (0, columns - 1)
+            inner = not border and row < rows - 1
+            cells.append("x" if border or (inner and rng.random() < 0.2) else ".")
+    start = (rows - 1) * columns + 1
+    cells[start - columns] = "."
+    border_cells = [c for c in range(1, columns - 1)] + [
+        row * columns + col for row in range(1, rows - 1) for col in (0, columns - 1)
+    ]
+    for cell in rng.sample(border_cells, rng.randint(3, 5)):
+        cells[cell] = "F"
+    return Course(name=f"generated-{seed}", cells="".join(cells), start=start)
