@@ -79,15 +79,9 @@ def _count(text: str) -> int:
     return number
 
 
-def _is_generated(name: str) -> bool:
-    """``generated-N``: the generated course N (courses.generated_course), not a catalogue name."""
-    number = name.removeprefix("generated-")
-    return number != name and number.isdigit()
-
-
 def _cmd_calibrate_costs(args: argparse.Namespace) -> int:
     from .config import ConfigError, load_config, write_costs
-    from .courses import CourseError, catalogue
+    from .courses import CourseError, catalogue, generated_number
     from .job.calibrate import CalibrationError, calibrate, calibrate_catalogue, timed_from_record
 
     try:
@@ -99,7 +93,7 @@ def _cmd_calibrate_costs(args: argparse.Namespace) -> int:
         else:
             names = args.courses.split(",") if args.courses else None
             for name in names or ():
-                if not _is_generated(name):
+                if generated_number(name) is None:
                     catalogue.template(name)
             profile = args.profile or config.pilot.profile.value
             seeds = range(args.seeds)

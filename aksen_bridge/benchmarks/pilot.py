@@ -13,7 +13,7 @@ import statistics
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-from ..courses import Course, catalogue, generated_course
+from ..courses import Course, catalogue, generated_course, generated_name, generated_number
 from ..emulator import NoiseLevels, RobotSpec
 from ..job import run_on_emulator
 
@@ -34,8 +34,9 @@ Job = tuple[str, str, str, str, int, tuple[tuple[str, float], ...]]
 
 
 def _course(name: str, start: str) -> Course:
-    if name.startswith("generated-"):
-        return generated_course(int(name.removeprefix("generated-")))
+    number = generated_number(name)
+    if number is not None:
+        return generated_course(number)
     return catalogue.course(name, start)
 
 
@@ -120,7 +121,7 @@ def run(quick: bool) -> dict[str, Any]:
     catalogue_names = [
         (c, s) for c in catalogue.names() if c != "sealed" for s in "AB"
     ]  # sealed has no station to drive to
-    generated = [(f"generated-{g}", "A") for g in range(4 if quick else 10)]
+    generated = [(generated_name(g), "A") for g in range(4 if quick else 10)]
     for name, start in catalogue_names + generated:
         jobs += [(name, start, "seed", "seed", s, ()) for s in course_seeds]
         jobs += [(name, start, "brisk", "fast", s, ()) for s in course_seeds]

@@ -2,7 +2,7 @@
 
 from . import catalogue
 from .files import CourseTemplate, load_course_file, parse_course_text
-from .generated import generated_course
+from .generated import generated_course, generated_name, generated_number
 from .model import BLOCKED, FREE, STATION, Course, CourseError, start_cell
 
 __all__ = [
@@ -14,6 +14,8 @@ __all__ = [
     "CourseTemplate",
     "catalogue",
     "generated_course",
+    "generated_name",
+    "generated_number",
     "load_course_file",
     "parse_course_text",
     "start_cell",

@@ -1,6 +1,7 @@
-"""Courses of the seed's kind made from a number: the ones the pace and calibration figures are
-measured on beside the catalogue (docs/pilot.md), and that start with a turn, which no
-catalogue course does."""
+"""Courses of the seed's kind made from a number, named ``generated-N``: the ones the pace and
+calibration figures are measured on beside the catalogue (docs/pilot.md); some of their plans
+pick up at the depot and turn out of it from a standstill, which no delivering catalogue course
+does."""
 
 from __future__ import annotations
 
@@ -8,7 +9,20 @@ import random
 
 from .model import Course
 
-__all__ = ["generated_course"]
+__all__ = ["generated_course", "generated_name", "generated_number"]
+
+_PREFIX = "generated-"
+
+
+def generated_name(seed: int) -> str:
+    """The name of generated course ``seed``."""
+    return f"{_PREFIX}{seed}"
+
+
+def generated_number(name: str) -> int | None:
+    """N for ``generated-N``, else None (a catalogue name, or no course at all)."""
+    number = name.removeprefix(_PREFIX)
+    return int(number) if number != name and number.isdigit() else None
 
 
 def generated_course(seed: int) -> Course:
@@ -29,4 +43,4 @@ def generated_course(seed: int) -> Course:
     ]
     for cell in rng.sample(border_cells, rng.randint(3, 5)):
         cells[cell] = "F"
-    return Course(name=f"generated-{seed}", cells="".join(cells), start=start)
+    return Course(name=generated_name(seed), cells="".join(cells), start=start)

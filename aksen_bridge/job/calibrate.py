@@ -22,7 +22,14 @@ from pathlib import Path
 from typing import Any
 
 from ..config import RobotConfig
-from ..courses import Course, CourseError, catalogue, generated_course
+from ..courses import (
+    Course,
+    CourseError,
+    catalogue,
+    generated_course,
+    generated_name,
+    generated_number,
+)
 from ..link import Report
 from ..pilot import Decision, Phase
 from ..planner import CostModel, command_terms, command_time, plan
@@ -152,7 +159,7 @@ async def measure_run(
 
 
 def _letter(course: Course) -> str:
-    if course.name.startswith(_GENERATED):
+    if generated_number(course.name) is not None:
         return "A"
     for letter in "AB":
         if catalogue.course(course.name, letter).start == course.start:
@@ -160,12 +167,10 @@ def _letter(course: Course) -> str:
     return str(course.start)
 
 
-_GENERATED = "generated-"
-
-
 def _starts(course_name: str) -> list[Course]:
-    if course_name.startswith(_GENERATED):
-        return [generated_course(int(course_name.removeprefix(_GENERATED)))]
+    number = generated_number(course_name)
+    if number is not None:
+        return [generated_course(number)]
     out = []
     for letter in "AB":
         try:
@@ -323,7 +328,7 @@ def calibrate_catalogue(
     out of it from a standstill, which no delivering catalogue course does, so only they
     measure ``start_turn_s``), then drive ``fast`` again with the fitted costs: its plans
     change, and each must not be slower than ``seed``'s."""
-    chosen = [*(names or catalogue.names()), *(f"{_GENERATED}{n}" for n in range(generated))]
+    chosen = [*(names or catalogue.names()), *(generated_name(n) for n in range(generated))]
     failed: list[str] = []
     runs = measure_catalogue(
         config=config, profile=profile, names=chosen, seeds=seeds, failed=failed
