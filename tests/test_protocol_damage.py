@@ -1,7 +1,9 @@
 """Every structural damage class is caught at least as well as a random 16-bit check.
 
 A million damaged frames per class go into the Python decoder, half reports (board to host),
-half SetMotors (host to board). A frame that decodes into anything is wrongly accepted. The
+half SetMotors (host to board). A frame that decodes into anything the receiver acts on is
+wrongly accepted: for reports, one with the six analog values of the stream the host configured
+(the host end drops any other count as a damaged frame: there is no length byte since v3). The
 figure that counts is wrongly accepted per frame that reached the CRC check (COBS and the size
 floor catch many damaged frames before it, which would flatter a per-frame rate): it must not
 exceed 2^-16, the rate of a random 16-bit check alone. docs/protocol.md section 2.2 has the table
@@ -18,9 +20,11 @@ import pytest
 from conftest import random_report
 
 from aksen_bridge.protocol import (
+    DEADLINE_MODULO,
     Direction,
     FrameDecoder,
     FrameError,
+    SensorReport,
     SetMotors,
     encode_board_frame,
     encode_host_frame,
@@ -83,12 +87,15 @@ CLASSES: dict[str, Damage] = {
 }
 
 
+_STREAM_CHANNELS = 6  # random_report's, as the host configured the stream
+
+
 def _report(rng: random.Random) -> bytes:
     return encode_board_frame(random_report(rng))
 
 
 def _motors(rng: random.Random) -> bytes:
-    command = SetMotors(rng.randint(-10, 10), rng.randint(-10, 10), rng.randrange(65536))
+    command = SetMotors(rng.randint(-10, 10), rng.randint(-10, 10), rng.randrange(DEADLINE_MODULO))
     return encode_host_frame(command, rng.randrange(256))
 
 
@@ -110,8 +117,11 @@ def campaign(damage: Damage, frames: int, seed: int) -> tuple[int, int, int]:
         damaged += 1
         # A leading delimiter, as after any idle gap: the damaged frame is judged on its own.
         for event in decoders[board].feed(b"\x00" + bad):
-            if not isinstance(event, FrameError):
-                wrong += 1
+            if isinstance(event, FrameError):
+                continue
+            if isinstance(event, SensorReport) and len(event.analog) != _STREAM_CHANNELS:
+                continue  # HostEnd._report_fits: not the configured stream's size
+            wrong += 1
     checked = sum(d.checked for d in decoders.values())
     return damaged, checked, wrong
 

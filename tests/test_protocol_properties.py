@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aksen_bridge.protocol import (
+    DEADLINE_MODULO,
     MAX_WIRE_FRAME,
     Ack,
     BoardMessage,
@@ -53,7 +54,7 @@ lcd_text = st.integers(0, 15).flatmap(
 commands: st.SearchStrategy[Command] = st.one_of(
     st.builds(IdentifyRequest, u8, u8),
     st.just(Ping()),
-    st.builds(SetMotors, speed, speed, u16),
+    st.builds(SetMotors, speed, speed, st.integers(0, DEADLINE_MODULO - 1)),
     st.builds(SetServo, st.integers(0, 7), st.integers(0, 180)),
     st.builds(SetLeds, u8, u8),
     lcd_text.map(lambda t: LcdText(*t)),
@@ -91,7 +92,9 @@ def test_every_command_round_trips(command: Command, seq: int) -> None:
     wire = encode_host_frame(command, seq)
     assert len(wire) <= MAX_WIRE_FRAME
     assert wire.count(0) == 1 and wire.endswith(b"\x00")
-    received = Received(seq, command, host_frame_crc(command, seq))
+    # An unsequenced command's frame has no seq byte: it arrives as seq 0.
+    arrived = seq if command.SEQUENCED else 0
+    received = Received(arrived, command, host_frame_crc(command, seq))
     assert FrameDecoder(Direction.HOST_TO_BOARD).feed(wire) == [received]
 
 

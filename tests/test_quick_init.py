@@ -40,11 +40,12 @@ def test_builds_what_the_generated_init_builds() -> None:
 
 
 def test_the_protocol_messages_keep_their_checks() -> None:
-    assert SetMotors(3, -3, 7).pack() == bytes((3, 0x83, 7, 0))
+    # left 3, right 3 backward (bit 9), deadline 7 in bits 10..23
+    assert SetMotors(3, -3, 7).pack() == bytes((0x33, 0x02 | 7 << 2, 0))
     with pytest.raises(ValueError, match="left must be in"):
         SetMotors(11, 0, 0)
     with pytest.raises(ValueError, match="deadline_ms must be in"):
-        SetMotors(0, 0, 70_000)
+        SetMotors(0, 0, 16_384)
     report = SensorReport(5, 1, 2, False, True, False, 0, (9,))
     assert report.counts == (0, 0) and not report.stale
 

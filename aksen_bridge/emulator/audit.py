@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..protocol import (
+    DEADLINE_MODULO,
     Command,
     Direction,
     EmergencyStop,
@@ -52,7 +53,7 @@ class AppliedSetMotors:
     seq: int
     left: int
     right: int
-    deadline_ms: int | None  # protocol v2: the host's board-time estimate + max age (mod 2^16)
+    deadline_ms: int | None  # the host's board-time estimate + max age (mod 16384)
     sent_ms: float
     applied_ms: int
     applied_board_ms: int
@@ -134,7 +135,8 @@ class Audit:
         """The board took it after its deadline: consumed, but it did not move the robot."""
         if s.deadline_ms is None:
             return False
-        return 0 < (s.applied_board_ms - s.deadline_ms) % 0x10000 < 0x8000
+        half = DEADLINE_MODULO // 2
+        return 0 < (s.applied_board_ms - s.deadline_ms) % DEADLINE_MODULO < half
 
     def command_ages_ms(self) -> list[float]:
         """Per SetMotors that moved the robot: application board time - (deadline - max age),
@@ -148,8 +150,9 @@ class Audit:
             if s.deadline_ms is None:
                 ages.append(s.applied_ms - s.sent_ms)
             elif not self._late(s):
-                decided = (s.deadline_ms - self.max_age_ms) & 0xFFFF
-                ages.append(((s.applied_board_ms - decided + 0x8000) & 0xFFFF) - 0x8000)
+                decided = s.deadline_ms - self.max_age_ms
+                half = DEADLINE_MODULO // 2
+                ages.append((s.applied_board_ms - decided + half) % DEADLINE_MODULO - half)
         return ages
 
     def summary(self, faults: dict[str, Any]) -> dict[str, Any]:

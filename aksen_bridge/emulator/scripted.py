@@ -9,6 +9,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..protocol import (
+    DEADLINE_MODULO,
     Ack,
     Command,
     ConfigureReports,
@@ -57,7 +58,7 @@ class ScriptedHost:
         self._done = True
 
     def _send(self, command: Command) -> None:
-        if not command.SEQUENCED:  # protocol v2: EmergencyStop goes out with seq 0, unacked
+        if not command.SEQUENCED:  # EmergencyStop is unsequenced: no seq byte, unacked
             self.transport.write(encode_host_frame(command, 0))
             return
         self.transport.write(self.end.send(command).frame)
@@ -104,7 +105,7 @@ class ScriptedHost:
                 if self.keep_reports:
                     self.reports.append(event)
                 # The report's own board time: the answer is decided now.
-                deadline = (event.time_ms + MOTOR_MAX_AGE_MS) & 0xFFFF
+                deadline = (event.time_ms + MOTOR_MAX_AGE_MS) % DEADLINE_MODULO
                 if self._done or (until_ms is not None and self.t_ms >= until_ms):
                     self._send(SetMotors(0, 0, deadline))
                     return True

@@ -70,7 +70,7 @@ _FROZEN_CLOCK_S = 2.0
 
 @dataclass(frozen=True, slots=True)
 class Divergence:
-    """A C main-loop pass whose UART output is not what protocol v2 (BoardEnd) sends."""
+    """A C main-loop pass whose UART output is not what the protocol (BoardEnd) sends."""
 
     board_ms: int
     world_ms: int

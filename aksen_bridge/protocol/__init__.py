@@ -1,4 +1,4 @@
-"""Wire protocol v2, sans-I/O: frames, messages and both ends of the conversation.
+"""Wire protocol v3, sans-I/O: frames, messages and both ends of the conversation.
 
 Only the standard library is imported here: no asyncio, no serial, no clock. The emulator, the
 link and the tests share it; firmware_stub/ mirrors it in C; docs/protocol.md specifies it.
@@ -10,6 +10,7 @@ from ._cobs import CobsError, cobs_decode, cobs_encode
 from ._constants import (
     COUNTER_MODULO,
     COUNTERS,
+    DEADLINE_MODULO,
     DEFAULT_WATCHDOG_TTL_MS,
     LCD_COLUMNS,
     LCD_ROWS,
@@ -36,7 +37,7 @@ from ._framing import (
     host_frame_crc,
 )
 from ._host import HostEnd, Outstanding, nak_consumes
-from ._legacy import v1_board_version, v1_identify_request
+from ._legacy import older_board_version, v1_board_version, v1_identify_request
 from ._messages import (
     BOARD_MESSAGES,
     HOST_MESSAGES,
@@ -68,6 +69,7 @@ __all__ = [
     "BOARD_MESSAGES",
     "COUNTERS",
     "COUNTER_MODULO",
+    "DEADLINE_MODULO",
     "DEFAULT_WATCHDOG_TTL_MS",
     "DELIMITER",
     "HOST_MESSAGES",
@@ -125,6 +127,7 @@ __all__ = [
     "encode_host_frame",
     "host_frame_crc",
     "nak_consumes",
+    "older_board_version",
     "quick_init",
     "seq_after",
     "v1_board_version",

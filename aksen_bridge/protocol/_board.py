@@ -1,4 +1,4 @@
-"""The board's side of protocol v2 as a pure state machine, mirrored by firmware_stub/.
+"""The board's side of protocol v3 as a pure state machine, mirrored by firmware_stub/.
 
 It owns what the protocol decides: sequence numbers and at-most-once delivery, acks and NAKs,
 the watchdog, the e-stop hold and the report schedule. It touches no hardware: it returns the
@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from ._constants import (
     COUNTER_MODULO,
     COUNTERS,
+    DEADLINE_MODULO,
     DEFAULT_WATCHDOG_TTL_MS,
     MAX_ANALOG_CHANNELS,
     MIN_REPORT_PERIOD_MS,
@@ -95,6 +96,9 @@ class BoardEnd:
     rx_error: bool = False
     stale: bool = False  # a SetMotors arrived after its deadline since the last report
     motor_deadline_ms: int | None = None  # the deadline of the last SetMotors taken
+    # When that deadline passes, on the board's full clock: from then on it orders nothing
+    # (after a pause of half the deadline window, 8.2 s, it would look newer than any new one).
+    motor_deadline_until_ms: int = 0
     counters: tuple[EdgeCounter, ...] = (EdgeCounter(),) * COUNTERS
     counts: list[int] = field(default_factory=lambda: [0] * COUNTERS)
     # A counter counts only after a sample with every channel below ``off``: a line already
@@ -250,20 +254,25 @@ class BoardEnd:
         if late:
             self.stale = True
         last = self.motor_deadline_ms
-        repeat = last is not None and not 0 < (command.deadline_ms - last) % 65536 < 32768
+        if last is not None and now_ms > self.motor_deadline_until_ms:
+            last = self.motor_deadline_ms = None  # passed: whatever is fresh now is newer
+        half = DEADLINE_MODULO // 2
+        repeat = last is not None and not 0 < (command.deadline_ms - last) % DEADLINE_MODULO < half
         # A late setpoint moves nothing, and only a stop is worth taking late (it is never
         # harmful); early or late, one not newer than the last taken (a repeat) is ignored.
         if (late and not command.stops) or repeat:
             return
         self.motor_deadline_ms = command.deadline_ms
+        ahead = 0 if late else (command.deadline_ms - now_ms) % DEADLINE_MODULO
+        self.motor_deadline_until_ms = now_ms + ahead
         if not late:
             self._refresh(now_ms)
         apply.append(command)
 
     @staticmethod
     def _stale(command: SetMotors, now_ms: int) -> bool:
-        """Past its deadline: now is 1..32767 ms after it (mod 65536)."""
-        return 0 < (now_ms - command.deadline_ms) % 65536 < 32768
+        """Past its deadline: now is 1..8191 ms after it (mod 16384)."""
+        return 0 < (now_ms - command.deadline_ms) % DEADLINE_MODULO < DEADLINE_MODULO // 2
 
     def _refusal(self, command: Command) -> NakCode | None:
         """Board-specific limits that the codec alone cannot know."""

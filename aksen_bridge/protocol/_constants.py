@@ -1,4 +1,4 @@
-"""Numbers of wire protocol v2 that both ends must agree on (docs/protocol.md is the spec)."""
+"""Numbers of wire protocol v3 that both ends must agree on (docs/protocol.md is the spec)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ __all__ = [
     "COUNTERS",
     "COUNTER_MODULO",
     "CRC_SIZE",
+    "DEADLINE_MODULO",
     "DEFAULT_WATCHDOG_TTL_MS",
     "HOST_HEADER_SIZE",
     "LCD_COLUMNS",
@@ -29,15 +30,20 @@ __all__ = [
     "NakCode",
 ]
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 
 # A wire frame is COBS(body) + 0x00. A body of 30 bytes encodes to 31, so 32 bytes on the wire is
 # the largest frame; the board's receive and transmit buffers hold one such frame each (64 bytes).
 MAX_WIRE_FRAME = 32
 MAX_BODY_SIZE = 30
 CRC_SIZE = 2
-HOST_HEADER_SIZE = 3  # type, seq, payload length
-BOARD_HEADER_SIZE = 2  # type, payload length
+# No length byte (v3): COBS delimits a frame, and its type fixes the payload's size (a report's
+# follows from the channels the host configured). Unsequenced host frames carry no seq either.
+HOST_HEADER_SIZE = 2  # type, seq (sequenced commands)
+BOARD_HEADER_SIZE = 1  # type; also the header of an unsequenced host frame
+# SetMotors' deadline is 14 bits of board time: half the window (8.2 s) is far beyond any
+# deadline the host sets (decision + 100 ms), and it packs the setpoint into 3 bytes.
+DEADLINE_MODULO = 16384
 
 SEQ_MODULO = 256
 MAX_MOTOR_SPEED = 10

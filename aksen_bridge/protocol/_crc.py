@@ -26,5 +26,5 @@ def crc16_ccitt(data: bytes, crc: int = CRC_INIT) -> int:
 
 
 def crc16(data: bytes) -> int:
-    """The v2 frame check of ``data``: CRC-16/GENIBUS (check value of b"123456789": 0xD64E)."""
+    """The frame check of ``data``: CRC-16/GENIBUS (check value of b"123456789": 0xD64E)."""
     return crc_hqx(data, CRC_INIT) ^ CRC_XOROUT

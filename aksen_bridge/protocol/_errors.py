@@ -15,18 +15,19 @@ class FrameErrorKind(StrEnum):
     GARBAGE = "garbage"  # not a valid COBS encoding
     OVERSIZE = "oversize"  # more than MAX_WIRE_FRAME bytes before a delimiter
     BAD_CRC = "bad_crc"
-    BAD_LENGTH = "bad_length"  # too short, a length byte that disagrees, or wrong for its type
+    BAD_LENGTH = "bad_length"  # too short, no seq byte, or a size wrong for its type
     UNKNOWN_TYPE = "unknown_type"
     OUT_OF_RANGE = "out_of_range"  # well formed, but a field is outside its documented range
-    LEGACY = "legacy"  # a valid frame of protocol v1: the peer speaks the old version
+    LEGACY = "legacy"  # a valid frame of protocol v1 or v2: the peer speaks an old version
 
 
 @dataclass(frozen=True, slots=True)
 class FrameError:
     """A dropped frame: what was wrong, in words, and what could still be read of it.
 
-    ``seq``, ``frame_type`` and ``crc`` are set once the CRC and the length byte have passed, so
-    the board can still answer a well-framed but invalid command with a NAK that names the frame.
+    ``seq``, ``frame_type`` and ``crc`` are set once the CRC has passed (and a sequenced frame
+    had its seq byte), so the board can still answer a well-framed but invalid command with a NAK
+    that names the frame.
     """
 
     kind: FrameErrorKind

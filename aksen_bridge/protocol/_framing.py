@@ -1,10 +1,12 @@
 """Frames on the wire: COBS(body) + 0x00, body = header + payload + CRC-16 (big-endian).
 
-A host frame's header is (type, seq, len); a board frame's header is (type, len); ``len`` is the
-payload's size. The length byte makes every insertion, deletion and truncation a structural
-error unless the damage also rewrites the length byte consistently and passes the CRC. The
-streaming decoder has the same three answers as the board's C parser: keep collecting, a frame
-ended (decode it), or discard until the next delimiter (oversize).
+A sequenced host frame's header is (type, seq); an unsequenced host frame's and a board frame's
+is (type) alone. There is no length byte (v3): COBS delimits the frame, the CRC checks it, and
+the type fixes the payload's size (a report's follows from the channels the host configured,
+which the host end checks), so an insertion, deletion or truncation must pass the CRC and still
+leave a size the type allows. The streaming decoder has the same three answers as the board's
+C parser: keep collecting, a frame ended (decode it), or discard until the next delimiter
+(oversize).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from ._constants import (
 )
 from ._crc import crc16
 from ._errors import FrameError, FrameErrorKind, PayloadError
-from ._legacy import v1_board_version
+from ._legacy import older_board_version
 from ._messages import BOARD_MESSAGES, HOST_MESSAGES, BoardMessage, Command
 from ._quick_init import quick_init
 
@@ -60,8 +62,9 @@ class Received:
 def _host_body(command: Command, seq: int) -> bytes:
     if not 0 <= seq <= 255:
         raise ValueError(f"seq must be in 0..255, got {seq}")
-    payload = command.pack()
-    return bytes((command.TYPE, seq, len(payload))) + payload
+    if command.SEQUENCED:
+        return bytes((command.TYPE, seq)) + command.pack()
+    return bytes((command.TYPE,)) + command.pack()
 
 
 def _seal(body: bytes) -> bytes:
@@ -72,8 +75,8 @@ def _seal(body: bytes) -> bytes:
 
 
 def encode_host_frame(command: Command, seq: int) -> bytes:
-    """The wire bytes of ``command`` with sequence number ``seq`` (host to board); unsequenced
-    commands go with seq 0."""
+    """The wire bytes of ``command`` with sequence number ``seq`` (host to board); an unsequenced
+    command's frame carries none (pass 0)."""
     return _seal(_host_body(command, seq))
 
 
@@ -84,8 +87,7 @@ def host_frame_crc(command: Command, seq: int) -> int:
 
 def encode_board_frame(message: BoardMessage) -> bytes:
     """The wire bytes of ``message`` (board to host)."""
-    payload = message.pack()
-    return _seal(bytes((message.TYPE, len(payload))) + payload)
+    return _seal(bytes((message.TYPE,)) + message.pack())
 
 
 # In the emulator every host frame is decoded twice, by the audit as the host writes it and by
@@ -192,37 +194,39 @@ class FrameDecoder:
         except CobsError as exc:
             return FrameError(FrameErrorKind.GARBAGE, str(exc))
         host = self._host
-        header = HOST_HEADER_SIZE if host else BOARD_HEADER_SIZE
-        if len(body) < header + CRC_SIZE:
+        if len(body) < BOARD_HEADER_SIZE + CRC_SIZE:
             return FrameError(
                 FrameErrorKind.BAD_LENGTH,
-                f"frame of {len(body)} bytes is shorter than header and CRC ({header + CRC_SIZE})",
+                f"frame of {len(body)} bytes is shorter than type and CRC "
+                f"({BOARD_HEADER_SIZE + CRC_SIZE})",
             )
         self.checked += 1
         crc = crc16(body[:-CRC_SIZE])
         got = body[-2] << 8 | body[-1]
         if crc != got:
-            if not host:
-                version = v1_board_version(body)
-                if version is not None:
-                    return FrameError(
-                        FrameErrorKind.LEGACY,
-                        f"a frame of protocol {version}: the board speaks protocol {version}",
-                    )
+            version = None if host else older_board_version(body, crc_passed=False)
+            if version is not None:
+                return _legacy(version)
             return FrameError(
                 FrameErrorKind.BAD_CRC, f"CRC 0x{got:04x} does not match computed 0x{crc:04x}"
             )
-        payload = body[header:-CRC_SIZE]
-        if body[header - 1] != len(payload):
-            return FrameError(
-                FrameErrorKind.BAD_LENGTH,
-                f"length byte says {body[header - 1]} payload bytes, the frame has {len(payload)}",
-            )
         frame_type = body[0]
-        seq = body[1] if host else None
-        table: dict[int, type[Command]] | dict[int, type[BoardMessage]]
-        table = HOST_MESSAGES if host else BOARD_MESSAGES
-        cls = table.get(frame_type)
+        cls: type[Command] | type[BoardMessage] | None
+        seq: int | None = None
+        header = BOARD_HEADER_SIZE
+        sequenced = False
+        if host:
+            command_cls = cls = HOST_MESSAGES.get(frame_type)
+            sequenced = command_cls is None or command_cls.SEQUENCED  # unknown: read with a seq
+        else:
+            cls = BOARD_MESSAGES.get(frame_type)
+        if sequenced:
+            if len(body) < HOST_HEADER_SIZE + CRC_SIZE:
+                return FrameError(
+                    FrameErrorKind.BAD_LENGTH,
+                    f"frame of {len(body)} bytes has no seq byte for type 0x{frame_type:02x}",
+                )
+            seq, header = body[1], HOST_HEADER_SIZE
         if cls is None:
             return FrameError(
                 FrameErrorKind.UNKNOWN_TYPE,
@@ -231,12 +235,25 @@ class FrameDecoder:
                 seq,
                 got,
             )
+        payload = body[header:-CRC_SIZE]
         try:
             message = cls.unpack(payload)
         except PayloadError as error:  # not ``exc`` again: mypyc gives it the first one's type
+            if not host:
+                version = older_board_version(body, crc_passed=True)
+                if version is not None:
+                    return _legacy(version)
+            if host and seq is None:
+                seq = 0  # unsequenced: a NAK names it with seq 0
             return FrameError(error.kind, error.detail, frame_type, seq, got)
-        if seq is not None:
+        if host:
             assert isinstance(message, Command)
-            return Received(seq, message, got)
+            return Received(0 if seq is None else seq, message, got)
         assert isinstance(message, BoardMessage)
         return message
+
+
+def _legacy(version: int) -> FrameError:
+    return FrameError(
+        FrameErrorKind.LEGACY, f"a frame of protocol {version}: the board speaks protocol {version}"
+    )

@@ -1,4 +1,4 @@
-"""The host's side of protocol v2 as a pure state machine that owns its timing, like BoardEnd.
+"""The host's side of protocol v3 as a pure state machine that owns its timing, like BoardEnd.
 
 The driver (link/) feeds received bytes with ``receive(data, now)``, writes what
 ``poll(now)`` returns (first discarding what the OS still holds for the line when
@@ -21,6 +21,7 @@ from enum import StrEnum
 
 from ._clock import BoardClock
 from ._constants import (
+    DEADLINE_MODULO,
     MAX_WIRE_FRAME,
     PROTOCOL_VERSION,
     SEQ_MODULO,
@@ -80,6 +81,7 @@ _ESTOP_FRAME = DELIMITER + encode_host_frame(EmergencyStop(), 0)
 # once the first has arrived, gives the host a reading of it. Slow, so it costs little; not too
 # slow, because a lost report (or a repeated probe) is acked only by the next one.
 _CLOCK_PROBE = ConfigureReports(250, ())
+_DEADLINE_FORGET_S = 1.0  # after the last deadline's expiry: the board has forgotten it
 _BACKWARDS_MS = 5  # board time stepping back further than this is a restarted clock
 _DRIFT_MS_PER_S = 0.2  # how far two crystals may part: 200 ppm
 _DISPLAY = (LcdText, LcdClear, SetLeds)
@@ -105,7 +107,7 @@ def _overwrites(new: LcdText | LcdClear, old: Command) -> bool:
 
 
 def nak_consumes(code: int) -> bool:
-    """Protocol v2: no NAK consumes its sequence number (kept for v1-era callers)."""
+    """Since protocol v2 no NAK consumes its sequence number (kept for v1-era callers)."""
     return False
 
 
@@ -206,7 +208,8 @@ class HostEnd:
         self._stream: ConfigureReports | None = None  # what the board acked last
         self._clock = BoardClock()
         self._ref: tuple[int, float] | None = None  # (raw board ms, host time) of a report
-        self._last_deadline: int | None = None  # of the last SetMotors sent (board ms, mod 2^16)
+        # The last SetMotors' deadline (board ms, mod 16384) and its expiry in host time.
+        self._last_deadline: tuple[int, float] | None = None
         self._last_raw: int | None = None
         self._estop = _Estop()
         self._hs: _Handshake | None = None
@@ -477,7 +480,8 @@ class HostEnd:
         self._last_rx = now
         self._noise.good_frame()
         if isinstance(message, SensorReport):
-            self._on_report(message, now)
+            if self._report_fits(message, now):
+                self._on_report(message, now)
         elif isinstance(message, Ack):
             if self.phase is _CONNECTED:
                 self._acknowledge(message.seq, now)
@@ -524,6 +528,32 @@ class HostEnd:
         self._emit(Connected(identify))
         replay = self.state.replay()
         self._front.extendleft(Handle(c, now, internal=True) for c in reversed(replay))
+
+    def _report_fits(self, report: SensorReport, now: float) -> bool:
+        """Whether the report carries as many analog values as the stream the board runs, or
+        one it is being asked for. There is no length byte (v3): this check is what makes an
+        insertion or deletion in a report that passed the CRC (1 in 65,536) a damaged frame,
+        as it is for every fixed-size frame, and not a report with a shifted sensor row."""
+        stream = self._stream
+        count = len(report.analog)
+        if stream is None or count == len(stream.channels):
+            return True
+        if any(
+            isinstance(f.command, ConfigureReports) and len(f.command.channels) == count
+            for f in self._inflight
+        ):
+            return True
+        decoder = self._decoder  # counted as a frame: it is a damaged one
+        decoder.frames -= 1
+        decoder.errors[FrameErrorKind.BAD_LENGTH] += 1
+        self._on_error(
+            FrameError(
+                FrameErrorKind.BAD_LENGTH,
+                f"SensorReport with {count} analog values, the stream has {len(stream.channels)}",
+            ),
+            now,
+        )
+        return False
 
     def _on_report(self, report: SensorReport, now: float) -> None:
         c = self.counters
@@ -673,7 +703,8 @@ class HostEnd:
             return
         if now < hs.next_at:
             return
-        self._write(out, DELIMITER + encode_host_frame(IdentifyRequest(2, hs.next_seq), 0), now)
+        request = IdentifyRequest(PROTOCOL_VERSION, hs.next_seq)
+        self._write(out, DELIMITER + encode_host_frame(request, 0), now)
         if hs.tries >= 1:
             self._write(out, v1_identify_request(hs.next_seq), now)  # a v1 board answers this
         hs.tries += 1
@@ -765,7 +796,8 @@ class HostEnd:
             return False
         self._motors = None
         self._cycle.motors_sent(now)
-        self._last_deadline = command.deadline_ms
+        assert handle.expires_at is not None
+        self._last_deadline = (command.deadline_ms, handle.expires_at)
         self._write(out, encoded, now)
         self._resolve(handle, CommandAcked(handle))  # sent: the reports tell the rest
         repeat_s = self.settings.setpoint_repeat_s
@@ -837,7 +869,7 @@ class HostEnd:
         return stamped + period_s + wire_s
 
     def _report_wire_s(self, report: SensorReport) -> float:
-        return self._pacer.byte_time_s(len(report.analog) + 11)  # header, payload, CRC, COBS
+        return self._pacer.byte_time_s(SensorReport.wire_size(len(report.analog)) - 1)
 
     def _take(self, handle: Handle) -> None:
         if self._front and handle is self._front[0]:
@@ -851,13 +883,22 @@ class HostEnd:
         """The deadline in board time: the board's clock at the decision plus the max age."""
         assert self._ref is not None and handle.expires_at is not None
         raw, at = self._ref
-        deadline = (raw + int((handle.expires_at - at) * 1000)) % 65536
+        deadline = (raw + int((handle.expires_at - at) * 1000)) % DEADLINE_MODULO
         last = self._last_deadline
-        if last is not None and not 0 < (deadline - last) % 65536 < 32768:
-            # The board takes a setpoint only if it is newer than the last: strictly increasing
-            # (a better clock estimate may not move a deadline back).
-            deadline = (last + 1) % 65536
+        # The board forgets its last deadline once it has passed; a second after that the
+        # host does too (its clock estimate trails the board's by milliseconds): within half
+        # the window (8.2 s) the modular comparison is exact, and after a longer pause any
+        # comparison would be meaningless.
+        recent = last is not None and handle.expires_at - last[1] < _DEADLINE_FORGET_S
+        if last is not None and recent and not self._newer(deadline, last[0]):
+            # The board takes a setpoint only if it is newer than the last: strictly
+            # increasing (a better clock estimate may not move a deadline back).
+            deadline = (last[0] + 1) % DEADLINE_MODULO
         return SetMotors(command.left, command.right, deadline)
+
+    @staticmethod
+    def _newer(deadline: int, last: int) -> bool:
+        return 0 < (deadline - last) % DEADLINE_MODULO < DEADLINE_MODULO // 2
 
     def _keepalive(self, now: float, out: bytearray) -> None:
         """A keepalive, now that one is due (poll asks): with reports off nothing else proves

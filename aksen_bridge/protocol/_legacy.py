@@ -1,9 +1,10 @@
-"""Recognising a board that speaks protocol v1, so the host can say so instead of timing out.
+"""Recognising a board that speaks protocol v1 or v2, so the host can say so instead of timing out.
 
-A v1 board cannot read v2 frames (another check, no length byte), and a v2 decoder sees its
-frames as CRC errors. These two functions are all that is left of v1: the bytes of a v1
-IdentifyRequest, which a v1 board answers, and a check whether a body that failed v2 is a valid
-v1 Identify or SensorReport.
+A v1 board cannot read later frames (another check), and a v3 decoder sees its frames as CRC
+errors; all that is left of v1 is the bytes of a v1 IdentifyRequest, which a v1 board answers,
+and a check whether a body that failed the CRC is a valid v1 Identify or SensorReport. A v2
+board reads v3's IdentifyRequest as its own (its payload starts with what v2 took for seq 0 and
+length 2) and answers with a v2 Identify: the same CRC, but a length byte before the payload.
 """
 
 from __future__ import annotations
@@ -11,12 +12,13 @@ from __future__ import annotations
 from ._cobs import cobs_encode
 from ._crc import crc16_ccitt
 
-__all__ = ["v1_board_version", "v1_identify_request"]
+__all__ = ["older_board_version", "v1_board_version", "v1_identify_request"]
 
 _V1_IDENTIFY = 0x80
 _V1_REPORT = 0x81
 _V1_IDENTIFY_PAYLOAD = 17
 _V1_IDENTIFY_REQUEST = 0x01
+_V2_IDENTIFY_PAYLOAD = 17
 
 
 def v1_identify_request(next_seq: int) -> bytes:
@@ -36,3 +38,18 @@ def v1_board_version(body: bytes) -> int | None:
     if body[0] == _V1_REPORT and 5 <= len(payload) <= 21:
         return 1
     return None
+
+
+def v2_board_version(body: bytes) -> int | None:
+    """The protocol version of a CRC-valid body that is a v2 Identify (type, length 17, then
+    the 17-byte payload whose first byte is the version); else None."""
+    v2_header, crc = 2, 2
+    if len(body) != v2_header + _V2_IDENTIFY_PAYLOAD + crc or body[0] != _V1_IDENTIFY:
+        return None
+    return body[2] if body[1] == _V2_IDENTIFY_PAYLOAD else None
+
+
+def older_board_version(body: bytes, *, crc_passed: bool) -> int | None:
+    """The older protocol a body proves the board speaks, if any: v1 frames fail today's CRC,
+    a v2 Identify passes it but not the size check."""
+    return v2_board_version(body) if crc_passed else v1_board_version(body)

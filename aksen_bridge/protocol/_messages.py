@@ -1,4 +1,4 @@
-"""The messages of protocol v2: one frozen dataclass per frame type, with its payload layout.
+"""The messages of protocol v3: one frozen dataclass per frame type, with its payload layout.
 
 Multi-byte fields are little-endian. Each class packs only its payload; the frame header (type,
 and for host frames the sequence number) and the CRC are added by the framing layer.
@@ -15,6 +15,7 @@ from ._constants import (
     COUNTER_MODULO,
     COUNTERS,
     CRC_SIZE,
+    DEADLINE_MODULO,
     LCD_COLUMNS,
     LCD_ROWS,
     MAX_ANALOG_CHANNELS,
@@ -133,13 +134,21 @@ class BoardMessage(Message):
 # --- host to board -------------------------------------------------------------------------------
 
 
+# What a v2 board reads as its header's seq and length byte: so a v2 board answers a v3
+# IdentifyRequest with its own Identify, and the host can say which protocol it speaks.
+_V2_READABLE = bytes((0, 2))
+
+
 @dataclass(frozen=True, slots=True)
 class IdentifyRequest(Command):
     """Asks for Identify and (re)synchronises the sequence numbers: the board takes
-    ``next_seq`` as the next command it will apply. Not itself sequenced."""
+    ``next_seq`` as the next command it will apply. Not itself sequenced.
+
+    Wire: 0x00 0x02 (fixed: a v2 board's seq and length byte), host_version u8, next_seq u8.
+    """
 
     TYPE: ClassVar[int] = HostType.IDENTIFY_REQUEST
-    SIZE: ClassVar[int | None] = 2
+    SIZE: ClassVar[int | None] = 4
     SEQUENCED: ClassVar[bool] = False
     host_version: int
     next_seq: int
@@ -149,11 +158,16 @@ class IdentifyRequest(Command):
         _check("next_seq", self.next_seq, 0, 255)
 
     def pack(self) -> bytes:
-        return bytes((self.host_version, self.next_seq))
+        return _V2_READABLE + bytes((self.host_version, self.next_seq))
 
     @classmethod
     def _build(cls, payload: bytes) -> Self:
-        return cls._construct(payload[0], payload[1])
+        if payload[:2] != _V2_READABLE:
+            raise PayloadError(
+                FrameErrorKind.OUT_OF_RANGE,
+                f"IdentifyRequest must start with 00 02, got {payload[:2].hex(' ')}",
+            )
+        return cls._construct(payload[2], payload[3])
 
 
 @dataclass(frozen=True, slots=True)
@@ -163,9 +177,11 @@ class Ping(Command):
     TYPE: ClassVar[int] = HostType.PING
 
 
-_MOTOR_BACKWARD = 0x80
+_MOTOR_SPEED_BITS = 4
 _MOTOR_SPEED_MASK = 0x0F
-_MOTORS = struct.Struct("<BBH")  # compiled once: three SetMotors a control cycle
+_LEFT_BACKWARD = 0x100
+_RIGHT_BACKWARD = 0x200
+_DEADLINE_SHIFT = 10
 
 
 @quick_init
@@ -173,20 +189,23 @@ _MOTORS = struct.Struct("<BBH")  # compiled once: three SetMotors a control cycl
 class SetMotors(Command):
     """Both wheels in one frame, so they change together. Speed -10..10; negative is backward.
 
-    ``deadline_ms`` is the board time (mod 65536) after which the command is stale: the board
+    ``deadline_ms`` is the board time (mod 16384) after which the command is stale: the board
     does not apply a SetMotors that arrives late (a late stop still stops), so a command queued
     behind noise never moves the robot on old sensor data.
 
     Not sequenced: a setpoint, the newest wins. The board takes one only if its deadline is
-    newer than the last one taken, so a lost SetMotors never holds back the next (in order
-    delivery would make every one behind a lost frame late) and a repeat is never applied twice.
+    newer than the last one taken (while that one has not passed), so a lost SetMotors never
+    holds back the next (in order delivery would make every one behind a lost frame late) and a
+    repeat is never applied twice.
 
-    Wire: one byte per motor, bit 7 = backward, bits 0..3 = speed 0..10, bits 4..6 zero; then
-    the deadline u16.
+    Wire: 3 bytes, a u24 little-endian: left speed in bits 0..3, right speed in 4..7, left
+    backward bit 8, right backward bit 9, the deadline in bits 10..23. Every bit is used, so
+    only a speed over 10 is out of range; packing it into 3 bytes (v2: 4) is a millisecond off
+    every control cycle's latency at 9600 baud.
     """
 
     TYPE: ClassVar[int] = HostType.SET_MOTORS
-    SIZE: ClassVar[int | None] = 4
+    SIZE: ClassVar[int | None] = 3
     SEQUENCED: ClassVar[bool] = False
     left: int
     right: int
@@ -194,54 +213,44 @@ class SetMotors(Command):
 
     def __post_init__(self) -> None:
         m = MAX_MOTOR_SPEED
-        if -m <= self.left <= m and -m <= self.right <= m and 0 <= self.deadline_ms <= 0xFFFF:
+        top = DEADLINE_MODULO - 1
+        if -m <= self.left <= m and -m <= self.right <= m and 0 <= self.deadline_ms <= top:
             return  # all in range: the checks below would pass (the common case, every cycle)
         _check("left", self.left, -m, m)
         _check("right", self.right, -m, m)
-        _check("deadline_ms", self.deadline_ms, 0, 0xFFFF)
+        _check("deadline_ms", self.deadline_ms, 0, top)
 
     def pack(self) -> bytes:
-        return _MOTORS.pack(_pack_motor(self.left), _pack_motor(self.right), self.deadline_ms)
+        left, right = self.left, self.right
+        v = (
+            abs(left)
+            | abs(right) << _MOTOR_SPEED_BITS
+            | (_LEFT_BACKWARD if left < 0 else 0)
+            | (_RIGHT_BACKWARD if right < 0 else 0)
+            | self.deadline_ms << _DEADLINE_SHIFT
+        )
+        return bytes((v & 0xFF, v >> 8 & 0xFF, v >> 16))
 
     @classmethod
     def _build(cls, payload: bytes) -> Self:
-        left, right, deadline = _MOTORS.unpack(payload)
-        speed_left, speed_right = _MOTOR_SPEED.get(left), _MOTOR_SPEED.get(right)
-        if speed_left is None or speed_right is None:  # reserved bits or too fast: say which
-            speed_left, speed_right = _unpack_motor("left", left), _unpack_motor("right", right)
-        return cls._construct(speed_left, speed_right, deadline)
+        v = payload[0] | payload[1] << 8 | payload[2] << 16
+        left = v & _MOTOR_SPEED_MASK
+        right = v >> _MOTOR_SPEED_BITS & _MOTOR_SPEED_MASK
+        for name, speed in (("left", left), ("right", right)):
+            if speed > MAX_MOTOR_SPEED:
+                raise PayloadError(
+                    FrameErrorKind.OUT_OF_RANGE,
+                    f"SetMotors: {name} speed must be in 0..{MAX_MOTOR_SPEED}, got {speed}",
+                )
+        return cls(
+            -left if v & _LEFT_BACKWARD else left,
+            -right if v & _RIGHT_BACKWARD else right,
+            v >> _DEADLINE_SHIFT,
+        )
 
     @property
     def stops(self) -> bool:
         return self.left == 0 and self.right == 0
-
-
-def _pack_motor(speed: int) -> int:
-    return (_MOTOR_BACKWARD | -speed) if speed < 0 else speed
-
-
-def _unpack_motor(name: str, byte: int) -> int:
-    if byte & 0x70:
-        raise PayloadError(
-            FrameErrorKind.OUT_OF_RANGE,
-            f"SetMotors: {name} byte 0x{byte:02x} has reserved bits set",
-        )
-    speed = byte & _MOTOR_SPEED_MASK
-    if speed > MAX_MOTOR_SPEED:
-        raise PayloadError(
-            FrameErrorKind.OUT_OF_RANGE,
-            f"SetMotors: {name} speed must be in 0..{MAX_MOTOR_SPEED}, got {speed}",
-        )
-    return -speed if byte & _MOTOR_BACKWARD else speed
-
-
-# Every valid motor byte and its speed, as _unpack_motor gives them: in lockstep a SetMotors is
-# decoded twice a control cycle (by the audit and by the board).
-_MOTOR_SPEED = {
-    byte: _unpack_motor("left", byte)
-    for byte in range(256)
-    if not byte & 0x70 and byte & _MOTOR_SPEED_MASK <= MAX_MOTOR_SPEED
-}
 
 
 @dataclass(frozen=True, slots=True)

@@ -23,6 +23,7 @@ from ..firmware import (
     drain_socket,
 )
 from ..protocol import (
+    DEADLINE_MODULO,
     Ack,
     BoardEnd,
     BoardInfo,
@@ -65,7 +66,7 @@ __all__ = [
 ]
 
 BOOT_ID = 0x1234
-FAR_DEADLINE = 30_000  # ms ahead of board time: a SetMotors deadline that is always in time
+FAR_DEADLINE = 8_000  # ms ahead of board time: in time (under half the 16,384 ms window)
 SENSORS: dict[str, Any] = {"analog": [10 * i for i in range(16)], "digital": 1, "dips": 0b0100}
 
 
@@ -85,7 +86,7 @@ def wire_crc(wire_hex: str) -> int:
 
 def motors(left: int, right: int, now_ms: int = 0, ahead: int = FAR_DEADLINE) -> SetMotors:
     """SetMotors whose deadline is ``ahead`` ms after board time ``now_ms``."""
-    return SetMotors(left, right, (now_ms + ahead) % 65536)
+    return SetMotors(left, right, (now_ms + ahead) % DEADLINE_MODULO)
 
 
 def events_for(applied: list[Command], watchdog_trip: bool) -> list[ActuatorEvent]:
