@@ -1,4 +1,4 @@
-"""Writes the golden vectors of protocol v2 (frames.json, errors.json, conversations.json) from the codec.
+"""Writes the golden vectors of protocol v3 (frames.json, errors.json, conversations.json) from the codec.
 
 Run it only when the protocol changes on purpose, then review the diff against docs/protocol.md:
     .venv/bin/python tests/vectors/generate.py
@@ -55,10 +55,10 @@ from aksen_bridge.protocol import (  # noqa: E402
 _COUNTERS = (EdgeCounter((6, 8), 140, 100), EdgeCounter((2,), 140, 100))
 
 HOST_CASES: list[tuple[str, Command, int]] = [
-    ("identify request", IdentifyRequest(2, 1), 0),
+    ("identify request", IdentifyRequest(3, 1), 0),
     ("ping", Ping(), 7),
     ("motors forward full", SetMotors(10, 10, 1234), 0),
-    ("motors spin left", SetMotors(-5, 5, 65535), 0),
+    ("motors spin left", SetMotors(-5, 5, 16383), 0),
     ("motors stop", SetMotors(0, 0, 100), 0),
     ("servo claw open", SetServo(0, 40), 3),
     ("leds 0 and 2 on", SetLeds(0b0101, 0b0101), 4),
@@ -78,7 +78,7 @@ HOST_CASES: list[tuple[str, Command, int]] = [
 BOARD_CASES: list[tuple[str, BoardMessage]] = [
     (
         "identify",
-        Identify(2, 1, 0, 0xBEEF, 0, 16, 8, 4, 2, 1, 4, 300, 10, 16, 32),
+        Identify(3, 1, 0, 0xBEEF, 0, 16, 8, 4, 2, 1, 4, 300, 10, 16, 32),
     ),
     (
         "report seed channels",
@@ -101,10 +101,9 @@ def _seal(body: bytes) -> str:
     return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
 
 
-def _host(frame_type: int, seq: int, payload: bytes, length: int | None = None) -> str:
-    """A hand-made host frame; ``length`` overrides the length byte (to make it lie)."""
-    n = len(payload) if length is None else length
-    return _seal(bytes((frame_type, seq, n)) + payload)
+def _host(frame_type: int, seq: int | None, payload: bytes) -> str:
+    """A hand-made host frame; ``seq`` None for an unsequenced type (no seq byte)."""
+    return _seal(bytes((frame_type,) if seq is None else (frame_type, seq)) + payload)
 
 
 def _v1_board_frame(body: bytes) -> str:
@@ -114,6 +113,11 @@ def _v1_board_frame(body: bytes) -> str:
 
 
 def _board(frame_type: int, payload: bytes) -> str:
+    return _seal(bytes((frame_type,)) + payload)
+
+
+def _v2_board_frame(frame_type: int, payload: bytes) -> str:
+    """A frame as a protocol v2 board sent it: a length byte after the type."""
     return _seal(bytes((frame_type, len(payload))) + payload)
 
 
@@ -141,11 +145,14 @@ def _crc_of(wire_hex: str) -> int:
 def errors() -> dict[str, Any]:
     good = encode_host_frame(SetMotors(3, 3, 40), 5)
     flipped = bytearray(good)
-    flipped[4] ^= 0x04
+    flipped[1] ^= 0x04  # the type byte
     inserted = good[:-1] + b"\x01\x00"  # COBS reads it as a trailing zero byte
     truncated = good[:-2] + b"\x00"
     v1_identify = _v1_board_frame(
         bytes((0x80, 1, 1, 0, 0x34, 0x12, 0, 16, 8, 4, 2, 1, 4, 0x2C, 1, 1, 16, 32))
+    )
+    v2_identify = _v2_board_frame(
+        0x80, bytes((2, 1, 0, 0x34, 0x12, 0, 16, 8, 4, 2, 1, 4, 0x2C, 1, 1, 16, 32))
     )
     h = "host_to_board"
     b = "board_to_host"
@@ -154,14 +161,16 @@ def errors() -> dict[str, Any]:
         ("zero inserted before the delimiter", h, inserted.hex(), "bad_crc", None, None),
         ("last byte lost", h, truncated.hex(), "garbage", None, None),
         ("cobs code past end", h, "0511223300", "garbage", None, None),
-        ("too short for header and crc", h, (cobs_encode(b"\x02\x05\x00") + b"\x00").hex(), "bad_length", None, None),
-        ("length byte disagrees", h, _host(0x03, 6, bytes((1, 1, 0, 0)), length=3), "bad_length", None, None),
+        ("too short for type and crc", h, (cobs_encode(b"\x02\x05") + b"\x00").hex(), "bad_length", None, None),
+        ("sequenced type without its seq byte", h, _seal(b"\x02"), "bad_length", None, None),
         ("oversize run", h, "01" * 40 + "00", "oversize", None, None),
         ("unknown host type", h, _host(0x7E, 4, b""), "unknown_type", 0x7E, 4),
         ("unknown board type", b, _board(0x10, b""), "unknown_type", 0x10, None),
-        ("motor speed 11", h, _host(0x03, 6, bytes((11, 0, 0, 0))), "out_of_range", 0x03, 6),
-        ("motor reserved bits", h, _host(0x03, 6, bytes((0x13, 0, 0, 0))), "out_of_range", 0x03, 6),
-        ("motors payload short", h, _host(0x03, 6, bytes((1, 1))), "bad_length", 0x03, 6),
+        ("motor speed 11", h, _host(0x03, None, bytes((11, 0, 0))), "out_of_range", 0x03, 0),
+        ("motor right speed 12", h, _host(0x03, None, bytes((0xC0, 0, 0))), "out_of_range", 0x03, 0),
+        ("motors payload short", h, _host(0x03, None, bytes((1, 1))), "bad_length", 0x03, 0),
+        ("motors payload long", h, _host(0x03, None, bytes((1, 1, 0, 0))), "bad_length", 0x03, 0),
+        ("identify request not 00 02", h, _host(0x01, None, bytes((0, 3, 3, 1))), "out_of_range", 0x01, 0),
         ("servo angle 181", h, _host(0x04, 7, bytes((0, 181))), "out_of_range", 0x04, 7),
         ("lcd row 2", h, _host(0x06, 8, bytes((2, 0)) + b"hi"), "out_of_range", 0x06, 8),
         ("lcd past column 16", h, _host(0x06, 8, bytes((0, 10)) + b"1234567"), "out_of_range", 0x06, 8),
@@ -174,6 +183,7 @@ def errors() -> dict[str, Any]:
         ("counter off above on", h, _host(0x0C, 9, bytes((0x40, 0, 100, 120, 0, 0, 0, 0))), "out_of_range", 0x0C, 9),
         ("counters payload short", h, _host(0x0C, 9, bytes(4)), "bad_length", 0x0C, 9),
         ("a protocol 1 identify", b, v1_identify, "legacy", None, None),
+        ("a protocol 2 identify", b, v2_identify, "legacy", None, None),
     ]  # fmt: skip
     rows = []
     for n, d, w, e, t, s in cases:
@@ -201,7 +211,7 @@ def _h(command: Command, seq: int) -> str:
 
 
 def conversations() -> dict[str, Any]:
-    sync = "00" + _h(IdentifyRequest(2, 1), 0)
+    sync = "00" + _h(IdentifyRequest(3, 1), 0)
     stream = _h(ConfigureReports(20, (0, 2, 4, 6, 8, 10)), 1)
     stop = _h(EmergencyStop(), 0)
 
@@ -236,7 +246,7 @@ def conversations() -> dict[str, Any]:
         "motor setpoints: the newest wins, repeats and older ones are ignored": [
             {"boot": True}, step(0, sync), step(1, motors(6, 6, 1)), step(2, motors(6, 6, 1)),
             step(3, motors(5, 5, 0)), step(4, motors(4, 4, 4)),
-            step(5, motors(3, 3, 0, deadline=65500) + motors(2, 2, 5)),
+            step(5, motors(3, 3, 0, deadline=16300) + motors(2, 2, 5)),
         ],
         "gap is refused, then filled": [
             {"boot": True}, step(0, sync), step(1, _h(SetServo(0, 10), 2)),
@@ -274,6 +284,12 @@ def conversations() -> dict[str, Any]:
             step(2, motors(0, 0, 0, deadline=50)), step(60, motors(0, 0, 0, deadline=50)),
             step(61, motors(0, 0, 0, deadline=55)), step(62, motors(4, 4, 0, deadline=90)),
         ],
+        "a pause over half the deadline window does not block setpoints": [
+            # The last deadline taken (101) has passed: 9100 is 8999 after it mod 16384, which
+            # would read as older, but a passed deadline orders nothing.
+            {"boot": True}, step(0, sync), step(1, motors(5, 5, 1)), step(150, motors(0, 0, 150)),
+            step(9000, motors(4, 4, 9000)), step(9001, motors(4, 4, 0, deadline=9099)),
+        ],
         "late commands do not feed the watchdog": [
             {"boot": True}, step(0, sync), step(10, motors(7, 7, 10)),
             step(200, motors(7, 7, 0, deadline=150)), step(310),
@@ -288,7 +304,7 @@ def conversations() -> dict[str, Any]:
             {"boot": True}, step(0, sync), step(1, "deadbeef00"),
             step(2, _host(0x04, 1, bytes((0, 181)))), step(3, _host(0x7E, 1, b"")),
             step(4, "01" * 40 + "00" + _h(Ping(), 1)),
-            step(5, _host(0x03, 0, bytes((1, 1, 0, 0)), length=3)),
+            step(5, _seal(b"\x02")), step(5, _host(0x03, None, bytes((1, 1, 0, 0)))),
             step(6, _h(ConfigureReports(20, (0,)), 2)), step(20),
         ],
         "edge counters count what no report shows": [
