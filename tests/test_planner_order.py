@@ -119,6 +119,8 @@ def test_the_search_never_loses_to_its_starts_nor_beats_the_optimum(
     found = search_order(seed, greedy, tables, start, None)
     assert sorted(found) == sorted(seed)
     value = order_cost(found, tables, start)
-    assert value <= min(order_cost(seed, tables, start), order_cost(greedy, tables, start))
+    # Equal orders' sums may differ in the last bit (their terms added in another order).
+    starts = min(order_cost(seed, tables, start), order_cost(greedy, tables, start))
+    assert value <= starts + 1e-9
     if len(seed) <= 9:
         assert value >= exact_order(seed, tables, start)[1] - 1e-9
