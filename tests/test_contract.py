@@ -172,7 +172,7 @@ def _api(rig: Rig) -> contextlib.AbstractAsyncContextManager[Board]:
 
 async def test_handshake(rig: Rig) -> None:
     async with _api(rig) as api:
-        assert api.identify.protocol_version == 2
+        assert api.identify.protocol_version == 3
         assert api.identify.rx_window > 0
         await api.ping()
 

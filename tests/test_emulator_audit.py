@@ -77,7 +77,7 @@ def test_a_planted_double_application_is_counted() -> None:
 def test_the_estop_latency_is_its_wire_time() -> None:
     result, _ = run({200: "estop"})
     (latency,) = result.audit["estop_latency_ms"]
-    assert 7.0 <= latency <= 20.0  # 7 bytes at 1.04 ms, behind at most a SetMotors
+    assert 5.0 <= latency <= 20.0  # 5 bytes at 1.04 ms, behind at most a SetMotors
 
 
 def test_faults_are_counted_both_ways() -> None:

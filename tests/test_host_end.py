@@ -299,7 +299,7 @@ def test_a_board_speaking_another_version_is_refused() -> None:
     sim.connect()
     sim.run(1.0)
     ((_, event),) = sim.of(VersionRefused)
-    assert "board speaks protocol 9, this host speaks 2" in event.why  # type: ignore[attr-defined]
+    assert "board speaks protocol 9, this host speaks 3" in event.why  # type: ignore[attr-defined]
 
 
 def test_a_v1_board_is_recognised_and_named() -> None:
@@ -315,7 +315,24 @@ def test_a_v1_board_is_recognised_and_named() -> None:
     frame = cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00"
     events = host.receive(frame, 0.31)
     refused = [e for e in events if isinstance(e, VersionRefused)]
-    assert refused and "board speaks protocol 1, this host speaks 2" in refused[0].why
+    assert refused and "board speaks protocol 1, this host speaks 3" in refused[0].why
+
+
+def test_a_v2_board_answers_the_v3_request_and_is_named() -> None:
+    from aksen_bridge.protocol import cobs_decode, cobs_encode, crc16
+
+    host = type(connected(FakeClockSim()).host)(HostSettings())
+    host.connect(0.0)
+    out = host.poll(0.0)
+    # What a v2 board reads: type, seq 0, length 2, then host version and next seq.
+    body = cobs_decode(out.strip(b"\x00"))
+    assert body[:3] == bytes((0x01, 0, 2)) and body[3] == 3
+    v2_body = bytes((0x80, 17, 2, 1, 0)) + bytes(14)  # a v2 Identify: its length byte, then v2
+    crc = crc16(v2_body)
+    frame = cobs_encode(v2_body + bytes((crc >> 8, crc & 0xFF))) + b"\x00"
+    events = host.receive(frame, 0.01)
+    refused = [e for e in events if isinstance(e, VersionRefused)]
+    assert refused and "board speaks protocol 2, this host speaks 3" in refused[0].why
 
 
 def test_pings_measure_the_round_trip() -> None:

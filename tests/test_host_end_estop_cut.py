@@ -109,14 +109,14 @@ def test_a_release_cut_by_a_new_estop_does_not_lift_it(fifo: int) -> None:
     """Release, then at once the e-stop again: the Release on the line is cut, and sent again
     behind the e-stop it would lift the board's hold; its number goes as a Ping instead (and
     if the FIFO sent the Release whole, the board took it before the e-stop)."""
-    for offset in range(6):
+    for offset in range(5):
         sim = connected(FakeClockSim(), period_ms=20)
         sim.host_fifo = fifo
         sim.estop()
         sim.run(0.1)
         assert sim.board.end.estop
         release = sim.release()
-        sim.run(0.001 + offset * 0.0012)  # the 7-byte Release is on the line
+        sim.run(0.001 + offset * 0.0012)  # the 6-byte Release (6.25 ms) is on the line
         asked = sim.now
         sim.estop()
         assert sim.host.counters["line_cuts"] == 1

@@ -20,7 +20,7 @@ def _noisy_down_line(sim: FakeClockSim, damage: float) -> None:
 
 def test_damaged_frames_keep_a_connected_link_until_give_up_and_say_the_line_is_noisy() -> None:
     sim = connected(FakeClockSim())
-    _noisy_down_line(sim, 0.6)  # a 7-byte ack survives about one time in a hundred
+    _noisy_down_line(sim, 0.7)  # a 6-byte ack survives about one time in 1,400
     start = sim.now
     sim.run(3.0)
     assert not sim.of(LinkDown)  # 3 s without a good frame, but damaged ones keep coming

@@ -27,12 +27,14 @@ from aksen_bridge.protocol import (
     SensorReport,
     SetMotors,
     SetServo,
+    encode_host_frame,
 )
 from aksen_bridge.protocol.host import CommandSuperseded, HostEvent, ReportArrived
 from aksen_bridge.testing import FakeClockSim, acked, connected
 
 CHANNELS = (0, 2, 4, 6, 8, 10)
-MOTORS_S = 11 * 10 / 9600  # a SetMotors frame's time on a 9600-baud line
+MOTORS_BYTES = len(encode_host_frame(SetMotors(0, 0, 0), 0))  # 8 since protocol v3
+MOTORS_S = MOTORS_BYTES * 10 / 9600  # a SetMotors frame's time on a 9600-baud line
 
 
 def _wire(sim: FakeClockSim) -> list[tuple[float, int]]:
@@ -53,11 +55,13 @@ def _wire(sim: FakeClockSim) -> list[tuple[float, int]]:
 def _by_cycle(
     written: list[tuple[float, int]], reports: list[float]
 ) -> list[tuple[float, list[int]]]:
-    """The frames written from each report's arrival up to the next one's."""
+    """The frames written from each report's arrival up to the next one's. (A write at the
+    arrival's instant may be a float's rounding before it: 16277.999999999998 for 16278.)"""
     cycles = []
+    eps = 1e-6
     for i, start in enumerate(reports):
         end = reports[i + 1] if i + 1 < len(reports) else float("inf")
-        cycles.append((start, [kind for t, kind in written if start <= t < end]))
+        cycles.append((start, [kind for t, kind in written if start - eps <= t < end - eps]))
     return cycles
 
 
@@ -126,7 +130,7 @@ def test_lcd_frames_wait_for_room_behind_the_motors_and_never_delay_the_next_cyc
     for _, kinds in _by_cycle(written, reports):
         assert kinds[:1] == [HostType.SET_MOTORS]
     # Each LCD frame went right behind its cycle's motors, once they had left the line (one
-    # frame at a time), and had left it too (11 + 11 bytes) by the time the next report came,
+    # frame at a time), and had left it too (8 + 10 bytes) by the time the next report came,
     # give or take the host end's 4 ms.
     for t in lcd_at:
         assert any(0 <= t - (r + MOTORS_S) < 0.002 for r in reports), t  # the clock's 1 ms
@@ -147,7 +151,7 @@ def test_a_whole_lcd_row_is_held_while_the_loop_runs_but_not_starved() -> None:
     sim.on_event = pilot
     sim.run(0.1)
     decided = sim.now
-    row = sim.submit(LcdText(1, 0, "x" * 16))  # 25 bytes: more than a cycle has room for
+    row = sim.submit(LcdText(1, 0, "x" * 16))  # 24 bytes: more than a cycle has room for
     sim.run(0.5)
     sent_at = [t for t, kind in written if kind == HostType.LCD_TEXT]
     assert acked(sim, row) and len(sent_at) == 1
@@ -220,7 +224,7 @@ def test_set_motors_leads_every_cycle_of_a_whole_lockstep_delivery(
     assert kinds.count(HostType.SET_SERVO) >= 1 and kinds.count(HostType.LCD_TEXT) > 10
     # On the board's side: no cycle's SetMotors came later than 4 ms behind the floor.
     latencies = [ms for ms, _ in _cycles(record)]
-    floor = (18 + 11) * 10 / 9600 * 1000
+    floor = (SensorReport.wire_size(6) + MOTORS_BYTES) * 10 / 9600 * 1000
     assert max(latencies[5:]) <= math.ceil(floor) + 4
 
 

@@ -177,7 +177,7 @@ async def test_silent_board_is_reported_clearly() -> None:
 async def test_wrong_protocol_version_is_refused() -> None:
     bench = Bench(BoardDouble(faults=FrameFaults(protocol_version=9)))
     link = Link(bench.opener, FAST)
-    with pytest.raises(VersionMismatch, match="board speaks protocol 9, this host speaks 2"):
+    with pytest.raises(VersionMismatch, match="board speaks protocol 9, this host speaks 3"):
         await link.open()
     await link.close()
     await bench.stop()

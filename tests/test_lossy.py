@@ -13,6 +13,7 @@ from aksen_bridge.emulator import run_virtual
 from aksen_bridge.job import run_on_emulator
 from aksen_bridge.job.bursts import BurstStops
 from aksen_bridge.pilot import LossyConfig, Pilot, PilotConfig, Profile
+from aksen_bridge.protocol import SetMotors, encode_host_frame
 from aksen_bridge.wiring import Wiring
 
 BRISK = PilotConfig()
@@ -102,16 +103,16 @@ def test_a_burst_is_sent_again_while_it_lasts_then_stopped_until_the_next_decisi
         return board.sent
 
     sent = run_virtual(main)
-    frame = 11 * 10 / 9600
+    frame = len(encode_host_frame(SetMotors(0, 0, 0), 0)) * 10 / 9600  # 8.3 ms
     times = [round(t, 4) for t, _ in sent]
     motors = [m for _, m in sent]
-    # The decision again one and two frame times on (a third would end past the burst),
-    # the stop at 40 ms and twice more a frame time apart, then every other frame time.
-    assert motors[:2] == [(7, 9), (7, 9)]
-    assert times[:2] == [round(frame, 4), round(2 * frame, 4)]
-    assert all(m == (0, 0) for m in motors[2:])
-    assert times[2:5] == [0.04, round(0.04 + frame, 4), round(0.04 + 2 * frame, 4)]
-    assert times[5] == round(0.04 + 4 * frame, 4)
+    # The decision again one, two and three frame times on (a fourth would end past the
+    # burst), the stop at 40 ms and twice more a frame time apart, then every other frame time.
+    assert motors[:3] == [(7, 9)] * 3
+    assert times[:3] == [round(k * frame, 4) for k in (1, 2, 3)]
+    assert all(m == (0, 0) for m in motors[3:])
+    assert times[3:6] == [0.04, round(0.04 + frame, 4), round(0.04 + 2 * frame, 4)]
+    assert times[6] == round(0.04 + 4 * frame, 4)
     assert max(times) < 0.12
 
 

@@ -23,7 +23,7 @@ async def test_robot_snapshot_names_the_board_and_decodes_the_last_report(tmp_pa
         status, robot = await svc.json("GET", "/api/v1/robot")
         assert status == 200
         assert robot["mode"] == "idle" and robot["estop"] is False
-        assert robot["board"]["protocol_version"] == 2
+        assert robot["board"]["protocol_version"] == 3
         assert robot["link"]["connected"] is True
         sensors = robot["sensors"]
         assert sensors["line"]["middle"] is True  # the robot stands on the start line

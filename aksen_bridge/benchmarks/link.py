@@ -111,8 +111,10 @@ async def _latency(course: str, record: Path, *, lockstep: bool = False) -> dict
 
 def _cycles(record: Path) -> list[tuple[float, tuple[int, ...]]]:
     """Per report: (its sensor-to-motor latency in ms, the types of the host frames that
-    reached the board between the report's arrival at the host and that SetMotors)."""
+    reached the board between the report's arrival at the host and that SetMotors). A repeat
+    of the SetMotors before (the host end's one repeat of a setpoint) answers no report."""
     decoder = FrameDecoder(Direction.BOARD_TO_HOST)
+    last_motors = b""
     waiting: int | None = None
     ahead: list[int] = []
     out: list[tuple[float, tuple[int, ...]]] = []
@@ -122,12 +124,14 @@ def _cycles(record: Path) -> list[tuple[float, tuple[int, ...]]]:
             for event in decoder.feed(data):
                 if isinstance(event, SensorReport) and waiting is None:
                     waiting, ahead = event.time_ms, []  # board ms, low 16 bits
-        elif waiting is not None and len(data) > 2:
+        elif len(data) > 2:
             kind = _host_type(data)
             if kind == HostType.SET_MOTORS:
-                out.append((float((frame["t"] - waiting) % 65536), tuple(ahead)))
-                waiting = None
-            elif kind is not None:
+                repeat, last_motors = data == last_motors, data
+                if waiting is not None and not repeat:
+                    out.append((float((frame["t"] - waiting) % 65536), tuple(ahead)))
+                    waiting = None
+            elif kind is not None and waiting is not None:
                 ahead.append(kind)
     return out
 

@@ -20,7 +20,7 @@ from ..wiring import Wiring
 
 __all__ = ["BurstStops"]
 
-# On the wire, COBS byte and delimiter included: the same for every SetMotors (11 bytes).
+# On the wire, COBS byte and delimiter included: the same for every SetMotors (8 bytes).
 _SET_MOTORS_BYTES = len(encode_host_frame(SetMotors(0, 0, 0), 0))
 # A stop goes this many times more a frame time apart, then every other frame time until the
 # next decision, so the other frames (the claw's SetServo, which a G waits for, among them)
