@@ -6,7 +6,7 @@
  * record starts with the decoder in step. Output, one line per class seen:
  *     class C records N candidates K reached R accepted A
  * candidates: frames the decoder judged; reached: those that got to the CRC check (a CRC or a
- * length-byte drop, or accepted); accepted: READY with a body other than the one sent.
+ * missing-seq drop, or accepted); accepted: READY with a body other than the one sent.
  */
 #include <stdio.h>  /* getchar, printf */
 #include <string.h> /* memcmp */
@@ -51,7 +51,7 @@ static void feed(u8 cls, u8 byte, const u8 *body, u8 body_len)
         reached[cls]++;
         if (frame_rx_len != body_len || memcmp(frame_rx, body, body_len) != 0)
             accepted[cls]++;
-    } else if (frame_drop == DROP_CRC || frame_drop == DROP_LENGTH) {
+    } else if (frame_drop == DROP_CRC || frame_drop == DROP_NO_SEQ) {
         reached[cls]++;
     }
 }

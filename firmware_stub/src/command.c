@@ -1,20 +1,21 @@
-/* Dispatch of received frames (protocol v2) through the commands.def table: sequencing, acks, NAKs, effects. */
+/* Dispatch of received frames (protocol v3) through the commands.def table: sequencing, acks, NAKs, effects. */
 #include "board.h"  /* hal_motors, hal_servo, hal_led, hal_lcd_* */
 #include "config.h" /* limits, BoardInfo */
 #include "core.h"   /* core, NAK codes */
-#include "frame.h"  /* frame_rx, frame_tx, frame_send */
-
-#define CMD_UNSEQUENCED 0x01
-#define CMD_IMMEDIATE 0x02
+#include "frame.h"  /* frame_rx, frame_tx, frame_send, frame_sequenced, CMD_* */
 
 /* The verdict on a frame's sequence number (BoardEnd._admit). */
 #define ADMIT_NEW 0
 #define ADMIT_DUP 1
 #define ADMIT_DONE 2 /* refused with a NAK already sent */
 
-#define MOTOR_BACKWARD 0x80
-#define MOTOR_RESERVED 0x70
+/* SetMotors' payload, a u24 little-endian: byte 0 the speeds (left in the low nibble), byte 1
+   the backward bits and the deadline's low 6 bits, byte 2 its high 8. */
 #define MOTOR_SPEED 0x0F
+#define MOTOR_LEFT_BACKWARD 0x01
+#define MOTOR_RIGHT_BACKWARD 0x02
+#define DEADLINE_MASK (DEADLINE_MODULO - 1u)
+#define DEADLINE_HALF (DEADLINE_MODULO / 2u)
 
 typedef u8 (*handler_fn)(const u8 *payload, u8 len);
 
@@ -36,16 +37,21 @@ static u8 check_none(const u8 *p, u8 len)
     return 0;
 }
 
-/* A motor byte: bit 7 backward, bits 0..3 speed 0..10, bits 4..6 zero. */
-static u8 motor_bad(u8 b)
-{
-    return (u8)((b & MOTOR_RESERVED) || (b & MOTOR_SPEED) > MAX_MOTOR_SPEED);
-}
-
+/* Every bit of the payload is used: only a speed over 10 (11..15) is out of range. */
 static u8 check_set_motors(const u8 *p, u8 len)
 {
     (void)len;
-    return (u8)(motor_bad(p[0]) || motor_bad(p[1]) ? NAK_OUT_OF_RANGE : 0);
+    return (u8)((p[0] & MOTOR_SPEED) > MAX_MOTOR_SPEED || p[0] >> 4 > MAX_MOTOR_SPEED
+                    ? NAK_OUT_OF_RANGE
+                    : 0);
+}
+
+/* 00 02 first: what a v2 board reads as seq and length byte, so that a v2 board answers a v3
+   host with its Identify. Anything else there is no IdentifyRequest of v3. */
+static u8 check_identify_request(const u8 *p, u8 len)
+{
+    (void)len;
+    return (u8)(p[0] != 0 || p[1] != 2 ? NAK_OUT_OF_RANGE : 0);
 }
 
 static u8 check_set_servo(const u8 *p, u8 len)
@@ -122,7 +128,7 @@ static u8 run_identify_request(const u8 *p, u8 len)
 {
     (void)len;
     feed_watchdog();
-    core.last_seq = (u8)(p[1] - 1); /* the host's next command is next_seq */
+    core.last_seq = (u8)(p[3] - 1); /* the host's next command is next_seq */
     core.synced = 1;
     core.motor_deadline_valid = 0;
     command_send_identify();
@@ -136,47 +142,63 @@ static u8 run_ping(const u8 *p, u8 len)
     return RUN_APPLIED;
 }
 
-static s8 motor_speed(u8 b)
-{
-    s8 speed = (s8)(b & MOTOR_SPEED);
-    return (s8)(b & MOTOR_BACKWARD ? -speed : speed);
-}
-
-/* Past its deadline by 1..32767 ms (board time mod 65536); up to 32.7 s ahead is in time. */
+/* Past its deadline by 1..8191 ms (board time mod 16384); up to 8.19 s ahead is in time. */
 static u8 stale(u16 deadline)
 {
-    u16 late = (u16)((u16)core.now - deadline);
-    return (u8)(late != 0 && late < 0x8000u);
+    u16 late = (u16)(((u16)core.now - deadline) & DEADLINE_MASK);
+    return (u8)(late != 0 && late < DEADLINE_HALF);
+}
+
+/* The last deadline taken orders setpoints only until it has passed: after a pause of half the
+   deadline window without a SetMotors, it would look newer than every fresh one. Forgetting it
+   lets no old setpoint in, since an older one is late by then (and a late one is taken only
+   when it stops). Run before a SetMotors is judged and on every pass (core_poll): the check is
+   on the 32-bit clock, which would make a deadline passed 2^31 ms ago look ahead again. */
+void command_forget_passed_deadline(void)
+{
+    if (core.motor_deadline_valid && (s32)(core.now - core.motor_deadline_until) > 0)
+        core.motor_deadline_valid = 0;
 }
 
 /* Unsequenced setpoint (spec v2, Amendment A), never answered: the reports show what the
    motors do. In order: ignored before the handshake; ignored while the e-stop holds unless it
    stops; a stale one is not applied and flags the next report, except that a stale stop still
    stops (a stop is never harmful), and neither feeds the watchdog; ignored unless its deadline
-   is newer than the last one taken (a repeat, or overtaken); else taken. Unsequenced, so what
-   it returns is not used. */
+   is newer than the last one taken while that one has not passed (a repeat, or overtaken);
+   else taken. Unsequenced, so what it returns is not used. */
 static u8 run_set_motors(const u8 *p, u8 len)
 {
-    s8 left = motor_speed(p[0]);
-    s8 right = motor_speed(p[1]);
-    u16 deadline = le16(p + 2);
-    u16 newer = (u16)(deadline - core.motor_deadline);
+    s8 left = (s8)(p[0] & MOTOR_SPEED);
+    s8 right = (s8)(p[0] >> 4);
+    u16 deadline = (u16)(le16(p + 1) >> 2); /* bits 10..23 */
+    u16 newer;
+    u16 ahead = 0;
     u8 late;
     (void)len;
+    if (p[1] & MOTOR_LEFT_BACKWARD)
+        left = (s8)-left;
+    if (p[1] & MOTOR_RIGHT_BACKWARD)
+        right = (s8)-right;
     if (!core.synced || (core.estop && (left || right)))
         return RUN_APPLIED;
     late = stale(deadline);
     if (late)
         core.stale = 1;
+    command_forget_passed_deadline();
+    newer = (u16)((deadline - core.motor_deadline) & DEADLINE_MASK);
     /* A late setpoint moves nothing, and only a stop is worth taking late (it is never
        harmful); early or late, one not newer than the last taken (a repeat) is ignored. */
     if ((late && (left || right)) ||
-        (core.motor_deadline_valid && (newer == 0 || newer >= 0x8000u)))
+        (core.motor_deadline_valid && (newer == 0 || newer >= DEADLINE_HALF)))
         return RUN_APPLIED;
     core.motor_deadline = deadline;
     core.motor_deadline_valid = 1;
-    if (!late)
+    /* When it passes: a fresh deadline is 0..8192 ms ahead; a late stop's has passed. */
+    if (!late) {
+        ahead = (u16)((deadline - (u16)core.now) & DEADLINE_MASK);
         feed_watchdog();
+    }
+    core.motor_deadline_until = core.now + ahead;
     hal_motors(left, right);
     return RUN_APPLIED;
 }
@@ -369,19 +391,27 @@ static u8 admit(u8 seq, u16 crc)
     return ADMIT_DONE;
 }
 
-/* A frame whose CRC and length byte passed. Refusals (codec or board) consume nothing: last_seq
-   advances only for a sequenced command that was applied. */
+/* A frame whose CRC passed, with a seq byte where its type has one. The payload is what
+   remains after the header, whose size the type fixes. Refusals (codec or board) consume
+   nothing: last_seq advances only for a sequenced command that was applied. */
 void command_frame(void)
 {
     const struct command *cmd = 0;
-    u8 seq = frame_rx[1];
-    u8 len = frame_rx[2];
-    const u8 *payload = frame_rx + HOST_HEADER_SIZE;
+    u8 seq = 0; /* an unsequenced frame has none: its NAK names seq 0 */
+    u8 header = BOARD_HEADER_SIZE;
+    const u8 *payload;
     u16 crc = (u16)((u16)frame_rx[frame_rx_len - 2] << 8 | frame_rx[frame_rx_len - 1]);
+    u8 len;
     u8 flags = 0;
     u8 code;
     u8 i;
 
+    if (frame_sequenced(frame_rx[0])) {
+        seq = frame_rx[1];
+        header = HOST_HEADER_SIZE;
+    }
+    payload = frame_rx + header;
+    len = (u8)(frame_rx_len - header - CRC_SIZE);
     for (i = 0; i < COMMAND_COUNT; i++)
         if (commands[i].type == frame_rx[0])
             cmd = &commands[i];

@@ -24,7 +24,7 @@ void core_boot(void)
     hal_watchdog_unlock();
     core.boot_id = hal_boot_id();
     /* A delimiter first: a host parser left mid-frame by a reset is back in step. The transmit
-       buffer is empty at boot, so these 24 bytes fit. */
+       buffer is empty at boot, so these 23 bytes fit. */
     hal_uart_put(0);
     command_send_identify();
 }
@@ -132,6 +132,7 @@ void core_poll(u32 now)
 #ifndef CORE_WATCHDOG_IN_ISR
     core_watchdog(now);
 #endif
+    command_forget_passed_deadline();
     /* A due report waits for an idle transmitter (so it always fits) and then carries the
        readings of that moment: reports never queue up behind each other, and answers to frames
        go first (docs/protocol.md 3.6). The e-stop's report goes as soon as it fits: a steady
@@ -146,7 +147,7 @@ void core_poll(u32 now)
    can make the core send, so a delimiter that comes while the transmit ring has less room than
    the largest answer (MAX_REPLY_WIRE) stays in the core, and so do the bytes behind it in the
    receive ring, until the ring has drained. Deferring keeps the 32-byte ring (and RAM) as it is;
-   a ring sized for the worst burst cannot exist, since answers (a 10-byte NAK for a 7-byte
+   a ring sized for the worst burst cannot exist, since answers (a 9-byte NAK for a 6-byte
    Ping) can outgrow the frames that cause them. Senders never wait, and the receive ring, not
    the transmitter, takes the back-pressure: it holds the host's next 32 bytes, and the host
    never has more in flight than rx_window. */

@@ -25,15 +25,17 @@ struct core_state {
     u32 now;                 /* board time of the main-loop pass being run */
     volatile u32 last_rx_ms; /* the last applied frame: feeds the watchdog */
     u32 next_report_ms;      /* when the next report is due */
+    u32 motor_deadline_until; /* when motor_deadline passes (then it is forgotten) */
     u16 boot_id;
     volatile u16 ttl_ms;     /* watchdog time-to-live */
     u16 period_ms;           /* report period, 0 = no stream */
     u16 channels;            /* analog channels in the report, bit mask */
-    u16 motor_deadline;      /* the deadline of the last SetMotors taken (applied) */
+    u16 motor_deadline;      /* the deadline of the last SetMotors taken, mod DEADLINE_MODULO */
     u8 channel_count;        /* how many bits channels has set */
     u8 synced;               /* an IdentifyRequest has set last_seq */
     u8 last_seq;             /* the last sequence number consumed */
-    u8 motor_deadline_valid; /* motor_deadline holds one; cleared by an IdentifyRequest */
+    u8 motor_deadline_valid; /* motor_deadline holds one; cleared by an IdentifyRequest and
+                                once it has passed */
     u8 estop;                /* e-stop hold: nonzero SetMotors ignored */
     volatile u8 watchdog_hold; /* the watchdog stopped the motors; cleared by the next feed */
     u8 rx_error;             /* a frame was dropped or refused since the last report */
@@ -59,7 +61,8 @@ void core_watchdog(u32 now);    /* stop the motors once no frame fed the watchdo
 void core_count(void);          /* run the edge counters over the sensors' readings now */
 
 /* command.c */
-void command_frame(void);       /* a frame with a good CRC and length byte is in frame_rx */
+void command_frame(void);       /* a frame with a good CRC (and seq byte if due) is in frame_rx */
 void command_send_identify(void);
+void command_forget_passed_deadline(void); /* the last motor deadline orders nothing once passed */
 
 #endif

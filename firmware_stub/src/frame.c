@@ -1,4 +1,4 @@
-/* COBS framing of protocol v2: one received byte at a time in, one whole frame at a time out. */
+/* COBS framing of protocol v3: one received byte at a time in, one whole frame at a time out. */
 #include "frame.h"
 
 #include "board.h" /* hal_uart_put */
@@ -29,6 +29,21 @@ static u8 drop(u8 why)
     return FRAME_DROPPED;
 }
 
+/* An unknown type is read as sequenced, so its NAK names the seq it came with. The mask of
+   unsequenced types is made from commands.def by the compiler (every type there is below 16):
+   the table stays the one place that says which types carry a seq, and the decoder links
+   without command.c (the damage campaign's build). */
+#define COMMAND(type, name, min_len, max_len, flags, check, run) \
+    | ((flags) & CMD_UNSEQUENCED ? 1u << (type) : 0u)
+u8 frame_sequenced(u8 type)
+{
+    u16 unsequenced = 0u
+#include "commands.def"
+        ;
+    return (u8)(type >= 16 || !(unsequenced >> type & 1));
+}
+#undef COMMAND
+
 /* A delimiter arrived: judge the collected frame, in the order of docs/protocol.md 2.1. */
 static u8 rx_end(void)
 {
@@ -46,14 +61,14 @@ static u8 rx_end(void)
     rx_reset();
     if (broken)
         return drop(DROP_GARBAGE);
-    if (len < HOST_HEADER_SIZE + CRC_SIZE)
+    if (len < BOARD_HEADER_SIZE + CRC_SIZE)
         return drop(DROP_SHORT);
     crc = crc16(frame_rx, (u8)(len - CRC_SIZE));
     if (frame_rx[len - 2] != (u8)(crc >> 8) || frame_rx[len - 1] != (u8)crc)
         return drop(DROP_CRC);
-    /* After the CRC: a sender's length byte that disagrees with the frame is still structural. */
-    if (frame_rx[2] != (u8)(len - HOST_HEADER_SIZE - CRC_SIZE))
-        return drop(DROP_LENGTH);
+    /* After the CRC: a frame that needs a seq and has none cannot be NAKed by it. */
+    if (len < HOST_HEADER_SIZE + CRC_SIZE && frame_sequenced(frame_rx[0]))
+        return drop(DROP_NO_SEQ);
     return FRAME_READY;
 }
 
@@ -96,7 +111,6 @@ void frame_send(u8 type, u8 payload_len)
     u8 end;
 
     frame_tx[0] = type;
-    frame_tx[1] = payload_len;
     crc = crc16(frame_tx, len);
     frame_tx[len++] = (u8)(crc >> 8);
     frame_tx[len++] = (u8)crc;
