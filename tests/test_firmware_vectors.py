@@ -14,6 +14,7 @@ from firmware_support import host_build, lockstep_board
 
 from aksen_bridge.firmware import HostBuildProcess
 from aksen_bridge.protocol import (
+    DEADLINE_MODULO,
     HOST_MESSAGES,
     Command,
     ConfigureReports,
@@ -35,7 +36,7 @@ __all__ = ["host_build", "lockstep_board"]  # fixtures, imported so pytest finds
 
 VECTORS = Path(__file__).resolve().parent / "vectors"
 _BY_NAME = {cls.__name__: cls for cls in HOST_MESSAGES.values()}
-SYNC = "00" + encode_host_frame(IdentifyRequest(1, 1), 0).hex()
+SYNC = "00" + encode_host_frame(IdentifyRequest(3, 1), 0).hex()
 
 
 def _load(name: str) -> dict[str, Any]:
@@ -109,11 +110,12 @@ def _random_command(rng: random.Random, t: int) -> Command:
     if kind == 0:
         return Ping()
     if kind in (1, 2):
-        # Mostly in time, some stale (just or long past), some on the wrap edges of the rule.
-        ahead = rng.choice((40, 200, 5000, 0, -1, -30, -32767, -32768, 32767))
+        # Mostly in time, some stale (just or long past), some on the wrap edges of the rule
+        # (late 8191 is stale, 8192 is in time: 8192 ahead).
+        ahead = rng.choice((40, 200, 5000, 0, -1, -30, -8191, -8192, 8191))
         left = rng.randint(-10, 10)
         right = rng.randint(-10, 10) if kind == 1 else rng.choice((0, 0, left))
-        return SetMotors(left, right, (t + ahead) % 65536)
+        return SetMotors(left, right, (t + ahead) % DEADLINE_MODULO)
     if kind == 3:
         return SetServo(rng.randint(0, 1), rng.randint(0, 180))
     if kind == 4:
@@ -134,7 +136,7 @@ def _random_command(rng: random.Random, t: int) -> Command:
         return EmergencyStop()
     if kind == 10:
         return Release()
-    return IdentifyRequest(1, rng.randrange(256))
+    return IdentifyRequest(3, rng.randrange(256))
 
 
 def _random_rx(rng: random.Random, next_seq: list[int], t: int) -> str:
@@ -148,7 +150,7 @@ def _random_rx(rng: random.Random, next_seq: list[int], t: int) -> str:
         if not command.SEQUENCED:
             if isinstance(command, IdentifyRequest):
                 next_seq[0] = command.next_seq
-            parts.append(encode_host_frame(command, rng.choice((0, rng.randrange(256)))).hex())
+            parts.append(encode_host_frame(command, 0).hex())
             continue
         if roll < 0.7:
             seq = next_seq[0]
@@ -163,9 +165,10 @@ def _random_rx(rng: random.Random, next_seq: list[int], t: int) -> str:
             wire[rng.randrange(len(wire) - 1)] ^= 1 << rng.randrange(8)
         elif damage < 0.1:
             wire = bytearray(rng.randbytes(rng.randint(1, 45)))
-        elif damage < 0.15:
+        elif damage < 0.15:  # any type, with or without a seq byte, any payload
             payload = rng.randbytes(rng.randint(0, 20))
-            wire = bytearray(bytes.fromhex(host_frame(rng.randrange(256), seq, payload)))
+            frame_seq = seq if rng.random() < 0.5 else None
+            wire = bytearray(bytes.fromhex(host_frame(rng.randrange(256), frame_seq, payload)))
         parts.append(wire.hex())
     return "".join(parts)
 
@@ -179,7 +182,8 @@ def test_random_conversation(lockstep_board: HostBuildProcess, seed: int) -> Non
         steps.append({"t": 0, "rx": SYNC})
     t = 0
     for _ in range(60):
-        t += rng.choice((0, 1, 3, 7, 10, 20, 50, 120))
+        # Now and then a pause past half the deadline window: the last deadline has passed.
+        t += rng.choice((0, 1, 3, 7, 10, 20, 50, 120)) if rng.random() < 0.97 else 9000
         sensors = (
             SENSORS
             if rng.random() < 0.8

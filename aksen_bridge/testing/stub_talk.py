@@ -69,10 +69,10 @@ FAR_DEADLINE = 30_000  # ms ahead of board time: a SetMotors deadline that is al
 SENSORS: dict[str, Any] = {"analog": [10 * i for i in range(16)], "digital": 1, "dips": 0b0100}
 
 
-def host_frame(frame_type: int, seq: int, payload: bytes, length: int | None = None) -> str:
-    """The wire hex of a hand-made host frame; ``length`` overrides the length byte."""
-    n = len(payload) if length is None else length
-    body = bytes((frame_type, seq, n)) + payload
+def host_frame(frame_type: int, seq: int | None, payload: bytes) -> str:
+    """The wire hex of a hand-made host frame; ``seq`` None leaves the seq byte out (as an
+    unsequenced type's frame has none)."""
+    body = bytes((frame_type,) if seq is None else (frame_type, seq)) + payload
     crc = crc16(body)
     return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
 
