@@ -64,7 +64,7 @@ def conversation(
     talk.handshake()
     ident = talk.expect(lambda m: isinstance(m, Identify), 1.0 * slack)
     assert isinstance(ident, Identify) and ident.last_seq == talk.host.next_seq - 1
-    assert ident.protocol_version == 2 and ident.rx_window == 32
+    assert ident.protocol_version == 3 and ident.rx_window == 32
 
     # The stream at the configured period, with the values the world set.
     analog = [7 * i + 3 for i in range(16)]

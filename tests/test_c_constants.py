@@ -33,6 +33,7 @@ SHARED = [
     "CRC_SIZE",
     "HOST_HEADER_SIZE",
     "BOARD_HEADER_SIZE",
+    "DEADLINE_MODULO",
     "MAX_MOTOR_SPEED",
     "MAX_SERVO_ANGLE",
     "LCD_ROWS",
@@ -118,10 +119,13 @@ def test_the_c_numbers_are_the_python_numbers() -> None:
 @pytest.mark.parametrize(
     ("file", "old", "new"),
     [
-        ("config.h", "#define PROTOCOL_VERSION 2", "#define PROTOCOL_VERSION 9"),
+        ("config.h", "#define PROTOCOL_VERSION 3", "#define PROTOCOL_VERSION 9"),
+        ("config.h", "#define HOST_HEADER_SIZE 2", "#define HOST_HEADER_SIZE 3"),
+        ("config.h", "#define DEADLINE_MODULO 16384u", "#define DEADLINE_MODULO 65536u"),
         ("config.h", "#define BOARD_RX_WINDOW 32", "#define BOARD_RX_WINDOW 64"),
         ("core.h", "#define NAK_SEQ_GAP 4", "#define NAK_SEQ_GAP 7"),
-        ("commands.def", "set_motors, 4, 4,", "set_motors, 2, 2,"),
+        ("commands.def", "set_motors, 3, 3,", "set_motors, 4, 4,"),
+        ("commands.def", "identify_request, 4, 4,", "identify_request, 2, 2,"),
         ("commands.def", "emergency_stop, 0, 0, CMD_UNSEQUENCED,", "emergency_stop, 0, 0, 0,"),
     ],
 )

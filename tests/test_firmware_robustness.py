@@ -15,6 +15,8 @@ from firmware_support import fuzz_build, host_build, lockstep_board
 
 from aksen_bridge.firmware import HostBuildProcess, drain_socket
 from aksen_bridge.protocol import (
+    DEADLINE_MODULO,
+    HOST_MESSAGES,
     Ack,
     Command,
     ConfigureReports,
@@ -44,25 +46,32 @@ from aksen_bridge.testing import BOOT_ID, c_steps, host_frame, python_steps, wir
 
 __all__ = ["fuzz_build", "host_build", "lockstep_board"]
 
-SYNC = "00" + encode_host_frame(IdentifyRequest(1, 1), 0).hex()
+SYNC = "00" + encode_host_frame(IdentifyRequest(3, 1), 0).hex()
 
 
 def _sealed(body: bytes, crc: int) -> str:
     return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
 
 
-_PING = bytes((0x02, 1, 0))
+_PING = bytes((0x02, 1))
 _GOOD_PING = _sealed(_PING, crc16(_PING))
+_V2_PING = bytes((0x02, 1, 0))  # v2's length byte reads as a payload byte in v3
 
-# (name, rx after the handshake, the NAK code expected for seq 1, or None for a silent drop)
+# (name, rx after the handshake, the NAK code expected, or None for a silent drop). The NAK names
+# seq 1 for a sequenced or unknown type, seq 0 for an unsequenced one (it has no seq byte).
 BAD = [
     ("garbage", "deadbeef1234", None),
     ("overlong frame", "41" * 80, None),
     ("unknown type", host_frame(0x7E, 1, b""), NakCode.UNKNOWN_TYPE),
-    ("motor speed 11", host_frame(0x03, 1, bytes((11, 0, 0, 0))), NakCode.OUT_OF_RANGE),
-    ("motor backward 15", host_frame(0x03, 1, bytes((0, 0x8F, 0, 0))), NakCode.OUT_OF_RANGE),
-    ("motor reserved bits", host_frame(0x03, 1, bytes((0x20, 0, 0, 0))), NakCode.OUT_OF_RANGE),
-    ("motors without deadline (v1 size)", host_frame(0x03, 1, bytes((1, 1))), NakCode.BAD_LENGTH),
+    ("motor speed 11", host_frame(0x03, None, bytes((11, 0, 0))), NakCode.OUT_OF_RANGE),
+    ("motor right speed 15", host_frame(0x03, None, bytes((0xF0, 0, 0))), NakCode.OUT_OF_RANGE),
+    ("motors of v1 (2 bytes)", host_frame(0x03, None, bytes((1, 1))), NakCode.BAD_LENGTH),
+    ("motors of v2 (4 bytes)", host_frame(0x03, None, bytes((1, 1, 0, 0))), NakCode.BAD_LENGTH),
+    ("motors with a seq byte", host_frame(0x03, 1, bytes((1, 1, 0))), NakCode.BAD_LENGTH),
+    # Taken, it would resync to next_seq 200, and the ping with seq 1 below would be a gap.
+    ("identify request 00 03", host_frame(0x01, None, bytes((0, 3, 3, 200))), NakCode.OUT_OF_RANGE),
+    ("identify request 01 02", host_frame(0x01, None, bytes((1, 2, 3, 200))), NakCode.OUT_OF_RANGE),
+    ("identify request of v2 (2 bytes)", host_frame(0x01, None, bytes((2, 9))), NakCode.BAD_LENGTH),
     ("servo angle 181", host_frame(0x04, 1, bytes((0, 181))), NakCode.OUT_OF_RANGE),
     ("servo port 1 (one servo)", host_frame(0x04, 1, bytes((1, 90))), NakCode.OUT_OF_RANGE),
     ("lcd row 2", host_frame(0x06, 1, bytes((2, 0)) + b"hi"), NakCode.OUT_OF_RANGE),
@@ -78,15 +87,22 @@ BAD = [
     ),
     ("watchdog 49 ms", host_frame(0x09, 1, bytes((49, 0))), NakCode.OUT_OF_RANGE),
     ("ping with payload", host_frame(0x02, 1, b"\x00"), NakCode.BAD_LENGTH),
-    ("estop with payload (unsequenced)", host_frame(0x0A, 1, b"\x00"), NakCode.BAD_LENGTH),
-    ("too short", _sealed(bytes((0x02, 1)), crc16(bytes((0x02, 1)))), None),
-    # Structural in v2: dropped after the CRC, never NAKed, never feeding the watchdog.
-    ("length byte says 1, payload 0", host_frame(0x02, 1, b"", length=1), None),
-    ("length byte says 0, payload 2", host_frame(0x04, 1, bytes((0, 90)), length=0), None),
+    ("a v2 ping (length byte)", _sealed(_V2_PING, crc16(_V2_PING)), NakCode.BAD_LENGTH),
+    ("estop with payload (unsequenced)", host_frame(0x0A, None, b"\x00"), NakCode.BAD_LENGTH),
+    # Structural: dropped, never NAKed, never feeding the watchdog.
+    ("too short", (cobs_encode(bytes((0x02, 1))) + b"\x00").hex(), None),
+    ("sequenced type without its seq byte", host_frame(0x02, None, b""), None),
+    ("unknown type without a seq byte", host_frame(0x7E, None, b""), None),
     ("v1 CRC (no final xor)", _sealed(_PING, crc16_ccitt(_PING)), None),
     ("0x01 inserted before the delimiter", _GOOD_PING[:-2] + "0100", None),
-    ("trailing zero in the body", _sealed(_PING + b"\x00", crc16(_PING + b"\x00")), None),
 ]
+
+
+def _nak_seq(wire_hex: str) -> int:
+    """The seq a NAK of this frame names: its seq byte, or 0 for an unsequenced type."""
+    body = cobs_decode(bytes.fromhex(wire_hex).rstrip(b"\x00"))
+    cls = HOST_MESSAGES.get(body[0])
+    return body[1] if cls is None or cls.SEQUENCED else 0
 
 
 @pytest.mark.parametrize(("name", "rx", "code"), BAD, ids=[b[0] for b in BAD])
@@ -102,8 +118,8 @@ def test_bad_input_answered_as_reference(
     ]
     got = c_steps(lockstep_board, steps)
     assert got == python_steps(steps), name
-    expected = "" if code is None else encode_board_frame(Nak(1, code, wire_crc(rx))).hex()
-    assert got[2]["tx"] == expected
+    expected = b"" if code is None else encode_board_frame(Nak(_nak_seq(rx), code, wire_crc(rx)))
+    assert got[2]["tx"] == expected.hex()
     assert got[2]["events"] == []  # a refused command changes nothing
     # Nothing consumed seq 1, neither a refusal nor a drop: the ping with seq 1 is the next.
     assert got[3]["tx"] == encode_board_frame(Ack(1)).hex()
@@ -116,12 +132,12 @@ def _chunk(rng: random.Random, seq: int) -> bytes:
         if rng.random() < 0.3:
             data[rng.randrange(len(data))] = 0
         return bytes(data)
-    if roll < 0.75:  # a well-formed frame of any type and payload (sometimes a lying length)
+    if roll < 0.75:  # a well-formed frame of any type and payload, with or without a seq byte
         payload = rng.randbytes(rng.randint(0, 20))
-        length = None if rng.random() < 0.9 else rng.randrange(26)
-        return bytes.fromhex(host_frame(rng.randrange(0x0D), seq, payload, length))
+        frame_seq = seq if rng.random() < 0.5 else None
+        return bytes.fromhex(host_frame(rng.randrange(0x0D), frame_seq, payload))
     if roll < 0.9:  # a valid command, maybe damaged, maybe stale
-        command = SetMotors(rng.randint(-10, 10), 0, rng.randrange(65536))
+        command = SetMotors(rng.randint(-10, 10), 0, rng.randrange(DEADLINE_MODULO))
         frame = bytearray(encode_host_frame(command, seq))
         if rng.random() < 0.5:
             frame[rng.randrange(len(frame))] ^= 1 << rng.randrange(8)
@@ -149,7 +165,7 @@ def test_fuzz_100k_chunks_then_ping(lockstep_board: HostBuildProcess) -> None:
     # Still alive and in step: a fresh handshake and a ping are answered.
     t = 2000
     tail = [
-        {"t": t, "rx": "00" + encode_host_frame(IdentifyRequest(1, 9), 0).hex()},
+        {"t": t, "rx": "00" + encode_host_frame(IdentifyRequest(3, 9), 0).hex()},
         {"t": t + 1, "rx": encode_host_frame(Ping(), 9).hex()},
     ]
     answer = c_steps(lockstep_board, tail)
@@ -173,7 +189,8 @@ def _base_frames(rng: random.Random, count: int = 2000) -> list[tuple[bytes, byt
         if kind == 0:
             command = Ping()
         elif kind == 1:
-            command = SetMotors(rng.randint(-10, 10), rng.randint(-10, 10), rng.randrange(65536))
+            left, right = rng.randint(-10, 10), rng.randint(-10, 10)
+            command = SetMotors(left, right, rng.randrange(DEADLINE_MODULO))
         elif kind == 2:
             command = SetServo(0, rng.randrange(181))
         elif kind == 3:
@@ -187,7 +204,7 @@ def _base_frames(rng: random.Random, count: int = 2000) -> list[tuple[bytes, byt
         elif kind == 6:
             command = SetLeds(rng.randrange(16), rng.randrange(16))
         else:
-            command, seq = IdentifyRequest(2, rng.randrange(256)), 0
+            command, seq = IdentifyRequest(3, rng.randrange(256)), 0
         wire = encode_host_frame(command, seq)
         out.append((wire, cobs_decode(wire[:-1])))
     return out
@@ -263,8 +280,8 @@ def test_damage_classes_on_the_c_decoder(fuzz_build: Path) -> None:
 
 def test_a_frame_starts_only_when_the_ring_has_room(host_build: Path) -> None:
     """The HAL plays the 8051's 32-byte transmit ring (one byte out per board ms) and drops what
-    is put into it when full: the core must never do that. Bursts whose answers (Identify 23,
-    Nak 10, Ack 7, the e-stop's report, the 1 ms stream of 27-byte reports) far outgrow the
+    is put into it when full: the core must never do that. Bursts whose answers (Identify 22,
+    Nak 9, Ack 6, the e-stop's report, the 1 ms stream of 27-byte reports) far outgrow the
     line wait in the receive buffer instead, and every answer comes, whole and in order; the
     stream's reports find the gaps between bursts, and each e-stop's report comes at once."""
     with HostBuildProcess(
@@ -292,7 +309,7 @@ def test_a_frame_starts_only_when_the_ring_has_room(host_build: Path) -> None:
             frames += encode_host_frame(Ping(), (seq + 9) % 256)  # a gap: Nak SEQ_GAP
             sent += ["ack", "gap"]
             seq = (seq + 1) % 256
-            frames += encode_host_frame(IdentifyRequest(2, (seq + 1) % 256), 0)
+            frames += encode_host_frame(IdentifyRequest(3, (seq + 1) % 256), 0)
             sent.append("identify")
             if burst % 10 == 5:
                 frames += encode_host_frame(EmergencyStop(), 0)  # answered by a report
@@ -326,8 +343,8 @@ def test_a_frame_starts_only_when_the_ring_has_room(host_build: Path) -> None:
     reports = [m for m in events if isinstance(m, SensorReport)]
     assert len(reports) > 60 and all(len(r.analog) == 16 for r in reports)
     # Each e-stop's report goes out right behind the report on the line when its burst came
-    # (27 bytes) and the burst's 40 bytes of answers ahead of it: no scheduled report between.
+    # (27 bytes) and the burst's 37 bytes of answers ahead of it: no scheduled report between.
     first_hold = [next(r.time_ms for r in reports if r.time_ms >= t) for t in estops]
     delays = [r - t for r, t in zip(first_hold, estops, strict=True)]
-    assert all(40 - 5 - 1 <= d <= 27 + 40 for d in delays), delays  # it fits at 5 left
+    assert all(37 - 5 - 1 <= d <= 27 + 37 for d in delays), delays  # it fits at 5 left
     assert all(r.estop_hold for r in reports if r.time_ms >= estops[0])
