@@ -1,4 +1,4 @@
-/* CRC-16/GENIBUS (CCITT-FALSE with a final XOR), the frame check of protocol v2. */
+/* CRC-16/GENIBUS (CCITT-FALSE with a final XOR), the frame check of protocols v2 and v3. */
 #ifndef CRC16_H
 #define CRC16_H
 
