@@ -173,18 +173,19 @@ class Talk:
         self._write(data)
 
     def refused(self, seq: int) -> None:
-        """A refusal NAK for ``seq``: v2 boards consume nothing, so ``seq`` is sent again
+        """A refusal NAK for ``seq``: the board consumes nothing, so ``seq`` is sent again
         next."""
         self.host.retire(seq)
         self.host.next_seq = seq
 
     def emergency_stop(self) -> None:
-        """EmergencyStop is unsequenced (seq 0); the board answers with a report."""
+        """EmergencyStop is unsequenced (no seq byte); the board answers with a report."""
         self._write(encode_host_frame(EmergencyStop(), 0))
 
     def setpoint(self, command: SetMotors) -> None:
-        """SetMotors is unsequenced (seq 0) and never answered: the board takes it only when it
-        is in time and its deadline is newer than the last one taken."""
+        """SetMotors is unsequenced (no seq byte) and never answered: the board takes it only
+        when it is in time and its deadline is newer than the last one taken (while that one has
+        not passed)."""
         self._write(encode_host_frame(command, 0))
 
     def barrier(self, timeout: float) -> list[BoardMessage]:
