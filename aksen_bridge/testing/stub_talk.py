@@ -70,10 +70,10 @@ FAR_DEADLINE = 8_000  # ms ahead of board time: in time (under half the 16,384 m
 SENSORS: dict[str, Any] = {"analog": [10 * i for i in range(16)], "digital": 1, "dips": 0b0100}
 
 
-def host_frame(frame_type: int, seq: int, payload: bytes, length: int | None = None) -> str:
-    """The wire hex of a hand-made host frame; ``length`` overrides the length byte."""
-    n = len(payload) if length is None else length
-    body = bytes((frame_type, seq, n)) + payload
+def host_frame(frame_type: int, seq: int | None, payload: bytes) -> str:
+    """The wire hex of a hand-made host frame; ``seq`` None leaves the seq byte out (as an
+    unsequenced type's frame has none)."""
+    body = bytes((frame_type,) if seq is None else (frame_type, seq)) + payload
     crc = crc16(body)
     return (cobs_encode(body + bytes((crc >> 8, crc & 0xFF))) + b"\x00").hex()
 
@@ -173,18 +173,19 @@ class Talk:
         self._write(data)
 
     def refused(self, seq: int) -> None:
-        """A refusal NAK for ``seq``: v2 boards consume nothing, so ``seq`` is sent again
+        """A refusal NAK for ``seq``: the board consumes nothing, so ``seq`` is sent again
         next."""
         self.host.retire(seq)
         self.host.next_seq = seq
 
     def emergency_stop(self) -> None:
-        """EmergencyStop is unsequenced (seq 0); the board answers with a report."""
+        """EmergencyStop is unsequenced (no seq byte); the board answers with a report."""
         self._write(encode_host_frame(EmergencyStop(), 0))
 
     def setpoint(self, command: SetMotors) -> None:
-        """SetMotors is unsequenced (seq 0) and never answered: the board takes it only when it
-        is in time and its deadline is newer than the last one taken."""
+        """SetMotors is unsequenced (no seq byte) and never answered: the board takes it only
+        when it is in time and its deadline is newer than the last one taken (while that one has
+        not passed)."""
         self._write(encode_host_frame(command, 0))
 
     def barrier(self, timeout: float) -> list[BoardMessage]:
