@@ -65,7 +65,7 @@ def test_check_against_the_emulator_behind_a_pty(
         emulator.send_signal(2)
         emulator.wait(timeout=20)
     assert code == 0, out + err
-    assert "protocol v2, boot id 0x" in out
+    assert "protocol v3, boot id 0x" in out
     assert "16 analog" in out and "receive window 32 bytes" in out
     sensors = [line for line in out.splitlines() if line.startswith("sensors")]
     assert sensors and "line L/M/R" in sensors[0] and "claw button released" in sensors[0]

@@ -168,7 +168,7 @@ async def test_on_a_serial_port_the_boards_own_start_starts_a_ready_mission(
                              "--db", str(tmp_path / "db.sqlite3"))  # fmt: skip
         url = serve.wait_serving()
         status, robot = await _call(url, "GET", "/api/v1/robot")
-        assert status == 200 and robot["board"]["protocol_version"] == 2
+        assert status == 200 and robot["board"]["protocol_version"] == 3
         status, _ = await _call(url, "POST", "/api/v1/missions",
                                 json={**SHORT, "mission_id": "lamp"})  # fmt: skip
         assert status == 201
