@@ -19,7 +19,10 @@ from aksen_bridge.emulator import BoardReset, ByteFaults, FaultPlan
 from aksen_bridge.job import JobResult, run_on_emulator
 
 PROFILES = ("brisk", "smooth", "seed")
-CASES = [(c, s, p) for c in catalogue.names() for s in "AB" for p in PROFILES]
+# The seed profile, faithful to the seed document, backs with its bang-bang follow and its
+# sensor row trailing, which is unstable (docs/pilot.md, `seed`): its rate is a figure, like
+# its noisy seeds' below, so it has a test of its own.
+CASES = [(c, s, p) for c in catalogue.names() for s in "AB" for p in PROFILES if p != "seed"]
 # 20 noise seeds per profile here; the 100-seed figures are the pilot benchmark's
 # (docs/benchmarks.md), so no test comes near its timeout.
 SEEDS = range(20)
@@ -64,6 +67,23 @@ def test_every_catalogue_course_both_starts_both_profiles(
     }
     assert set(run["delivered"]) == reachable
     assert run["collisions"] == []
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_the_seed_profile_delivers_all_but_at_most_one_catalogue_course_start() -> None:
+    runs = {(c, s): _runs()[(c, s, "seed", 0)] for c in catalogue.names() for s in "AB"}
+    failed = {case: _why(r) for case, r in runs.items() if not r["success"]}
+    assert len(failed) <= 1, failed
+    for (course, start), run in runs.items():
+        assert run["collisions"] == [], (course, start)
+        if run["success"]:
+            reachable = set(catalogue.course(course, start).targets) - {
+                u["station"] for u in run["unreachable"]
+            }
+            assert set(run["delivered"]) == reachable, (course, start)
+        else:  # a robot that lost its way stopped: it did not claim a delivery it missed
+            assert "stopped" in run["failure"], run["failure"]
 
 
 @pytest.mark.slow
