@@ -130,3 +130,55 @@ def test_a_late_arc_turn_does_not_count_the_line_it_leaves_as_the_next_crossing(
     assert d.progress.done == 1
     d = pilot.step(snap(ended + 520, middle=True, side=True, counts=(3, 1)))
     assert d.progress.done == 2
+
+
+def test_an_arc_turn_is_begun_only_from_a_follow_at_full_speed() -> None:
+    """A follow slowed for a thinning stream rolls on less past the crossing it sees, and an
+    arc begun there swings the sensor row round 6 cm beside the new line and on past it (the
+    1 % fault sweep's seed course, seed 8, turned 204 degrees and took the line behind): then
+    the quarter turn drives on onto the crossing and spins, as on a lossy link."""
+    steps = {}
+    for gap in (20, 35):  # reports as sent; about one in three lost (stop-and-go from 40)
+        pilot = _driving(PilotConfig(profile=Profile.BRISK), "FLF")
+        t, d = 0, None
+        for _ in range(60):
+            t += gap
+            d = pilot.step(snap(t, middle=True, counts=(0, 0)))
+        assert d is not None and d.progress.done == 0
+        d = pilot.step(snap(t + gap, middle=True, side=True, counts=(1, 0)))
+        steps[gap] = (d.progress.done, d.progress.step)
+    assert steps == {20: (1, "turn-left"), 35: (1, "advance")}
+
+
+def test_a_spin_on_a_thinning_stream_does_not_count_the_line_it_leaves() -> None:
+    """The turn that replaces the arc there spins on past the new line (130 degrees instead of
+    90 on wide, seed 1 at 1 %), a side sensor over the line it is leaving: the crossing
+    debounce runs from the turn's end, not its start."""
+    gap = 35
+    pilot = _driving(PilotConfig(profile=Profile.BRISK), "FRF")
+    t = 0
+    for _ in range(60):
+        t += gap
+        pilot.step(snap(t, middle=True, counts=(0, 0)))
+    t += gap
+    d = pilot.step(snap(t, middle=True, side=True, counts=(1, 0)))
+    assert d.progress.step == "advance"
+    while d.progress.step == "advance":
+        t += gap
+        d = pilot.step(snap(t, middle=True, counts=(1, 0)))
+    assert d.progress.step == "turn-right"
+    began = t
+    while d.progress.step == "turn-right" and t < began + 2000:  # off the old line, onto the new
+        t += gap
+        on = t > began + 600
+        d = pilot.step(snap(t, middle=on, counts=(1, 1 if on else 0)))
+    assert (d.progress.done, d.progress.step) == (1, "follow")
+    ended = t
+    assert ended - began > 500  # the debounce counted from the turn's start is over
+    for t in range(ended + gap, ended + 600, gap):  # the stream goes on at its gap
+        side = ended + 140 <= t < ended + 210 or t >= ended + 560
+        edges = 1 + (t >= ended + 140) + (t >= ended + 560)
+        d = pilot.step(snap(t, middle=True, side=side, counts=(edges, 1)))
+        if t < ended + 560:
+            assert d.progress.done == 1, t  # the line it leaves, not the next crossing
+    assert d.progress.done == 2  # the next crossing, past the debounce from the turn's end

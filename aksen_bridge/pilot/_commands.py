@@ -16,7 +16,19 @@ where the plan expects it.
 from __future__ import annotations
 
 from ._motion import BACKWARD, FORWARD, STOP, Side, cross_turn, drive, spin, turn
-from ._steps import Back, Claw, Context, End, Follow, Hold, Step, Turn, Until, within
+from ._steps import (
+    Back,
+    Claw,
+    Context,
+    End,
+    Follow,
+    Hold,
+    Step,
+    Turn,
+    Until,
+    full_speed_link,
+    within,
+)
 
 __all__ = ["COMMANDS", "CommandError", "build"]
 
@@ -141,10 +153,13 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
                 tolerance=s.speed_tolerance,
             )
         ]
-    if letter in _TURNS and s.arc_turns and not ctx.stop_and_go:
+    if letter in _TURNS and s.arc_turns and full_speed_link(ctx):
         # Begun the moment the side sensors see the crossing, the axle a row's length short of
         # it: standing on the inner wheel, the axle swings round the corner's inside and comes
-        # out near the new line, which the follow then pulls in (docs/pilot.md, brisk).
+        # out near the new line, which the follow then pulls in (docs/pilot.md, brisk). Only
+        # from full speed: a follow slowed for a thinning stream rolls on less past the
+        # crossing, and the row then swings round 6 cm beside the new line and on past it (the
+        # 1 % sweep's seed course seed 8 turned 204 degrees and took the line behind).
         side = _TURNS[letter]
         return [
             Turn(
@@ -173,6 +188,10 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
                 label=f"turn-{side.label}",
                 timeout_ms=s.turn_timeout_ms,
                 centre=True,
+                # On a thinning stream a spin runs on past the new line (130 degrees instead of
+                # 90 on wide, seed 1 at 1 %) and a side sensor sweeps the line it leaves: the
+                # debounce runs from the turn's end, as in stop-and-go.
+                rearm=not full_speed_link(ctx),
             ),
             arrive,
         ]

@@ -471,6 +471,12 @@ class Follow(Step):
         return min(speed, _lossy_cap(ctx))
 
 
+def full_speed_link(ctx: Context) -> bool:
+    """Whether reports come often enough for the follow to run at full speed (no stop-and-go,
+    no slowing for a thinning stream)."""
+    return not ctx.stop_and_go and ctx.report_gap_ms <= ctx.config.tuning.sensing_gap_ms
+
+
 def _lossy_factor(ctx: Context) -> float:
     """1 while reports come at least every ``sensing_gap_ms``; beyond (a lossy link), that
     interval over the one measured."""
