@@ -109,7 +109,7 @@ static u8 check_set_watchdog(const u8 *p, u8 len)
 /* What a sequenced run handler returns besides a NAK code: applied (ack, feeds the watchdog). */
 #define RUN_APPLIED 0
 
-/* Only an applied frame proves the host's control loop is alive (spec v2, "Watchdog feeding"):
+/* Only an applied frame proves the host's control loop is alive (docs/protocol.md 3.4):
    not a duplicate, a refusal, a damaged or a stale frame, nor a SetMotors that was not taken.
    The state is shared with the watchdog, which may run in the millisecond interrupt. A
    SetMotors feeds it before it drives the motors, so a watchdog interrupt in between cannot
@@ -160,7 +160,7 @@ void command_forget_passed_deadline(void)
         core.motor_deadline_valid = 0;
 }
 
-/* Unsequenced setpoint (spec v2, Amendment A), never answered: the reports show what the
+/* Unsequenced setpoint (docs/protocol.md 3.5a), never answered: the reports show what the
    motors do. In order: ignored before the handshake; ignored while the e-stop holds unless it
    stops; a stale one is not applied and flags the next report, except that a stale stop still
    stops (a stop is never harmful), and neither feeds the watchdog; ignored unless its deadline
