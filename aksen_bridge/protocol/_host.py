@@ -869,6 +869,7 @@ class HostEnd:
         return stamped + period_s + wire_s
 
     def _report_wire_s(self, report: SensorReport) -> float:
+        # Type, payload, CRC and the COBS code byte: the delimiter left out, as it always was.
         return self._pacer.byte_time_s(SensorReport.wire_size(len(report.analog)) - 1)
 
     def _take(self, handle: Handle) -> None:
