@@ -22,6 +22,7 @@ from ..protocol import (
     FrameSplitter,
     Received,
     SetMotors,
+    deadline_after,
     quick_init,
 )
 
@@ -135,8 +136,7 @@ class Audit:
         """The board took it after its deadline: consumed, but it did not move the robot."""
         if s.deadline_ms is None:
             return False
-        half = DEADLINE_MODULO // 2
-        return 0 < (s.applied_board_ms - s.deadline_ms) % DEADLINE_MODULO < half
+        return deadline_after(s.applied_board_ms, s.deadline_ms)
 
     def command_ages_ms(self) -> list[float]:
         """Per SetMotors that moved the robot: application board time - (deadline - max age),

@@ -61,6 +61,7 @@ from ._messages import (
     SetMotors,
     SetServo,
     SetWatchdog,
+    deadline_after,
 )
 from ._quick_init import quick_init
 from ._split import FrameSplitter, seq_after
@@ -123,6 +124,7 @@ __all__ = [
     "cobs_encode",
     "crc16",
     "crc16_ccitt",
+    "deadline_after",
     "encode_board_frame",
     "encode_host_frame",
     "host_frame_crc",

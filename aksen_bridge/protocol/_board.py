@@ -41,6 +41,7 @@ from ._messages import (
     SetMotors,
     SetServo,
     SetWatchdog,
+    deadline_after,
 )
 from ._split import seq_after
 
@@ -256,8 +257,7 @@ class BoardEnd:
         last = self.motor_deadline_ms
         if last is not None and now_ms > self.motor_deadline_until_ms:
             last = self.motor_deadline_ms = None  # passed: whatever is fresh now is newer
-        half = DEADLINE_MODULO // 2
-        repeat = last is not None and not 0 < (command.deadline_ms - last) % DEADLINE_MODULO < half
+        repeat = last is not None and not deadline_after(command.deadline_ms, last)
         # A late setpoint moves nothing, and only a stop is worth taking late (it is never
         # harmful); early or late, one not newer than the last taken (a repeat) is ignored.
         if (late and not command.stops) or repeat:
@@ -272,7 +272,7 @@ class BoardEnd:
     @staticmethod
     def _stale(command: SetMotors, now_ms: int) -> bool:
         """Past its deadline: now is 1..8191 ms after it (mod 16384)."""
-        return 0 < (now_ms - command.deadline_ms) % DEADLINE_MODULO < DEADLINE_MODULO // 2
+        return deadline_after(now_ms, command.deadline_ms)
 
     def _refusal(self, command: Command) -> NakCode | None:
         """Board-specific limits that the codec alone cannot know."""

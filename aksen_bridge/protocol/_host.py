@@ -67,6 +67,7 @@ from ._messages import (
     SensorReport,
     SetLeds,
     SetMotors,
+    deadline_after,
 )
 from ._noise import LineNoise
 from ._pacing import WirePacer
@@ -891,15 +892,11 @@ class HostEnd:
         # the window (8.2 s) the modular comparison is exact, and after a longer pause any
         # comparison would be meaningless.
         recent = last is not None and handle.expires_at - last[1] < _DEADLINE_FORGET_S
-        if last is not None and recent and not self._newer(deadline, last[0]):
+        if last is not None and recent and not deadline_after(deadline, last[0]):
             # The board takes a setpoint only if it is newer than the last: strictly
             # increasing (a better clock estimate may not move a deadline back).
             deadline = (last[0] + 1) % DEADLINE_MODULO
         return SetMotors(command.left, command.right, deadline)
-
-    @staticmethod
-    def _newer(deadline: int, last: int) -> bool:
-        return 0 < (deadline - last) % DEADLINE_MODULO < DEADLINE_MODULO // 2
 
     def _keepalive(self, now: float, out: bytearray) -> None:
         """A keepalive, now that one is due (poll asks): with reports off nothing else proves

@@ -54,6 +54,7 @@ __all__ = [
     "SetMotors",
     "SetServo",
     "SetWatchdog",
+    "deadline_after",
 ]
 
 
@@ -182,6 +183,12 @@ _MOTOR_SPEED_MASK = 0x0F
 _LEFT_BACKWARD = 0x100
 _RIGHT_BACKWARD = 0x200
 _DEADLINE_SHIFT = 10
+
+
+def deadline_after(deadline: int, other: int) -> bool:
+    """True when board time ``deadline`` comes after ``other``: 1 to 8191 ms ahead, modulo
+    16384. Half the window or more ahead counts as behind: a deadline passed, or an older one."""
+    return 0 < (deadline - other) % DEADLINE_MODULO < DEADLINE_MODULO // 2
 
 
 @quick_init
