@@ -37,7 +37,7 @@ from ._framing import (
     host_frame_crc,
 )
 from ._host import HostEnd, Outstanding, nak_consumes
-from ._legacy import older_board_version, v1_board_version, v1_identify_request
+from ._legacy import v1_board_version, v1_identify_request, v2_board_version
 from ._messages import (
     BOARD_MESSAGES,
     HOST_MESSAGES,
@@ -129,9 +129,9 @@ __all__ = [
     "encode_host_frame",
     "host_frame_crc",
     "nak_consumes",
-    "older_board_version",
     "quick_init",
     "seq_after",
     "v1_board_version",
     "v1_identify_request",
+    "v2_board_version",
 ]

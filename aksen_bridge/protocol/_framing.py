@@ -24,7 +24,7 @@ from ._constants import (
 )
 from ._crc import crc16
 from ._errors import FrameError, FrameErrorKind, PayloadError
-from ._legacy import older_board_version
+from ._legacy import v1_board_version, v2_board_version
 from ._messages import BOARD_MESSAGES, HOST_MESSAGES, BoardMessage, Command
 from ._quick_init import quick_init
 
@@ -204,7 +204,7 @@ class FrameDecoder:
         crc = crc16(body[:-CRC_SIZE])
         got = body[-2] << 8 | body[-1]
         if crc != got:
-            version = None if host else older_board_version(body, crc_passed=False)
+            version = None if host else v1_board_version(body)
             if version is not None:
                 return _legacy(version)
             return FrameError(
@@ -212,7 +212,7 @@ class FrameDecoder:
             )
         frame_type = body[0]
         cls: type[Command] | type[BoardMessage] | None
-        seq: int | None = None
+        seq = 0 if host else None  # an unsequenced host frame has none: a NAK names it with 0
         header = BOARD_HEADER_SIZE
         sequenced = False
         if host:
@@ -240,15 +240,13 @@ class FrameDecoder:
             message = cls.unpack(payload)
         except PayloadError as error:  # not ``exc`` again: mypyc gives it the first one's type
             if not host:
-                version = older_board_version(body, crc_passed=True)
+                version = v2_board_version(body)
                 if version is not None:
                     return _legacy(version)
-            if host and seq is None:
-                seq = 0  # unsequenced: a NAK names it with seq 0
             return FrameError(error.kind, error.detail, frame_type, seq, got)
         if host:
-            assert isinstance(message, Command)
-            return Received(0 if seq is None else seq, message, got)
+            assert isinstance(message, Command) and seq is not None
+            return Received(seq, message, got)
         assert isinstance(message, BoardMessage)
         return message
 

@@ -12,13 +12,12 @@ from __future__ import annotations
 from ._cobs import cobs_encode
 from ._crc import crc16_ccitt
 
-__all__ = ["older_board_version", "v1_board_version", "v1_identify_request"]
+__all__ = ["v1_board_version", "v1_identify_request", "v2_board_version"]
 
-_V1_IDENTIFY = 0x80
+_IDENTIFY = 0x80  # type and payload size the same in v1 and v2
+_IDENTIFY_PAYLOAD = 17
 _V1_REPORT = 0x81
-_V1_IDENTIFY_PAYLOAD = 17
 _V1_IDENTIFY_REQUEST = 0x01
-_V2_IDENTIFY_PAYLOAD = 17
 
 
 def v1_identify_request(next_seq: int) -> bytes:
@@ -33,7 +32,7 @@ def v1_board_version(body: bytes) -> int | None:
     if len(body) < 3 or crc16_ccitt(body[:-2]) != (body[-2] << 8 | body[-1]):
         return None
     payload = body[1:-2]
-    if body[0] == _V1_IDENTIFY and len(payload) == _V1_IDENTIFY_PAYLOAD:
+    if body[0] == _IDENTIFY and len(payload) == _IDENTIFY_PAYLOAD:
         return payload[0]
     if body[0] == _V1_REPORT and 5 <= len(payload) <= 21:
         return 1
@@ -44,12 +43,6 @@ def v2_board_version(body: bytes) -> int | None:
     """The protocol version of a CRC-valid body that is a v2 Identify (type, length 17, then
     the 17-byte payload whose first byte is the version); else None."""
     v2_header, crc = 2, 2
-    if len(body) != v2_header + _V2_IDENTIFY_PAYLOAD + crc or body[0] != _V1_IDENTIFY:
+    if len(body) != v2_header + _IDENTIFY_PAYLOAD + crc or body[0] != _IDENTIFY:
         return None
-    return body[2] if body[1] == _V2_IDENTIFY_PAYLOAD else None
-
-
-def older_board_version(body: bytes, *, crc_passed: bool) -> int | None:
-    """The older protocol a body proves the board speaks, if any: v1 frames fail today's CRC,
-    a v2 Identify passes it but not the size check."""
-    return v2_board_version(body) if crc_passed else v1_board_version(body)
+    return body[2] if body[1] == _IDENTIFY_PAYLOAD else None
