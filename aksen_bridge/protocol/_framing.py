@@ -168,6 +168,12 @@ class FrameDecoder:
             self.frames += 1
             events.append(event)
 
+    def recount_as_damaged(self, kind: FrameErrorKind) -> None:
+        """A frame this decoder yielded that a check above it refused (the host end's report
+        of another size than its stream's): counted as that error, not as a frame."""
+        self.frames -= 1
+        self.errors[kind] += 1
+
     def _error(self, events: list[BoardMessage | Received | FrameError], error: FrameError) -> None:
         self.errors[error.kind] += 1
         events.append(error)

@@ -544,9 +544,7 @@ class HostEnd:
             for f in self._inflight
         ):
             return True
-        decoder = self._decoder  # counted as a frame: it is a damaged one
-        decoder.frames -= 1
-        decoder.errors[FrameErrorKind.BAD_LENGTH] += 1
+        self._decoder.recount_as_damaged(FrameErrorKind.BAD_LENGTH)
         self._on_error(
             FrameError(
                 FrameErrorKind.BAD_LENGTH,
