@@ -84,13 +84,22 @@ def _rate(rows: list[tuple[Job, dict[str, Any]]]) -> dict[str, Any]:
     }
 
 
-def _courses(rows: dict[Job, dict[str, Any]], names: list[tuple[str, str]]) -> dict[str, Any]:
-    """Each course: ``seed`` + ``seed`` and ``brisk`` + ``fast`` over the same seeds, their
-    mean mission times over the delivered runs, the bound and the ratios."""
+def _courses(
+    rows: dict[Job, dict[str, Any]], names: list[tuple[str, str]], seeds: range
+) -> dict[str, Any]:
+    """Each course: ``seed`` + ``seed`` and ``brisk`` + ``fast`` over the same seeds at the
+    default noise, their mean mission times over the delivered runs, the bound and the ratios.
+    (The seed course from A also has the 100-seed runs, the harsh ones among them: those are
+    not the course's figures.)"""
+
+    def runs(name: str, start: str, profile: str, strategy: str) -> list[dict[str, Any]]:
+        key = (name, start, profile, strategy)
+        return [r for job, r in rows.items() if job[:4] == key and job[4] in seeds and not job[5]]
+
     out: dict[str, Any] = {}
     for name, start in names:
-        ref = [r for job, r in rows.items() if job[:4] == (name, start, "seed", "seed")]
-        mine = [r for job, r in rows.items() if job[:4] == (name, start, "brisk", "fast")]
+        ref = runs(name, start, "seed", "seed")
+        mine = runs(name, start, "brisk", "fast")
         ref_good = [r for r in ref if r["success"]]
         good = [r for r in mine if r["success"]]
         time_s = _mean([r["mission_s"] for r in good])
@@ -140,7 +149,7 @@ def run(quick: bool) -> dict[str, Any]:
         rows = [(j, r) for j, r in results.items() if j[:4] == ("seed", "A", profile, "fast")]
         out[f"seed A {profile}"] = _rate([(j, r) for j, r in rows if not j[5]])
         out[f"seed A {profile} harsh"] = _rate([(j, r) for j, r in rows if j[5]])
-    out["courses"] = _courses(results, catalogue_names + generated)
+    out["courses"] = _courses(results, catalogue_names + generated, course_seeds)
     sweep: dict[str, Any] = {}
     for figure, values in SWEEP.items():
         for value in values[1:]:
