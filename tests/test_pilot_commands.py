@@ -219,6 +219,40 @@ def test_brisk_turnaround_spin_ends_where_the_middle_sensor_meets_the_line_behin
     assert (d.motors == (-10, 10)) is not early
 
 
+def _brisk_turnaround(spin_lead: bool) -> Pilot:
+    tuning = BRISK.brisk.model_copy(update={"spin_lead": spin_lead})
+    return Pilot({"A": "W", "B": "W"}, BRISK.model_copy(update={"brisk": tuning}))
+
+
+@pytest.mark.parametrize("spin_lead", [True, False])
+def test_brisk_turnaround_spin_ends_where_the_leading_sensor_meets_the_line_behind(
+    spin_lead: bool,
+) -> None:
+    pilot = _brisk_turnaround(spin_lead)
+    d = pilot.step(snap(0, middle=True, dips=GO))
+    assert d.progress.step == "u-turn" and d.motors == (-10, 10)
+    for t in range(20, 600, 20):  # blind, then off the line it started on
+        d = pilot.step(snap(t, middle=t < 200))
+        assert d.progress.step == "u-turn", t
+    # The spin sweeps left: the left sensor meets the line behind a sensor spacing before the
+    # middle one. The wheels' lag carries the robot on onto it, so brisk stops here.
+    d = pilot.step(snap(600, left=True))
+    assert (d.progress.step == "follow") is spin_lead
+    assert (d.motors == (-10, 10)) is not spin_lead
+
+
+def test_a_leading_sensor_black_since_the_spin_began_is_not_the_line_behind() -> None:
+    # Askew at the start, the left sensor over the line the spin leaves: that black is the old
+    # line, not the new one, until the sensor has seen white.
+    pilot = _brisk_turnaround(True)
+    d = pilot.step(snap(0, left=True, middle=True, dips=GO))
+    for t in range(20, 700, 20):
+        d = pilot.step(snap(t, left=True, middle=t < 200))
+        assert d.progress.step == "u-turn", t
+    assert pilot.step(snap(700)).progress.step == "u-turn"
+    assert pilot.step(snap(720, left=True)).progress.step == "follow"
+
+
 def test_smooth_turn_at_the_start_does_not_advance() -> None:
     # The robot starts with its axle on the start crossing already.
     assert _run("L", SMOOTH).steps() == ["turn-left", "follow", "done"]

@@ -135,6 +135,7 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
                 centre=True,
                 rearm=True,
                 early=True,
+                lead=s.spin_lead and full_speed_link(ctx),
             ),
             arrive,
         ]
@@ -207,6 +208,7 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
             timeout_ms=s.turn_timeout_ms,
             centre=True,
             early=s.uturn_early and not ctx.stop_and_go,
+            lead=s.spin_lead and full_speed_link(ctx),
         ),
         arrive,
     ]

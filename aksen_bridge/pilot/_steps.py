@@ -214,13 +214,21 @@ class Turn(Step):
     # row: a spin reversing into a forward drive turns on by the wheels' lag (about 10
     # degrees at full spin), which brings the line to the middle by itself.
     early: bool = False
+    # With ``early``: end where the line sensor leading the sweep meets the new line, a sensor
+    # spacing (about 13 degrees) before the middle one would. At full spin the wheels' lag
+    # turns the robot on by about that much after the stop is sent; ended on the middle
+    # sensor, it swung 9 to 12 degrees past the line and the follow spent a tenth of a second
+    # steering back.
+    lead: bool = False
     _began: int = 0
     _left_line: bool = False
+    _lead_clear: bool = False  # the leading sensor has been off every line since the start
     _met: bool = False  # the middle sensor has met the new line
 
     def begin(self, ctx: Context, view: View) -> None:
         self._began = view.now
         self._left_line = False
+        self._lead_clear = False
         self._met = False
         ctx.debounce_from = view.now
 
@@ -228,7 +236,13 @@ class Turn(Step):
         elapsed = view.now - self._began
         if not view.middle or view.middle_edges:
             self._left_line = True
+        leading = view.right if self._toward() > 0 else view.left
+        if not leading:
+            self._lead_clear = True
         if elapsed >= self.blind_ms:
+            if self.lead and self.early and leading and self._lead_clear and self._left_line:
+                ctx.last_position = view.position or self._toward() * _CENTRED
+                return self._done(ctx, view)
             # The smooth profile also waits until the middle sensor has left the line it started
             # on: a robot already a few degrees askew, or a noisy reading at the edge, can still
             # show black there when the blind time is over. An edge the board counted is a line

@@ -108,6 +108,10 @@ class SmoothConfig(BaseModel):
     # under the row's middle: the wheels' reversal into the follow turns the robot on by
     # about 10 degrees, which brings it there by itself (as ``early`` for the quarter spin).
     uturn_early: bool = False
+    # The early-ended spins (the quarter spin after a back-up, and with ``uturn_early`` the
+    # turnaround) end where the line sensor leading the sweep meets the new line, not the
+    # middle one: the wheels' lag carries the robot the rest of the way.
+    spin_lead: bool = False
     # The G stop; None: the pilot's ``claw_stop_ms``.
     claw_stop_ms: int | None = Field(default=None, ge=0)
 
@@ -138,6 +142,7 @@ BRISK = SmoothConfig(
     reverse_turnarounds=True,
     cruise_segment_ms=1545,
     uturn_early=True,
+    spin_lead=True,
 )
 
 
