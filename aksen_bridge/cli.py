@@ -79,6 +79,14 @@ def _count(text: str) -> int:
     return number
 
 
+def _positive(text: str) -> int:
+    """A whole number of things, 1 or more."""
+    number = _count(text)
+    if number < 1:
+        raise argparse.ArgumentTypeError(f"must be 1 or more, got {number}")
+    return number
+
+
 def _cmd_calibrate_costs(args: argparse.Namespace) -> int:
     from .config import ConfigError, load_config, write_costs
     from .courses import CourseError, catalogue, generated_number
@@ -518,7 +526,8 @@ def build_parser() -> argparse.ArgumentParser:
     cal.add_argument(
         "--profile", choices=("brisk", "smooth", "seed"), help="pilot profile (default: own)"
     )
-    cal.add_argument("--seeds", type=int, default=1, metavar="N", help="noise seeds 0..N-1 each")
+    cal.add_argument("--seeds", type=_positive, default=1, metavar="N",
+                     help="noise seeds 0..N-1 each")  # fmt: skip
     cal.add_argument("--generated", type=_count, default=0, metavar="N",
                      help="also generated courses 0..N-1 (they fit start_turn_s)")  # fmt: skip
     cal.add_argument("--config", metavar="FILE", help="robot configuration to start from")

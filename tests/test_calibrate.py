@@ -162,6 +162,11 @@ def test_calibrate_costs_refuses_what_it_cannot_time(
         timed_from_record(empty)
     assert main(["calibrate-costs", "--courses", "nowhere"]) == 2
     assert "no course named 'nowhere'" in capsys.readouterr().err
+    for seeds in ("0", "-1", "two"):
+        with pytest.raises(SystemExit) as refused:
+            main(["calibrate-costs", "--courses", "single", "--seeds", seeds])
+        assert refused.value.code == 2
+        assert "--seeds" in capsys.readouterr().err
 
 
 @pytest.mark.slow
