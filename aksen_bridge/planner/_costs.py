@@ -22,11 +22,11 @@ class CostModel(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     segment_s: float = Field(
-        default=1.539, gt=0, description="follow the line to the next crossing"
+        default=1.535, gt=0, description="follow the line to the next crossing"
     )
-    turn_s: float = Field(default=0.201, ge=0, description="a quarter turn on a crossing")
+    turn_s: float = Field(default=0.192, ge=0, description="a quarter turn on a crossing")
     start_turn_s: float = Field(
-        default=0.579,
+        default=0.283,
         ge=0,
         description="a quarter turn out of the depot from a standstill (the start, a pickup)",
     )
@@ -34,20 +34,20 @@ class CostModel(BaseModel):
         default=0.0, ge=0, description="slowing on the way to a crossing where a turn follows"
     )
     turnaround_s: float = Field(
-        default=1.244, ge=0, description="W: drive backward onto the crossing just left"
+        default=1.147, ge=0, description="W: drive backward onto the crossing just left"
     )
     cross_turn_s: float = Field(
-        default=0.434, ge=0, description="L or R after W: the crossing turn on that crossing"
+        default=0.393, ge=0, description="L or R after W: the crossing turn on that crossing"
     )
     three_point_s: float = Field(
-        default=0.81, ge=0, description="F after W, or a W on its own: the three-point turn"
+        default=0.754, ge=0, description="F after W, or a W on its own: the three-point turn"
     )
     claw_s: float = Field(default=0.12, ge=0, description="G: stop and open or close the claw")
     station_s: float = Field(
-        default=0.393, ge=0, description="driving into a station up to the wall, beyond a segment"
+        default=0.401, ge=0, description="driving into a station up to the wall, beyond a segment"
     )
     pickup_s: float = Field(
-        default=0.005,
+        default=0.004,
         ge=0,
         description="stopping on the depot for the next pizza, beyond a segment",
     )
@@ -63,7 +63,7 @@ class CostModel(BaseModel):
         description="... and faster by this fraction of the seed plan's expected time",
     )
     plan_s: float = Field(
-        default=-0.304,
+        default=-0.336,
         ge=-10,
         le=10,
         description="once per plan: starting on the depot and stopping at the end",
