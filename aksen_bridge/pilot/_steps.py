@@ -222,7 +222,7 @@ class Turn(Step):
     lead: bool = False
     _began: int = 0
     _left_line: bool = False
-    _lead_clear: bool = False  # the leading sensor has been off every line since the start
+    _lead_clear: bool = False  # the leading sensor has read white since the spin began
     _met: bool = False  # the middle sensor has met the new line
 
     def begin(self, ctx: Context, view: View) -> None:
