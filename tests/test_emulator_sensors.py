@@ -65,3 +65,18 @@ def test_ambient_light_and_noise() -> None:
     sd = (sum((r - mean) ** 2 for r in readings) / len(readings)) ** 0.5
     assert abs(mean - 40) < 1.0
     assert 2.0 < sd < 4.0
+
+
+def test_a_read_of_some_channels_reads_them_as_a_full_read_would() -> None:
+    # An edge-counter sample reads only the counters' channels: those read as in a full read,
+    # and the noise of the others is drawn all the same, so every later reading is unchanged.
+    noise = NoiseLevels(sensor_sd=3.0, wheel_sd=0.0)
+    full, some = World(quiet(noise=noise)), World(quiet(noise=noise))
+    wanted = frozenset((W.cross_left, W.line_middle, W.cross_right))
+    for world in (full, some):
+        world.robot.x += 0.012  # a spot at a line's edge: its reading depends on the geometry
+    for ms in range(0, 200, 20):
+        everything, part = full.inputs(ms).analog, some.inputs(ms, wanted).analog
+        assert [part[c] for c in wanted] == [everything[c] for c in wanted]
+        assert all(part[c] == 0 for c in W.analog_channels if c not in wanted)
+        assert some.inputs(ms + 2).analog == full.inputs(ms + 2).analog

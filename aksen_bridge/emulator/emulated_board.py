@@ -21,6 +21,7 @@ from ..protocol import (
     BoardEnd,
     BoardInfo,
     Command,
+    EdgeCounter,
     EmergencyStop,
     FrameSplitter,
     LcdClear,
@@ -199,6 +200,7 @@ class PythonEmulatedBoard:
         self._dips = 0
         self._splitter = FrameSplitter(MAX_RAW_RUN)
         self._sampler = CounterSampler()
+        self._counted: tuple[tuple[EdgeCounter, ...], frozenset[int]] = ((), frozenset())
         self.skipped_reports = 0
         self.on_frame: FrameListener | None = None  # the machine's audit
 
@@ -267,6 +269,19 @@ class PythonEmulatedBoard:
     def wants_inputs(self, now_ms: int) -> bool:
         end, ms = self._end, now_ms - self._t0
         return end.report_due(ms) or (end.counting and ms >= self._sampler.next_ms)
+
+    def channels_read(self, now_ms: int) -> frozenset[int] | None:
+        """The analog channels this tick reads when it reads only for its edge counters (a
+        sample, no report due), so the world need not work out the others; None when it
+        reads them all. Ask only when ``wants_inputs`` said yes."""
+        end = self._end
+        if end.report_due(now_ms - self._t0):
+            return None
+        counters, channels = self._counted
+        if counters is not end.counters:  # configured anew (or a fresh boot)
+            channels = frozenset(ch for counter in end.counters for ch in counter.channels)
+            self._counted = (end.counters, channels)
+        return channels
 
     def set_inputs(self, analog: Sequence[int], digital: int, dips: int) -> None:
         self._analog = list(analog)

@@ -117,6 +117,11 @@ class Machine:
         # that lags (the uCsim build on a busy machine), holds the world (world_hold_ms).
         self.held = False
         self._hold: Callable[[], int | None] | None = getattr(self.board, "world_hold_ms", None)
+        # The Python board's edge-counter samples (every 20 ms, on v3 2 ms from its reports)
+        # are half its sensor reads, and need only the counters' channels (``channels_read``).
+        self._sampled: PythonEmulatedBoard | None = None
+        if isinstance(self.board, PythonEmulatedBoard):
+            self._sampled = self.board
         if hasattr(self.board, "on_frame"):
             self.board.on_frame = self.audit.board_accepted
 
@@ -256,6 +261,7 @@ class Machine:
         if self._pulls or self._pull_end is not None:
             self._cable(now)
         board, world = self.board, self.world
+        sampled = self._sampled
         to_board, to_host = self.to_board, self.to_host
         if to_board.chunks:
             rx = to_board.pop(now, self.whole_frames)
@@ -264,7 +270,7 @@ class Machine:
         if board.wants_inputs(now):
             if self._world_at < now:
                 self.sync_world()
-            inputs = world.inputs(now)
+            inputs = world.inputs(now, sampled.channels_read(now) if sampled is not None else None)
             board.set_inputs(inputs.analog, inputs.digital, inputs.dips)
         tick = board.tick(now, to_host.backlog() if to_host.chunks else 0)
         if tick.watchdog and (world.robot.pwm_left or world.robot.pwm_right):  # at rest: no news

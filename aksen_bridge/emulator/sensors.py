@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 
 from ..wiring import Wiring
@@ -50,8 +51,12 @@ class SensorRow:
         g, r = self.geometry, self.radius
         return [g.black_fraction(x, y, r) for x, y in robot.sensor_points()]
 
-    def read(self, robot: Robot, lamp_on: bool) -> list[int]:
-        """All 16 analog channels (unwired ones read 0). On the hot path of every report."""
+    def read(self, robot: Robot, lamp_on: bool, only: AbstractSet[int] | None = None) -> list[int]:
+        """All 16 analog channels (unwired ones read 0). On the hot path of every report.
+
+        With ``only``, just those channels are worked out (the rest read 0): an edge-counter
+        sample reads three of the six spots. The skipped spots' noise is still drawn, so every
+        reading after this one is the same as after a full read."""
         n = self.noise
         span = n.black - n.white
         base = n.white - n.ambient
@@ -66,6 +71,11 @@ class SensorRow:
         c, s = math.cos(robot.heading), math.sin(robot.heading)
         x0, y0 = robot.x + c * robot.spec.sensor_x, robot.y + s * robot.spec.sensor_x
         for i, sy in enumerate(robot.spec.sensor_y):
+            channel = channels[i]
+            if only is not None and channel not in only:
+                if sd > 0.0:
+                    rnd(), rnd(), rnd(), rnd()  # the four draws the reading below makes
+                continue
             value = base + span * black_fraction(x0 - s * sy, y0 + c * sy, r)
             if i == _LIGHT:
                 value += lamp
@@ -73,5 +83,5 @@ class SensorRow:
                 # Near-gaussian (the sum of four uniforms, unit variance, bounded at 3.5 sd):
                 # a third of random.gauss's cost, on the hot path of every report.
                 value += sd * _IRWIN_HALL * (rnd() + rnd() + rnd() + rnd() - 2.0)
-            analog[channels[i]] = 0 if value < 0.0 else 255 if value > 255.0 else int(value + 0.5)
+            analog[channel] = 0 if value < 0.0 else 255 if value > 255.0 else int(value + 0.5)
         return analog

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from typing import Any
 
@@ -88,10 +89,12 @@ class World(EventLog):
             self.claw_open = opened
             self._claw_moved(now_ms)
 
-    def inputs(self, now_ms: int) -> Inputs:
+    def inputs(self, now_ms: int, only: AbstractSet[int] | None = None) -> Inputs:
+        """What the board reads now; with ``only``, of the analog channels just those
+        (``SensorRow.read``: the same noise drawn, the other channels read 0)."""
         lamp = self._lamp_ms is not None and now_ms >= self._lamp_ms
         digital = int(self._button) << self.wiring.claw_button
-        return Inputs(self.sensors.read(self.robot, lamp), digital, self._dips)
+        return Inputs(self.sensors.read(self.robot, lamp, only), digital, self._dips)
 
     # --- pizzas ----------------------------------------------------------------------------
 
