@@ -41,6 +41,7 @@ __all__ = [
     "EmulatedBoard",
     "FrameListener",
     "PythonEmulatedBoard",
+    "SensorRead",
     "Tick",
     "feed_frames",
     "new_boot_id",
@@ -105,6 +106,8 @@ _TICKS = {(r, w): Tick(r, w) for r in (False, True) for w in (False, True)}
 
 # (the frame's raw bytes without the delimiter, world ms, board ms): the board accepted it.
 FrameListener = Callable[[bytes, int, int], None]
+# (world ms, channels): the analog readings at that millisecond, of those channels at least.
+SensorRead = Callable[[int, frozenset[int]], Sequence[int]]
 MAX_RAW_RUN = 64  # a run this long without a delimiter is no frame (the limit is 32)
 
 
@@ -203,6 +206,9 @@ class PythonEmulatedBoard:
         self._counted: tuple[tuple[EdgeCounter, ...], frozenset[int]] = ((), frozenset())
         self.skipped_reports = 0
         self.on_frame: FrameListener | None = None  # the machine's audit
+        # Set by a caller that runs the edge-counter samples itself (``run_samples``): they
+        # are then no reason for a tick of their own.
+        self.samples_run_by_caller = False
 
     @property
     def boot_id(self) -> int:
@@ -222,7 +228,7 @@ class PythonEmulatedBoard:
         watchdog = end.watchdog_deadline_ms
         if due is None or (watchdog is not None and watchdog < due):
             due = watchdog
-        if end.counting:
+        if end.counting and not self.samples_run_by_caller:
             sample = self._sampler.next_ms
             if due is None or sample < due:
                 due = sample
@@ -274,14 +280,32 @@ class PythonEmulatedBoard:
         """The analog channels this tick reads when it reads only for its edge counters (a
         sample, no report due), so the world need not work out the others; None when it
         reads them all. Ask only when ``wants_inputs`` said yes."""
-        end = self._end
-        if end.report_due(now_ms - self._t0):
+        if self._end.report_due(now_ms - self._t0):
             return None
+        return self._counted_channels()
+
+    def _counted_channels(self) -> frozenset[int]:
+        end = self._end
         counters, channels = self._counted
         if counters is not end.counters:  # configured anew (or a fresh boot)
             channels = frozenset(ch for counter in end.counters for ch in counter.channels)
             self._counted = (end.counters, channels)
         return channels
+
+    def run_samples(self, now_ms: int, read: SensorRead) -> None:
+        """Run the edge-counter samples due before ``now_ms`` (world ms), each at its own
+        millisecond on the sensors as ``read`` gives them then, for a caller that ticks the
+        board only when something else is due (``samples_run_by_caller``). It must call this
+        first thing at every tick: between two ticks nothing reaches the board, so a sample
+        run late sees what a tick of its own would have (on v3 a sample falls 2 ms from each
+        report; a tick of its own was a wake-up of the whole machine)."""
+        end, sampler, t0 = self._end, self._sampler, self._t0
+        if not end.counting or sampler.next_ms + t0 >= now_ms:
+            return
+        channels = self._counted_channels()
+        while sampler.next_ms + t0 < now_ms:
+            ms = sampler.next_ms
+            sampler.sample(end, ms, read(ms + t0, channels))
 
     def set_inputs(self, analog: Sequence[int], digital: int, dips: int) -> None:
         self._analog = list(analog)

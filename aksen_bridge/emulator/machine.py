@@ -117,11 +117,14 @@ class Machine:
         # that lags (the uCsim build on a busy machine), holds the world (world_hold_ms).
         self.held = False
         self._hold: Callable[[], int | None] | None = getattr(self.board, "world_hold_ms", None)
-        # The Python board's edge-counter samples (every 20 ms, on v3 2 ms from its reports)
-        # are half its sensor reads, and need only the counters' channels (``channels_read``).
+        # The Python board's edge-counter samples (every 20 ms, on v3 2 ms from its reports):
+        # half its sensor reads, which need only the counters' channels, and, as ticks of their
+        # own, a wake-up of the machine each. The machine runs them at the next tick instead,
+        # each at its own millisecond (``run_samples``): the same readings, fewer wake-ups.
         self._sampled: PythonEmulatedBoard | None = None
         if isinstance(self.board, PythonEmulatedBoard):
             self._sampled = self.board
+            self.board.samples_run_by_caller = True
         if hasattr(self.board, "on_frame"):
             self.board.on_frame = self.audit.board_accepted
 
@@ -221,6 +224,15 @@ class Machine:
             self.world.run(self._world_at, self.now, self.scenario.substep_ms)
             self._world_at = self.now
 
+    def _counter_read(self, at_ms: int, channels: frozenset[int]) -> list[int]:
+        """An edge-counter sample's readings at ``at_ms`` (not after now), physics up to then,
+        as a tick of the sample's own would have read them."""
+        assert self._world_at <= at_ms, "a sample run after physics passed it"
+        if self._world_at < at_ms:
+            self.world.run(self._world_at, at_ms, self.scenario.substep_ms)
+            self._world_at = at_ms
+        return self.world.inputs(at_ms, channels).analog
+
     def next_due(self) -> int:
         """The next world millisecond at which something other than physics happens: the
         board's next tick (report, watchdog), a frame (or byte) arriving either way, a timed
@@ -255,6 +267,8 @@ class Machine:
         now = self.now
         self._serviced_at = now
         self._due = None
+        if self._sampled is not None:  # first: they come before anything of this tick
+            self._sampled.run_samples(now, self._counter_read)
         if self._resets and now >= self._resets[0]:
             self._resets.pop(0)
             self._reset()
