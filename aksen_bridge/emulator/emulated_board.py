@@ -224,11 +224,8 @@ class PythonEmulatedBoard:
 
     def next_tick_in(self, now_ms: int) -> int:
         end, ms = self._end, now_ms - self._t0
-        due = end.next_report_ms  # the clock asks at every wake-up: no lists here
-        watchdog = end.watchdog_deadline_ms
-        if due is None or (watchdog is not None and watchdog < due):
-            due = watchdog
-        if end.counting and not self.samples_run_by_caller:
+        due = end.next_due_ms()  # the clock asks at every wake-up: no lists here
+        if not self.samples_run_by_caller and end.counting:
             sample = self._sampler.next_ms
             if due is None or sample < due:
                 due = sample

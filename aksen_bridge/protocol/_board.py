@@ -106,7 +106,9 @@ class BoardEnd:
     # under the sensors when it was configured is not an edge.
     _armed: list[bool] = field(default_factory=lambda: [False] * COUNTERS)
     _report_asap: bool = False
-    _counting: bool = False  # any counter with channels: asked several times a board tick
+    # True while an edge counter is configured: the caller should ``sample`` often. Set here
+    # (read-only outside); a plain attribute, as an emulated board asks several times a tick.
+    counting: bool = field(default=False, init=False)
     _last_rx_ms: int = 0
     _next_report_ms: int = 0
     _out: bytearray = field(default_factory=bytearray)
@@ -114,7 +116,7 @@ class BoardEnd:
 
     def __post_init__(self) -> None:
         self.ttl_ms = self.ttl_ms or self.info.watchdog_ttl_ms
-        self._counting = any(c.channels for c in self.counters)
+        self.counting = any(c.channels for c in self.counters)
 
     # --- output ----------------------------------------------------------------------------
 
@@ -234,7 +236,7 @@ class BoardEnd:
             self._next_report_ms = now_ms
         elif isinstance(command, ConfigureCounters):
             self.counters = command.counters
-            self._counting = any(c.channels for c in command.counters)
+            self.counting = any(c.channels for c in command.counters)
             self.counts = [0] * COUNTERS
             self._armed = [False] * COUNTERS
         elif isinstance(command, SetWatchdog):
@@ -323,13 +325,20 @@ class BoardEnd:
         """When the watchdog fires unless a valid frame arrives first; None while it holds."""
         return None if self.watchdog_hold else self._last_rx_ms + self.ttl_ms
 
+    def next_due_ms(self) -> int | None:
+        """The sooner of ``next_report_ms`` and ``watchdog_deadline_ms`` (None: neither), in
+        one call: an emulated board's clock asks at every wake-up."""
+        due = self._last_rx_ms if self._report_asap else None
+        if due is None and self.period_ms > 0:
+            due = self._next_report_ms
+        if not self.watchdog_hold:
+            watchdog = self._last_rx_ms + self.ttl_ms
+            if due is None or watchdog < due:
+                due = watchdog
+        return due
+
     def report_due(self, now_ms: int) -> bool:
         return self._report_asap or (self.period_ms > 0 and now_ms >= self._next_report_ms)
-
-    @property
-    def counting(self) -> bool:
-        """True while an edge counter is configured: the caller should ``sample`` often."""
-        return self._counting
 
     def sample(self, analog: Sequence[int]) -> None:
         """Run the edge counters over one set of readings (indexed by channel). The C stub does
