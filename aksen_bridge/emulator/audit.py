@@ -145,20 +145,31 @@ class Audit:
 
         Late SetMotors are left out: the board consumed them without applying them (a late
         stop it does apply, since stopping is never a hazard; those are counted apart)."""
-        ages: list[float] = []
+        return self._ages(self._moved_and_late()[0])
+
+    def _moved_and_late(self) -> tuple[list[AppliedSetMotors], list[AppliedSetMotors]]:
+        """The SetMotors applied in time, and the late ones, in one pass (a delivery applies
+        thousands)."""
+        moved: list[AppliedSetMotors] = []
+        late: list[AppliedSetMotors] = []
         for s in self.set_motors:
+            (late if self._late(s) else moved).append(s)
+        return moved, late
+
+    def _ages(self, moved: list[AppliedSetMotors]) -> list[float]:
+        ages: list[float] = []
+        half = DEADLINE_MODULO // 2
+        for s in moved:
             if s.deadline_ms is None:
                 ages.append(s.applied_ms - s.sent_ms)
-            elif not self._late(s):
+            else:
                 decided = s.deadline_ms - self.max_age_ms
-                half = DEADLINE_MODULO // 2
                 ages.append((s.applied_board_ms - decided + half) % DEADLINE_MODULO - half)
         return ages
 
     def summary(self, faults: dict[str, Any]) -> dict[str, Any]:
-        ages = self.command_ages_ms()
-        late = [s for s in self.set_motors if self._late(s)]
-        moved = [s for s in self.set_motors if not self._late(s)]
+        moved, late = self._moved_and_late()
+        ages = self._ages(moved)
         wire = [s.applied_ms - s.sent_ms for s in moved]
         return {
             "forged_accepted": self.forged_accepted,
