@@ -54,6 +54,9 @@ class Robot:
     claw_outline: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))
     _tau_ms: float = 0.0  # spec values copied onto the slots: read every substep
     _track: float = 1.0
+    # A whole substep's lag and length, with the substep and lag time they were worked out
+    # for (a world runs one substep length, and drive is called a few times a control cycle).
+    _whole: tuple[int, float, float, float] = (0, 0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         s = self.spec
@@ -95,7 +98,10 @@ class Robot:
         noise_due = self._noise_due_ms
         tl = self.target_left * self._noise_left
         tr = self.target_right * self._noise_right
-        a_sub, dt_sub = _lag(sub_ms, tau), sub_ms / 1000.0
+        whole = self._whole
+        if whole[0] != sub_ms or whole[1] != tau:
+            whole = self._whole = (sub_ms, tau, _lag(sub_ms, tau), sub_ms / 1000.0)
+        a_sub, dt_sub = whole[2], whole[3]
         while now_ms < end_ms:
             if now_ms >= noise_due:
                 self._redraw_noise(now_ms)

@@ -134,10 +134,16 @@ class World(EventLog):
         on its own while nothing solid is within reach; the world steps in for contact tests,
         line and course watching (every 20 ms) and the trail (every 50 ms)."""
         robot = self.robot
-        while now_ms < end_ms and robot.moving():
-            stop = min(
-                end_ms, (now_ms // _WATCH_MS + 1) * _WATCH_MS, (now_ms // _TRAIL_MS + 1) * _TRAIL_MS
-            )
+        # (robot.moving() and min() by hand: a few times every control cycle)
+        while now_ms < end_ms and (
+            robot.v_left or robot.v_right or robot.target_left or robot.target_right
+        ):
+            stop = (now_ms // _WATCH_MS + 1) * _WATCH_MS
+            trail = (now_ms // _TRAIL_MS + 1) * _TRAIL_MS
+            if trail < stop:
+                stop = trail
+            if end_ms < stop:
+                stop = end_ms
             t, self._clear, pose = robot.drive(now_ms, stop, sub_ms, self._clear, self._reach)
             if pose is not None:
                 self._contact_step(pose, t)
