@@ -164,10 +164,8 @@ class HostBuildEmulatedBoard(_Owned):
 
     def next_tick_in(self, now_ms: int) -> int:
         ref, ms = self._ref, now_ms - self._t0
-        deadlines = [d for d in (ref.next_report_ms, ref.watchdog_deadline_ms) if d is not None]
-        sample = self._sampler.next_at(ref)
-        if sample is not None:
-            deadlines.append(sample)
+        due = ref.next_due_ms()
+        deadlines = [d for d in (due, self._sampler.next_at(ref)) if d is not None]
         return max(min(deadlines, default=ms + (1 << 30)) - ms, 0)
 
     def power_on(self, now_ms: int) -> None:

@@ -326,15 +326,11 @@ class BoardEnd:
         return None if self.watchdog_hold else self._last_rx_ms + self.ttl_ms
 
     def next_due_ms(self) -> int | None:
-        """The sooner of ``next_report_ms`` and ``watchdog_deadline_ms`` (None: neither), in
-        one call: an emulated board's clock asks at every wake-up."""
-        due = self._last_rx_ms if self._report_asap else None
-        if due is None and self.period_ms > 0:
-            due = self._next_report_ms
-        if not self.watchdog_hold:
-            watchdog = self._last_rx_ms + self.ttl_ms
-            if due is None or watchdog < due:
-                due = watchdog
+        """The sooner of ``next_report_ms`` and ``watchdog_deadline_ms`` (None: neither): when
+        an emulated board's clock must tick it next."""
+        due, watchdog = self.next_report_ms, self.watchdog_deadline_ms
+        if due is None or (watchdog is not None and watchdog < due):
+            return watchdog
         return due
 
     def report_due(self, now_ms: int) -> bool:
