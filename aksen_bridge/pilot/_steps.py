@@ -236,11 +236,9 @@ class Turn(Step):
         elapsed = view.now - self._began
         if not view.middle or view.middle_edges:
             self._left_line = True
-        leading = view.right if self._toward() > 0 else view.left
-        if not leading:
-            self._lead_clear = True
+        lead_met = self.lead and self._lead_met(view)
         if elapsed >= self.blind_ms:
-            if self.lead and self.early and leading and self._lead_clear and self._left_line:
+            if lead_met and self.early and self._left_line:
                 ctx.last_position = view.position or self._toward() * _CENTRED
                 return self._done(ctx, view)
             # The smooth profile also waits until the middle sensor has left the line it started
@@ -270,6 +268,14 @@ class Turn(Step):
             # the line it crosses: the debounce runs from here, not from the turn's start.
             ctx.debounce_from = view.now
         return True
+
+    def _lead_met(self, view: View) -> bool:
+        """The line sensor leading the sweep is on black, having read white since the turn
+        began (black from the start is the line being left)."""
+        on_black = view.right if self._toward() > 0 else view.left
+        if not on_black:
+            self._lead_clear = True
+        return on_black and self._lead_clear
 
     def _toward(self) -> float:
         """-1 when the row sweeps toward the left (the line then shows left first), else +1."""
