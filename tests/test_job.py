@@ -113,6 +113,13 @@ def test_no_run_beats_the_physical_limit() -> None:
         assert run["mission_time_s"] >= run["bound_s"], (case, run["mission_time_s"], run["bound"])
         # No ratio where the plan is empty (sealed: no station to drive to, a zero bound).
         assert run["time_over_bound"] is None or run["time_over_bound"] >= 1.0
+        # Where the time over it went covers the whole mission and the whole bound, every
+        # command of the plan once.
+        rows = run["over_bound"]
+        assert sum(row["time_s"] for row in rows) == pytest.approx(run["mission_time_s"], abs=0.01)
+        assert sum(row["bound_s"] for row in rows) == pytest.approx(run["bound_s"], abs=0.01)
+        letters = "".join(row["commands"] * row["count"] for row in rows)
+        assert sorted(letters) == sorted(run["commands"]), case
 
 
 @pytest.mark.slow
@@ -121,6 +128,29 @@ def test_seed_profile_rate_on_the_same_seeds_is_measured() -> None:
     # catches a regression that breaks it outright.
     ok = sum(_runs()[("seed", "A", "seed", s)]["success"] for s in SEEDS)
     assert ok >= 14, ok
+
+
+def test_where_the_time_over_the_bound_goes_names_the_commands_that_took_it() -> None:
+    """A second more at the claw shows on the station's G, not spread over the drive."""
+    from aksen_bridge.config import RobotConfig
+    from aksen_bridge.pilot import PilotConfig
+    from aksen_bridge.pilot.config import BRISK
+
+    course = catalogue.course("seed-job", "A")
+    slow = RobotConfig(pilot=PilotConfig(brisk=BRISK.model_copy(update={"claw_stop_ms": 1075})))
+    runs = [
+        asyncio.run(run_on_emulator(course, config=config, seed=1, direct=True))[0]
+        for config in (None, slow)
+    ]
+    assert all(run.success and run.over_bound for run in runs)
+    quick, held = ({row["commands"]: row for row in run.over_bound or []} for run in runs)
+    assert quick.keys() == held.keys() and "LG" in quick  # the one station, driven into
+    assert held["LG"]["over_s"] - quick["LG"]["over_s"] == pytest.approx(1.0, abs=0.05)
+    assert held["LG"]["bound_s"] == quick["LG"]["bound_s"]
+    # The rest of the drive is the same but for where the noise falls after the longer stop.
+    others = [key for key in quick if key != "LG"]
+    assert sum(abs(held[k]["over_s"] - quick[k]["over_s"]) for k in others) < 0.5
+    assert runs[1].summary().count("most over the limit: LG x1 ") == 1
 
 
 def test_a_lockstep_job_is_deterministic() -> None:

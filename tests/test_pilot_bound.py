@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from aksen_bridge.pilot import Kinematics, mission_bound
+from aksen_bridge.pilot import Kinematics, command_shares, mission_bound
 
 K = Kinematics()
 V = K.max_speed
@@ -67,3 +67,33 @@ def test_two_reversals_or_a_quarter_turn_let_the_robot_come_round_without_spinni
     bound = mission_bound("FGWGLG", K)
     assert bound.spins == 0
     assert bound.turnaround_s == 0.0
+
+
+PLANS = ["F", "FRLFLRFFFFRLGWRLFFFFLRFFR", "FLGWRGWRLFLRFFFLGWRFFFLRFFRGWLFFLRF", "FGWGFG", "LFWF"]
+
+
+@pytest.mark.parametrize("plan", PLANS)
+def test_the_commands_shares_add_up_to_the_bound_and_none_is_negative(plan: str) -> None:
+    shares = command_shares(plan, K)
+    assert len(shares) == len(plan)
+    assert sum(shares) == pytest.approx(mission_bound(plan, K).total_s)
+    assert min(shares) > 0.0
+
+
+def test_a_command_s_share_runs_from_where_the_sensors_see_one_crossing_to_the_next() -> None:
+    shares = command_shares("FFFF", K)
+    # From rest to where the row sees the first crossing, then a cell each: where the pilot's
+    # F ends, not the bound's walk (which stands the axle on each crossing).
+    assert shares[0] == pytest.approx((K.spacing - K.lead) / V + K.lag_s)
+    assert shares[1:] == pytest.approx([K.spacing / V] * 3)
+    # A turn: from the crossing it turns at, seen, to the next one, seen, round the corner.
+    cut = math.hypot(K.lead - K.band, K.lead - K.band)
+    quarter_s = (math.pi / 2) * (K.track / 2) / V
+    turned = command_shares("FLF", K)
+    assert turned[1] == pytest.approx((K.spacing - 2 * K.lead + cut) / V + quarter_s)
+
+
+def test_the_command_into_a_station_ends_at_the_wall_and_the_claw_stop_is_the_g() -> None:
+    shares = command_shares("FGW", K)
+    assert shares[0] == pytest.approx((K.spacing + K.wall_offset) / V + K.lag_s)
+    assert shares[1] == pytest.approx(K.claw_s + K.lag_s)  # the servo, then a start from rest

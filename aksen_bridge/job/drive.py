@@ -72,6 +72,9 @@ class DriveResult:
     # Board time from the first driving cycle (the start signal) to the plan's end: the
     # mission time the physical limit bounds (docs/pilot.md). None when it never drove.
     mission_ms: int | None = None
+    # When each finished command ended, board ms from the start signal (the report on which
+    # the pilot counted it done): beside the bound's share of each (job/limit.py).
+    command_end_ms: list[int] = field(default_factory=list, repr=False)
 
     @property
     def success(self) -> bool:
@@ -224,6 +227,7 @@ class ControlLoop:
         self.too_old = LateReports(max_report_age_ms)
         self.claw: Pending | None = None  # the last SetServo, until the board acks it
         self.ports = (0, 0)  # the SetMotors the last step sent (motor 0, motor 1)
+        self.command_end_ms: list[int] = []
 
     def step(
         self, report: Report, send: Sender, age_s: Callable[[Report], float], arrived: int
@@ -260,6 +264,10 @@ class ControlLoop:
         )
         if self.driving_ms is None and decision.phase is not Phase.WAITING:
             self.driving_ms = report.board_time_ms
+        ends = self.command_end_ms
+        while decision.progress.done > len(ends):  # a command is done only while driving
+            started = self.driving_ms if self.driving_ms is not None else report.board_time_ms
+            ends.append(report.board_time_ms - started)
         # The motors first: the host end sends them ahead of anything else anyway, and
         # each submit goes to the line at once when it is free.
         motors = self.too_old.motors(age_s(report), decision.motors)
@@ -303,6 +311,7 @@ class ControlLoop:
             cycle_cpu_s=self.cycle_cpu,
             late_reports=too_old.count,
             mission_ms=None if driving_ms is None else last_ms - driving_ms,
+            command_end_ms=self.command_end_ms,
         )
 
 

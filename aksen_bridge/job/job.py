@@ -254,7 +254,8 @@ def _emulator_result(
     )
     if chosen is not None:
         mission_ms = drive.mission_ms if drive.phase is Phase.DONE else None
-        for name, value in limit_fields(chosen.commands, job.scenario, mission_ms).items():
+        fields = limit_fields(chosen.commands, job.scenario, mission_ms, drive.command_end_ms)
+        for name, value in fields.items():
             setattr(result, name, value)
     return result
 

@@ -55,6 +55,11 @@ class JobResult:
     bound: dict[str, float | int] | None = None
     bound_s: float | None = None
     time_over_bound: float | None = None
+    # Where the time over the bound went (job/limit.py, over_bound): per kind of command, or
+    # of pair (a W with the command after it, a G with the one into it), how many, their
+    # time, their share of the bound and the difference, the biggest first. None unless
+    # the mission ran to the plan's end.
+    over_bound: list[dict[str, Any]] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -88,6 +93,12 @@ class JobResult:
                 f"mission time {self.mission_time_s:.1f} s, physical limit {self.bound_s:.1f} s"
                 + ratio
             )
+        if self.over_bound:
+            most = ", ".join(
+                f"{row['commands']} x{row['count']} {row['over_s']:+.2f} s"
+                for row in self.over_bound[:3]
+            )
+            lines.append(f"most over the limit: {most}")
         if self.failure:
             lines.append(f"failure: {self.failure}")
         return "\n".join(lines)

@@ -6,7 +6,7 @@ motors every cycle, the servo and the LCD when they are given. Nothing here does
 clock; docs/pilot.md describes the behaviour, the profiles and the configuration.
 """
 
-from ._bound import SERVO_DEG_PER_S, Kinematics, MissionBound, mission_bound
+from ._bound import SERVO_DEG_PER_S, Kinematics, MissionBound, command_shares, mission_bound
 from ._commands import COMMANDS, CommandError
 from ._pilot import Pilot, PlanSource
 from ._types import Decision, Phase, Progress, Sensors
@@ -32,6 +32,7 @@ __all__ = [
     "Progress",
     "Sensors",
     "SmoothConfig",
+    "command_shares",
     "edge_counters",
     "mission_bound",
 ]

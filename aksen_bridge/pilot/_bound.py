@@ -13,9 +13,10 @@ the crossing, so the axle may cut each corner inside a square of half-side ``lea
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
-__all__ = ["SERVO_DEG_PER_S", "Kinematics", "MissionBound", "mission_bound"]
+__all__ = ["SERVO_DEG_PER_S", "Kinematics", "MissionBound", "command_shares", "mission_bound"]
 
 # A hobby servo's speed unloaded (0.15 s per 60 degrees at 4.8 V): the claw's travel time.
 SERVO_DEG_PER_S = 400.0
@@ -92,6 +93,31 @@ def _corner_saving(k: Kinematics, before: float) -> float:
 def mission_bound(commands: str, k: Kinematics) -> MissionBound:
     """The lower bound of the time to drive ``commands`` (the planner's F L R W G), from the
     start crossing at rest, with a pizza in the closed claw."""
+    bound = _parts(0.0, 0, 0.0, 0, 0.0, k)  # an empty plan's
+    for bound in _prefixes(commands, k):  # noqa: B007 (the last one is the plan's)
+        pass
+    return bound
+
+
+def command_shares(commands: str, k: Kinematics) -> list[float]:
+    """Each command's share of the bound (seconds): the bound of the plan up to the end of that
+    command less the bound up to the end of the one before; they add up to ``mission_bound``.
+    A command ends here where the pilot ends it, so that a drive's time per command stands
+    beside its share: an F, L or R where the side sensors see the next crossing (the bound's
+    own walk puts the axle on the crossing before an F, L or R), a ``G`` when the claw is done.
+    A ``W`` and the command after it, and a ``G`` and the command into it, are split otherwise
+    by the pilot (a turnaround before ``F`` spins at the wall); compare those as pairs."""
+    shares = []
+    before = 0.0
+    for bound in _prefixes(commands, k):
+        shares.append(bound.total_s - before)
+        before = bound.total_s
+    return shares
+
+
+def _prefixes(commands: str, k: Kinematics) -> Iterator[MissionBound]:
+    """The bound of the plan up to the end of each of its commands (``command_shares``), in
+    one pass; the last is the whole plan's."""
     s = k.spacing
     path = 0.0
     turns = 0
@@ -117,6 +143,8 @@ def mission_bound(commands: str, k: Kinematics) -> MissionBound:
             claw_open = not claw_open
             lags += _START_LAGS
             previous = letter
+            turnaround_s, spins = min(best.values())
+            yield _parts(path, turns, lags, claws, turnaround_s, k, spins)
             continue
         if letter == "W":
             path += s + offset  # back to the crossing behind
@@ -141,7 +169,17 @@ def mission_bound(commands: str, k: Kinematics) -> MissionBound:
             offset = 0.0
         path += offset
         previous = letter
-    turnaround_s, spins = min(best.values())
+        turnaround_s, spins = min(best.values())
+        # The walk stands the axle on the crossing ahead; the command ends a lead short of it.
+        short = k.lead if after in ("F", "L", "R") and letter != "W" else 0.0
+        yield _parts(path - short, turns, lags, claws, turnaround_s, k, spins)
+
+
+def _parts(
+    path: float, turns: int, lags: float, claws: int, turnaround_s: float, k: Kinematics,
+    spins: int = 0,
+) -> MissionBound:  # fmt: skip
+    """The bound of what has been walked: path and rotation at top speed, lags, claw."""
     rotation_s = turns * (math.pi / 2) * (k.track / 2) / k.max_speed
     path_s = path / k.max_speed
     lag_s = lags * k.lag_s
