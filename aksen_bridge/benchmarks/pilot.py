@@ -59,6 +59,7 @@ def _one(job: Job) -> dict[str, Any]:
         "bound_s": result.bound_s,
         "over_bound": result.time_over_bound,
         "bound": result.bound,
+        "over_bound_rows": result.over_bound,
         "wall_s": result.wall_time_s,
         "cycle_p50_us": result.cycle_cpu_us.get("p50", 0.0),
         "cycle_p99_us": result.cycle_cpu_us.get("p99", 0.0),
@@ -82,6 +83,19 @@ def _rate(rows: list[tuple[Job, dict[str, Any]]]) -> dict[str, Any]:
         "control_cycle_p99_us": round(max(r["cycle_p99_us"] for _, r in rows), 1),
         "failures": {job[4]: r["failure"] for job, r in rows if not r["success"]},
     }
+
+
+def _by_command(runs: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Where brisk's time over the bound went (JobResult.over_bound), the mean over ``runs``:
+    per command or pair, how many and the seconds over, the most first."""
+    over: dict[str, list[float]] = {}
+    counts: dict[str, int] = {}
+    for run in runs:
+        for row in run["over_bound_rows"] or []:
+            over.setdefault(row["commands"], []).append(row["over_s"])
+            counts[row["commands"]] = row["count"]
+    ranked = sorted(over.items(), key=lambda kind: -statistics.fmean(kind[1]))
+    return {key: {"count": counts[key], "over_s": _mean(values)} for key, values in ranked}
 
 
 def _courses(
@@ -114,6 +128,7 @@ def _courses(
             "bound_s": mine[0]["bound_s"] if mine else None,
             "brisk_over_bound": _mean([r["over_bound"] for r in good]),
             "seed_seed_over_bound": _mean([r["over_bound"] for r in ref_good]),
+            "brisk_over_bound_by_command": _by_command(good),
         }
     return out
 
