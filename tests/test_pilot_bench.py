@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from aksen_bridge.benchmarks.pilot import HARSH, Job, _courses
+from aksen_bridge.benchmarks.pilot import HARSH, Job, _courses, _delivery, _robustness
 
 
 def _run(mission_s: float, turns_over_s: float = 1.0) -> dict[str, Any]:
@@ -42,3 +42,30 @@ def test_the_course_table_leaves_out_harsh_and_extra_seeds() -> None:
         "F": {"count": 20, "over_s": 0.5},
         "L": {"count": 9, "over_s": 0.4},
     }
+
+
+def test_the_catalogue_robustness_counts_each_course_start_and_noise_apart() -> None:
+    harsh = tuple(HARSH.items())
+    ok = {"success": True, "collisions": 0, "failure": None}
+    rows: dict[Job, dict[str, Any]] = {
+        ("maze", "B", "brisk", "fast", 0, ()): ok,
+        ("maze", "B", "brisk", "fast", 1, ()): ok,
+        ("maze", "B", "brisk", "fast", 0, harsh): {
+            "success": False, "collisions": 2, "failure": "stopped: line lost"},
+        ("maze", "B", "brisk", "fast", 1, harsh): ok,
+        ("open", "A", "brisk", "fast", 0, ()): {"success": True, "collisions": 1, "failure": None},
+    }  # fmt: skip
+    figures = _robustness(rows)
+    assert figures["courses"]["maze B"] == {
+        "default": "2/2",
+        "harsh": "1/2",
+        "failures": {"harsh 0": "stopped: line lost"},
+    }
+    # A delivery that touched a wall is listed, though it delivered.
+    assert figures["courses"]["open A"]["failures"] == {"default 0": "1 collisions"}
+    assert figures["total"] == {"default": "3/3", "harsh": "1/2", "collisions": 3}
+
+
+def test_a_catalogue_robustness_run_is_the_real_delivery() -> None:
+    row = _delivery(("seed-job", "B", "brisk", "fast", 0, tuple(HARSH.items())))
+    assert row == {"success": True, "collisions": 0, "failure": None}

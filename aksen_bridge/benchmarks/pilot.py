@@ -3,19 +3,22 @@ emulator), in lockstep: success rates and mission times of the three profiles ov
 their distance from the physical limit (pilot.mission_bound), the catalogue and generated
 courses against ``seed`` + ``seed``, and the robustness sweep (sensor noise, wheel noise,
 gain mismatch) up to where each profile breaks. docs/pilot.md and docs/benchmarks.md have the
-tables."""
+tables. ``AKSEN_BENCH_CATALOGUE_SEEDS=100`` also runs ``brisk`` + ``fast`` on every course-start
+over that many seeds at the default and the harsh noise (the direct lockstep driver: about
+5,200 missions, 20 minutes on two cores with the compiled build, some 45 in pure Python)."""
 
 from __future__ import annotations
 
 import asyncio
 import os
 import statistics
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 from ..courses import Course, catalogue, generated_course, generated_name, generated_number
 from ..emulator import NoiseLevels, RobotSpec
-from ..job import run_on_emulator
+from ..job import run_direct, run_on_emulator
 
 __all__ = ["generated_course", "run"]
 
@@ -65,6 +68,56 @@ def _one(job: Job) -> dict[str, Any]:
         "cycle_p99_us": result.cycle_cpu_us.get("p99", 0.0),
         "failure": None if result.success else (result.failure or "")[:200],
     }
+
+
+def _delivery(job: Job) -> dict[str, Any]:
+    """One run of the catalogue-wide robustness check: did it deliver, and if not, why."""
+    name, start, profile, strategy, seed, levels = job
+    figures = {**DEFAULT, **dict(levels)}
+    result, _ = run_direct(
+        _course(name, start),
+        profile=profile,
+        strategy=strategy,
+        seed=seed,
+        noise=NoiseLevels(sensor_sd=figures["sensor_sd"], wheel_sd=figures["wheel_sd"]),
+        robot=RobotSpec(gain_mismatch=figures["gain_mismatch"]),
+    )
+    return {
+        "success": result.success,
+        "collisions": len(result.collisions or []),
+        "failure": None if result.success else (result.failure or "")[:200],
+    }
+
+
+def _robustness(rows: dict[Job, dict[str, Any]]) -> dict[str, Any]:
+    """Per course-start, how many seeds delivered at the default and at the harsh noise, the
+    failures by seed, and the totals."""
+    delivered: Counter[tuple[str, str]] = Counter()
+    ran: Counter[tuple[str, str]] = Counter()
+    failures: dict[str, dict[str, str]] = {}
+    collisions = 0
+    for job, row in rows.items():
+        key, noise = f"{job[0]} {job[1]}", "harsh" if job[5] else "default"
+        for counted in ((key, noise), ("total", noise)):
+            delivered[counted] += bool(row["success"])
+            ran[counted] += 1
+        collisions += row["collisions"]
+        if not row["success"] or row["collisions"]:
+            why = row["failure"] or f"{row['collisions']} collisions"
+            failures.setdefault(key, {})[f"{noise} {job[4]}"] = why
+    keys = dict.fromkeys(f"{job[0]} {job[1]}" for job in rows)
+
+    def rate(key: str, noise: str) -> str:
+        return f"{delivered[key, noise]}/{ran[key, noise]}"
+
+    courses = {
+        key: {"default": rate(key, "default"), "harsh": rate(key, "harsh"),
+              "failures": failures.get(key, {})}
+        for key in keys
+    }  # fmt: skip
+    total = {"default": rate("total", "default"), "harsh": rate("total", "harsh"),
+             "collisions": collisions}  # fmt: skip
+    return {"courses": courses, "total": total}
 
 
 def _mean(values: list[float]) -> float | None:
@@ -157,8 +210,15 @@ def run(quick: bool) -> dict[str, Any]:
                     ("seed-job", "A", profile, "fast", s, ((figure, value),))
                     for s in range(sweep_n)
                 ]
+    robust: list[Job] = [
+        (name, start, "brisk", "fast", s, levels)
+        for levels in ((), tuple(HARSH.items()))
+        for name, start in catalogue_names + generated
+        for s in range(int(os.environ.get("AKSEN_BENCH_CATALOGUE_SEEDS", "0")))
+    ]
     with ProcessPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         results = dict(zip(jobs, pool.map(_one, jobs, chunksize=4), strict=True))
+        delivered = dict(zip(robust, pool.map(_delivery, robust, chunksize=4), strict=True))
     out: dict[str, Any] = {"seeds": n}
     for profile in PROFILES:
         rows = [(j, r) for j, r in results.items() if j[:4] == ("seed", "A", profile, "fast")]
@@ -179,4 +239,6 @@ def run(quick: bool) -> dict[str, Any]:
                     k: rate[k] for k in ("success", "of", "mission_s_mean", "failures")
                 }
     out["sweep seed-job A"] = sweep
+    if robust:
+        out["catalogue robustness"] = {"seeds": robust[-1][4] + 1, **_robustness(delivered)}
     return out
