@@ -326,6 +326,29 @@ def test_button_ends_a_command() -> None:
     assert d.progress.done == 1 and d.progress.command == "G" and d.servo == 40
 
 
+@pytest.mark.parametrize("config", [SMOOTH, BRISK], ids=["smooth", "brisk"])
+def test_a_wall_where_the_plan_has_a_crossing_stops_the_robot_at_once(config: PilotConfig) -> None:
+    # Lost onto a station's stub (the harsh noise's beside-start B seed 5: a back-up swung 20
+    # degrees, the spin met the stub, the follow drove into the station), the robot stops on
+    # the button instead of taking the wall for a crossing and pushing against it.
+    pilot = Pilot({"A": "FFR", "B": "FFR"}, config)
+    pilot.step(snap(0, middle=True, dips=GO))
+    assert pilot.step(snap(600, middle=True)).motors != (0, 0)
+    d = pilot.step(snap(620, middle=True, button=True))
+    assert d.phase is Phase.FAILED and d.motors == (0, 0) and d.progress.done == 0
+    assert d.failure is not None
+    assert "the claw touched a wall where the plan has a crossing" in d.failure
+    assert "command 1 of 3" in d.failure
+
+
+def test_the_seed_takes_the_button_for_the_end_of_any_command_as_it_did() -> None:
+    pilot = Pilot({"A": "FFR", "B": "FFR"}, SEED)
+    pilot.step(snap(0, middle=True, dips=GO))
+    pilot.step(snap(600, middle=True))
+    d = pilot.step(snap(620, middle=True, button=True))
+    assert d.phase is Phase.DRIVING and d.progress.done == 1
+
+
 def test_unknown_command_stops_and_fails() -> None:
     pilot = Pilot({"A": "FQF", "B": "FQF"}, SEED)
     pilot.step(snap(0, middle=True, dips=GO))

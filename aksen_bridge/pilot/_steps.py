@@ -367,6 +367,14 @@ class Follow(Step):
                 "blocked or lost (a barrier ahead, or on the wrong line); stopped"
             )
         if self.direction == FORWARD and view.button and self._button_clear:
+            if ctx.smooth and self.until is Until.CROSSING:
+                # Only a station has a wall across the line: a robot that meets one where the
+                # plan has a crossing is on the wrong line, and would push against the wall
+                # for the follow's timeout (the seed ends the command there, as it did).
+                return ctx.fail(
+                    f"{self.label}: the claw touched a wall where the plan has a crossing: "
+                    "the robot is lost (on the wrong line); stopped"
+                )
             ctx.ended_by = End.BUTTON
             return True
         if not view.button:
