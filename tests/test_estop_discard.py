@@ -11,10 +11,12 @@ import termios
 import time
 import tty
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from aksen_bridge.emulator import Scenario, emulate_on, run_virtual
+from aksen_bridge.emulator.emulated_board import EmulatedBoard
 from aksen_bridge.emulator.runner import emulate_on_pty
 from aksen_bridge.job.recording import JobRecorder
 from aksen_bridge.link import Link, LinkSettings
@@ -78,6 +80,21 @@ async def test_the_emulators_pty_end_hears_the_hosts_discard_in_its_place() -> N
         port.close()
 
 
+class _Spy:
+    """The emulated board, with a copy of every byte it receives."""
+
+    def __init__(self, board: EmulatedBoard, received: bytearray) -> None:
+        self._board = board
+        self._received = received
+
+    def receive(self, data: bytes, now_ms: int) -> None:
+        self._received.extend(data)
+        self._board.receive(data, now_ms)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._board, name)
+
+
 async def test_bytes_discarded_never_reach_the_emulated_board_and_the_estop_does() -> None:
     """Real time, 9600 baud: 200 bytes take 208 ms on the emulator's wire; discarded after
     about 20 ms, most never reach the board, and the e-stop behind them is applied."""
@@ -85,13 +102,9 @@ async def test_bytes_discarded_never_reach_the_emulated_board_and_the_estop_does
         assert emulator.port is not None
         machine = emulator.machine
         received = bytearray()
-        receive = machine.board.receive
-
-        def spy(data: bytes, now_ms: int) -> None:
-            received.extend(data)
-            receive(data, now_ms)
-
-        machine.board.receive = spy  # type: ignore[method-assign]
+        # In front of the board, not a patch of its method: the compiled build's classes take
+        # no patches (aksen_bridge/_compiled.py), and the machine takes any board.
+        machine.board = _Spy(machine.board, received)
         host = await open_serial(emulator.port.path, 9600)
         try:
             await asyncio.sleep(0.05)
@@ -99,7 +112,7 @@ async def test_bytes_discarded_never_reach_the_emulated_board_and_the_estop_does
             await asyncio.sleep(0.02)
             host.discard_output()
             host.write(ESTOP)
-            board = machine.board.end  # type: ignore[attr-defined]
+            board = machine.board.end
             deadline = time.monotonic() + 2.0
             while not board.estop and time.monotonic() < deadline:
                 await asyncio.sleep(0.005)
