@@ -18,7 +18,7 @@ from typing import Any
 
 from ..courses import Course, catalogue, generated_course, generated_name, generated_number
 from ..emulator import NoiseLevels, RobotSpec
-from ..job import run_direct, run_on_emulator
+from ..job import JobResult, run_on_emulator
 
 __all__ = ["generated_course", "run"]
 
@@ -43,7 +43,7 @@ def _course(name: str, start: str) -> Course:
     return catalogue.course(name, start)
 
 
-def _one(job: Job) -> dict[str, Any]:
+def _job_result(job: Job, *, direct: bool = False) -> JobResult:
     name, start, profile, strategy, seed, levels = job
     figures = {**DEFAULT, **dict(levels)}
     result, _ = asyncio.run(
@@ -54,8 +54,14 @@ def _one(job: Job) -> dict[str, Any]:
             seed=seed,
             noise=NoiseLevels(sensor_sd=figures["sensor_sd"], wheel_sd=figures["wheel_sd"]),
             robot=RobotSpec(gain_mismatch=figures["gain_mismatch"]),
+            direct=direct,
         )
     )
+    return result
+
+
+def _one(job: Job) -> dict[str, Any]:
+    result = _job_result(job)
     return {
         "success": result.success,
         "mission_s": result.mission_time_s,
@@ -71,17 +77,9 @@ def _one(job: Job) -> dict[str, Any]:
 
 
 def _delivery(job: Job) -> dict[str, Any]:
-    """One run of the catalogue-wide robustness check: did it deliver, and if not, why."""
-    name, start, profile, strategy, seed, levels = job
-    figures = {**DEFAULT, **dict(levels)}
-    result, _ = run_direct(
-        _course(name, start),
-        profile=profile,
-        strategy=strategy,
-        seed=seed,
-        noise=NoiseLevels(sensor_sd=figures["sensor_sd"], wheel_sd=figures["wheel_sd"]),
-        robot=RobotSpec(gain_mismatch=figures["gain_mismatch"]),
-    )
+    """One run of the catalogue-wide robustness check (the direct driver: the same run, faster):
+    did it deliver, and if not, why."""
+    result = _job_result(job, direct=True)
     return {
         "success": result.success,
         "collisions": len(result.collisions or []),
