@@ -29,7 +29,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _load_course(args: argparse.Namespace) -> Any:
-    from .courses import Course, catalogue, load_course_file
+    from .courses import Course, course_named, load_course_file
 
     # --map and --file first: --course may hold a default where the course is optional.
     start = args.start or "A"  # run without --start: DIP 0 picks on a robot, A on the emulator
@@ -37,7 +37,7 @@ def _load_course(args: argparse.Namespace) -> Any:
         return Course.parse(args.map, start, columns=args.columns, rows=args.rows)
     if args.file is not None:
         return load_course_file(args.file).course(start)
-    return catalogue.course(args.course, start)
+    return course_named(args.course, start)
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -123,6 +123,8 @@ def _cmd_courses(args: argparse.Namespace) -> int:
         entry = catalogue.template(name)
         size = f"{entry.columns}x{entry.rows}"
         print(f"{name:<14} {size:>6}  {entry.description}")
+    print(f"{'generated-N':<14} {'7x10':>6}  Made from the number N: a fifth of the inner crossings"
+          " blocked, three to five stations on the border (the benchmarks use 0 to 9)")  # fmt: skip
     return 0
 
 
@@ -436,7 +438,9 @@ def _course_arguments(
     that take a course. Without ``required`` the seed course is the default; with
     ``start_help`` --start may be left out (that help says what happens then)."""
     source = parser.add_mutually_exclusive_group(required=required)
-    source.add_argument("--course", metavar="NAME", help="a course of the catalogue (see courses)")
+    source.add_argument(
+        "--course", metavar="NAME", help="a course of the catalogue, or generated-N (see courses)"
+    )
     source.add_argument("--map", metavar="CELLS", help="the AkSen map string, row 0 first")
     source.add_argument("--file", metavar="PATH", help="a TOML course file")
     if not required:

@@ -10,7 +10,7 @@ import pytest
 from conftest import SEED_CELLS
 
 from aksen_bridge.cli import main
-from aksen_bridge.courses import Course, catalogue
+from aksen_bridge.courses import Course, catalogue, generated_course, start_cell
 from aksen_bridge.planner.checker import check_plan
 
 KEYS = {"commands", "path", "stations", "unreachable", "expected_time_s", "strategy"}
@@ -78,6 +78,7 @@ def test_empty_plan_exits_0_with_the_reason(capsys: pytest.CaptureFixture[str]) 
         (["--course", "seed", "--start", "0"], "start cell 0 is blocked"),
         (["--course", "seed", "--start", "Q"], "start 'Q' is neither A, B nor a cell index"),
         (["--course", "nope", "--start", "A"], "no course named 'nope'"),
+        (["--course", "generated-x", "--start", "A"], "known: seed, "),
         (["--file", "/nonexistent/c.toml", "--start", "A"], "cannot read course file"),
         (["--course", "seed", "--start", "A", "--config", "/nonexistent.toml"], "cannot read"),
     ],
@@ -130,6 +131,21 @@ def test_courses_lists_the_catalogue(capsys: pytest.CaptureFixture[str]) -> None
     assert code == 0
     assert out.splitlines()[0].startswith("seed ")
     assert "wide" in out and "9x5" in out
+    assert out.splitlines()[-1].startswith("generated-N ")
+
+
+@pytest.mark.parametrize("start", ["A", "B"])
+def test_a_generated_course_is_named_as_the_benchmarks_name_it(
+    capsys: pytest.CaptureFixture[str], start: str
+) -> None:
+    code, out, _ = _run(["plan", "--course", "generated-5", "--start", start, "--json"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    made = generated_course(5)
+    assert data["path"][0] == start_cell(start, made.columns, made.rows)
+    course = Course.build(name="g", cells=made.cells, start=start)
+    assert check_plan(course, data["commands"], data["stations"]).ok
+    assert len(data["stations"]) >= 3  # its border stations, every one of them a target
 
 
 def test_console_script_runs_in_a_subprocess() -> None:

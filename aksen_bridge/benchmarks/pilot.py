@@ -16,7 +16,7 @@ from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-from ..courses import Course, catalogue, generated_course, generated_name, generated_number
+from ..courses import catalogue, course_named, generated_course, generated_name
 from ..emulator import NoiseLevels, RobotSpec
 from ..job import JobResult, run_on_emulator
 
@@ -36,19 +36,12 @@ SWEEP = {
 Job = tuple[str, str, str, str, int, tuple[tuple[str, float], ...]]
 
 
-def _course(name: str, start: str) -> Course:
-    number = generated_number(name)
-    if number is not None:
-        return generated_course(number)
-    return catalogue.course(name, start)
-
-
 def _job_result(job: Job, *, direct: bool = False) -> JobResult:
     name, start, profile, strategy, seed, levels = job
     figures = {**DEFAULT, **dict(levels)}
     result, _ = asyncio.run(
         run_on_emulator(
-            _course(name, start),
+            course_named(name, start),
             profile=profile,
             strategy=strategy,
             seed=seed,

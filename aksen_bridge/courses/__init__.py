@@ -2,7 +2,7 @@
 
 from . import catalogue
 from .files import CourseTemplate, load_course_file, parse_course_text
-from .generated import generated_course, generated_name, generated_number
+from .generated import course_named, generated_course, generated_name, generated_number
 from .model import BLOCKED, FREE, STATION, Course, CourseError, start_cell
 
 __all__ = [
@@ -13,6 +13,7 @@ __all__ = [
     "CourseError",
     "CourseTemplate",
     "catalogue",
+    "course_named",
     "generated_course",
     "generated_name",
     "generated_number",

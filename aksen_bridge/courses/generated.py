@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import random
 
-from .model import Course
+from . import catalogue
+from .model import Course, CourseError
 
-__all__ = ["generated_course", "generated_name", "generated_number"]
+__all__ = ["course_named", "generated_course", "generated_name", "generated_number"]
 
 _PREFIX = "generated-"
 
@@ -44,3 +45,18 @@ def generated_course(seed: int) -> Course:
     for cell in rng.sample(border_cells, rng.randint(3, 5)):
         cells[cell] = "F"
     return Course(name=generated_name(seed), cells="".join(cells), start=start)
+
+
+def course_named(name: str, start: str | int) -> Course:
+    """The catalogue course ``name``, or generated course N for ``generated-N``, driven from
+    ``start`` (``A``, ``B`` or a cell); an unknown name is a :class:`CourseError`."""
+    number = generated_number(name)
+    if number is None:
+        if name not in catalogue.names():
+            known = ", ".join(catalogue.names())
+            raise CourseError(f"no course named {name!r}; known: {known}, or generated-N")
+        return catalogue.course(name, start)
+    made = generated_course(number)
+    return Course.build(
+        name=made.name, cells=made.cells, columns=made.columns, rows=made.rows, start=start
+    )
