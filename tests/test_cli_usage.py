@@ -78,6 +78,23 @@ def test_bad_paths_and_values_are_one_line(
     assert (tmp_path / "file").read_text(encoding="utf-8") == "keep me"
 
 
+@pytest.mark.parametrize(
+    ("name", "value", "least"),
+    [("AKSEN_BENCH_SWEEP", "0", 1), ("AKSEN_BENCH_SWEEP", "ten", 1),
+     ("AKSEN_BENCH_CATALOGUE_SEEDS", "-3", 0)],
+)  # fmt: skip
+def test_a_bad_benchmark_workload_is_refused_before_anything_runs(
+    name: str, value: str, least: int, tmp_path: Path,
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch,
+) -> None:  # fmt: skip
+    # A sweep of 0 missions ended in a ZeroDivisionError after the other benchmarks' minutes.
+    monkeypatch.setenv(name, value)
+    out = tmp_path / "b.json"
+    argv = ["bench", "--only", "protocol", "--quick", "--out", str(out)]
+    _one_line(argv, capsys, f"{name} must be a whole number, {least} or")
+    assert not out.exists()
+
+
 def test_a_second_emulator_on_one_link_is_refused(tmp_path: Path) -> None:
     link = tmp_path / "tty"
     emulate = [sys.executable, "-m", "aksen_bridge.cli", *EMULATE, "--pty-link", str(link)]

@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
 import platform
 import sys
 import time
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["BENCHMARKS", "run_benchmarks"]
+__all__ = ["BENCHMARKS", "ENV_COUNTS", "BenchError", "env_count", "run_benchmarks"]
 
 # name -> "module:function", relative to this package.
 BENCHMARKS: dict[str, str] = {
@@ -27,6 +28,26 @@ BENCHMARKS: dict[str, str] = {
     "faults": "faults:run",
     "service": "service:run",
 }
+
+
+# The workloads the environment may set (docs/benchmarks.md): name -> the least allowed.
+ENV_COUNTS: dict[str, int] = {"AKSEN_BENCH_SWEEP": 1, "AKSEN_BENCH_CATALOGUE_SEEDS": 0}
+
+
+class BenchError(ValueError):
+    """A benchmark setting that cannot be used; the message names it."""
+
+
+def env_count(name: str, default: int) -> int:
+    """The whole number in environment variable ``name`` (one of ENV_COUNTS), ``default``
+    when it is unset or empty."""
+    text = os.environ.get(name, "").strip()
+    if not text:
+        return default
+    least = ENV_COUNTS[name]
+    if not text.isdigit() or int(text) < least:
+        raise BenchError(f"{name} must be a whole number, {least} or more, got {text!r}")
+    return int(text)
 
 
 def _load(spec: str) -> Callable[[bool], dict[str, Any]]:
@@ -46,6 +67,12 @@ def run_benchmarks(only: list[str] | None, out: str | None, *, quick: bool = Fal
             f"known: {', '.join(BENCHMARKS)}",
             file=sys.stderr,
         )
+        return 2
+    try:  # before minutes of measuring, not after
+        for name in ENV_COUNTS:
+            env_count(name, 0)
+    except BenchError as exc:
+        print(f"aksen-bridge bench: error: {exc}", file=sys.stderr)
         return 2
     results: dict[str, Any] = {
         "machine": {"python": platform.python_version(), "platform": platform.platform()},

@@ -24,6 +24,7 @@ from .. import _compiled
 from ..emulator import Scenario, emulate_in_memory, run_virtual, seed_course
 from ..emulator.machine import Machine
 from ..emulator.scripted import ScriptedHost, open_loop
+from . import env_count
 
 __all__ = ["PATTERN", "run"]
 
@@ -205,7 +206,7 @@ def run(quick: bool) -> dict[str, Any]:
         "period_20ms_recorded": recorded,
         "job_seed_course": _job(1 if quick else 3),
         "job_seed_course_direct": _job_direct(1 if quick else 3),
-        "sweep": _sweep(int(os.environ.get("AKSEN_BENCH_SWEEP", 2 if quick else 100))),
+        "sweep": _sweep(env_count("AKSEN_BENCH_SWEEP", 2 if quick else 100)),
         "target_speedup": 200,
         "target_world_board_speedup": 400,
         "load_average": [round(x, 2) for x in os.getloadavg()],

@@ -19,6 +19,7 @@ from typing import Any
 from ..courses import catalogue, course_named, generated_course, generated_name
 from ..emulator import NoiseLevels, RobotSpec
 from ..job import JobResult, run_on_emulator
+from . import env_count
 
 __all__ = ["generated_course", "run"]
 
@@ -205,7 +206,7 @@ def run(quick: bool) -> dict[str, Any]:
         (name, start, "brisk", "fast", s, levels)
         for levels in ((), tuple(HARSH.items()))
         for name, start in catalogue_names + generated
-        for s in range(int(os.environ.get("AKSEN_BENCH_CATALOGUE_SEEDS", "0")))
+        for s in range(env_count("AKSEN_BENCH_CATALOGUE_SEEDS", 0))
     ]
     with ProcessPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         results = dict(zip(jobs, pool.map(_one, jobs, chunksize=4), strict=True))
