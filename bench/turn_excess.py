@@ -64,7 +64,6 @@ def main() -> int:
     scenario, commands, poses, ends = _read(args.record)
     k = kinematics(scenario)
     shares = command_shares(commands, k)
-    at = {ms: (x, y, h) for ms, x, y, h in poses}
     total = {"over": 0.0, "slack": 0.0, "detour": 0.0, "geometry": 0.0}
     turns = 0
     print("index command  time_s  share_s  over_s  slack_s  detour_s  geometry_s")
@@ -73,7 +72,7 @@ def main() -> int:
         if letter not in "LR" or before == "W" or after == "G" or index == 0:
             continue
         began, ended = ends[index - 1], ends[index]
-        track = [at[ms] for ms, *_ in poses if began <= ms <= ended]
+        track = [(x, y, h) for ms, x, y, h in poses if began <= ms <= ended]
         path = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(track))
         rotation = sum(
             abs((b[2] - a[2] + math.pi) % (2 * math.pi) - math.pi)
