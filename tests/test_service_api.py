@@ -12,8 +12,12 @@ import aiohttp
 import pytest
 from service_support import SHORT, eventually, running_service
 
+from aksen_bridge.courses import Course, course_named, generated_course, start_cell
+from aksen_bridge.planner.checker import check_plan
 from aksen_bridge.protocol import Command, Release
 from aksen_bridge.service.app import AppSettings
+from aksen_bridge.service.missions import with_course
+from aksen_bridge.service.models import PlanRequest
 from aksen_bridge.service.ws import WsSettings
 
 
@@ -43,13 +47,41 @@ async def test_a_plan_is_computed_and_nothing_moves(tmp_path: Path) -> None:
         assert svc.board_motors() == (0, 0)
 
 
+@pytest.mark.parametrize("start", ["A", "B"])
+async def test_a_generated_course_is_planned_as_the_cli_plans_it(
+    tmp_path: Path, start: str
+) -> None:
+    """``generated-N`` names the course the benchmarks and ``plan --course`` make from N."""
+    async with running_service(tmp_path) as svc:
+        status, plan = await svc.json(
+            "POST", "/api/v1/plans", json={"course": "generated-5", "start": start}
+        )
+        assert status == 200, plan
+        made = generated_course(5)
+        assert plan["map"] == made.cells
+        assert plan["path"][0] == start_cell(start, made.columns, made.rows)
+        course = Course.build(name="g", cells=made.cells, start=start)
+        assert check_plan(course, plan["commands"], plan["stations"]).ok
+        assert len(plan["stations"]) >= 3
+        assert svc.board_motors() == (0, 0)
+
+
+def test_a_mission_naming_no_course_keeps_the_services_generated_one_by_name() -> None:
+    own = course_named("generated-3", "A")
+    assert with_course(PlanRequest(), own).course == "generated-3"
+    custom = Course.build(name="custom", cells=own.cells, start="A")
+    kept = with_course(PlanRequest(), custom)
+    assert kept.course is None and kept.map == own.cells
+
+
 BAD_BODIES = [
     (b"{not json", 422, None, "not JSON"),
     (b'{"start": 5}', 422, "start", "start"),
     (b'{"start": "C"}', 422, "start", "start"),
     (b'{"map": "' + b"x" * 68 + b'"}', 422, "map", "68 cells"),
     (b'{"map": "' + b"x" * 69 + b'q"}', 422, "map", "q"),
-    (b'{"course": "nowhere"}', 422, "course", "unknown course"),
+    (b'{"course": "nowhere"}', 422, "course", "no course named"),
+    (b'{"course": "generated-x"}', 422, "course", "or generated-N"),
     (b'{"course": "seed", "map": "xx"}', 422, "map", "not both"),
     (b'{"course": "beside-start", "stations": [3]}', 422, "stations", "station"),
     (b'{"strategy": "fastest"}', 422, "strategy", "strategy"),

@@ -130,7 +130,7 @@ async def test_off_loopback_a_token_is_made_once_stored_0600_and_required(tmp_pa
 @pytest.mark.parametrize(
     ("args", "words"),
     [
-        (["--course", "nowhere"], "unknown course"),
+        (["--course", "nowhere"], "no course named"),
         (["--map", "xx"], "cells"),
         (["--listen", "nowhere"], "HOST:PORT"),
         (["--config", "/nonexistent.toml"], "nonexistent"),

@@ -2,7 +2,13 @@
 
 from . import catalogue
 from .files import CourseTemplate, load_course_file, parse_course_text
-from .generated import course_named, generated_course, generated_name, generated_number
+from .generated import (
+    course_named,
+    generated_course,
+    generated_name,
+    generated_number,
+    template_named,
+)
 from .model import BLOCKED, FREE, STATION, Course, CourseError, start_cell
 
 __all__ = [
@@ -20,4 +26,5 @@ __all__ = [
     "load_course_file",
     "parse_course_text",
     "start_cell",
+    "template_named",
 ]

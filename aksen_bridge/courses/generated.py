@@ -8,9 +8,16 @@ from __future__ import annotations
 import random
 
 from . import catalogue
+from .files import CourseTemplate
 from .model import Course, CourseError
 
-__all__ = ["course_named", "generated_course", "generated_name", "generated_number"]
+__all__ = [
+    "course_named",
+    "generated_course",
+    "generated_name",
+    "generated_number",
+    "template_named",
+]
 
 _PREFIX = "generated-"
 
@@ -47,16 +54,20 @@ def generated_course(seed: int) -> Course:
     return Course(name=generated_name(seed), cells="".join(cells), start=start)
 
 
-def course_named(name: str, start: str | int) -> Course:
-    """The catalogue course ``name``, or generated course N for ``generated-N``, driven from
-    ``start`` (``A``, ``B`` or a cell); an unknown name is a :class:`CourseError`."""
+def template_named(name: str) -> CourseTemplate:
+    """The catalogue course ``name``, or generated course N for ``generated-N``, before its
+    start is chosen; an unknown name is a :class:`CourseError`."""
     number = generated_number(name)
     if number is None:
         if name not in catalogue.names():
             known = ", ".join(catalogue.names())
             raise CourseError(f"no course named {name!r}; known: {known}, or generated-N")
-        return catalogue.course(name, start)
+        return catalogue.template(name)
     made = generated_course(number)
-    return Course.build(
-        name=made.name, cells=made.cells, columns=made.columns, rows=made.rows, start=start
-    )
+    return CourseTemplate(name=made.name, cells=made.cells, columns=made.columns, rows=made.rows)
+
+
+def course_named(name: str, start: str | int) -> Course:
+    """The catalogue course ``name``, or generated course N for ``generated-N``, driven from
+    ``start`` (``A``, ``B`` or a cell); an unknown name is a :class:`CourseError`."""
+    return template_named(name).course(start)

@@ -27,7 +27,7 @@ def add_serve_parser(sub: Any) -> None:
         "--course",
         metavar="NAME",
         default="seed",
-        help="the course for missions that name none (default seed)",
+        help="the catalogue course (or generated-N) for missions that name none (default seed)",
     )
     course.add_argument("--map", metavar="CELLS", help="the AkSen map string, row 0 first")
     serve.add_argument(
@@ -82,7 +82,7 @@ def _listen(text: str) -> tuple[str, int]:
 
 def _cmd_serve(args: argparse.Namespace) -> int:
     from ..config import ConfigError, load_config
-    from ..courses import Course, CourseError, catalogue
+    from ..courses import Course, CourseError, course_named
     from .store import default_data_dir
 
     try:
@@ -91,9 +91,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         if args.map is not None:
             course = Course.parse(args.map, args.start or "A")
         else:
-            if args.course not in catalogue.names():
-                raise ServeError(f"unknown course {args.course!r}; see `aksen-bridge courses`")
-            course = catalogue.course(args.course, args.start or "A")
+            course = course_named(args.course, args.start or "A")
     except (CourseError, ConfigError) as exc:
         print(f"aksen-bridge serve: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

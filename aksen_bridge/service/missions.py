@@ -7,7 +7,14 @@ from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from ..config import RobotConfig
-from ..courses import Course, CourseError, CourseTemplate, catalogue
+from ..courses import (
+    Course,
+    CourseError,
+    CourseTemplate,
+    catalogue,
+    generated_number,
+    template_named,
+)
 from ..link import Report
 from ..planner import Plan, PlanError, plan
 from ..wiring import Wiring
@@ -41,10 +48,10 @@ def prepare(request: PlanRequest, default: Course, config: RobotConfig) -> Prepa
     else:
         base: Course | CourseTemplate = default
         if request.course is not None:
-            if request.course not in catalogue.names():
-                known = ", ".join(catalogue.names())
-                raise Invalid(f"unknown course {request.course!r}; known: {known}", field=source)
-            base = catalogue.template(request.course)
+            try:
+                base = template_named(request.course)
+            except CourseError as exc:
+                raise Invalid(_one_line(exc), field="course") from None
         job = base.job if isinstance(base, Course) else base.stations
         fields = {"name": base.name, "cells": base.cells, "columns": base.columns,
                   "rows": base.rows, "job": job}  # fmt: skip
@@ -71,7 +78,7 @@ def with_course(request: R, own: Course) -> R:
     meaning when the service restarts with another --course."""
     if request.course is not None or request.map is not None:
         return request
-    named = own.name in catalogue.names()
+    named = own.name in catalogue.names() or generated_number(own.name) is not None
     return request.model_copy(update={"course": own.name} if named else {"map": own.cells})
 
 

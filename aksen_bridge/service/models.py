@@ -84,7 +84,9 @@ class PlanRequest(BaseModel):
 
     model_config = _STRICT
 
-    course: str | None = Field(default=None, description="a course of the catalogue")
+    course: str | None = Field(
+        default=None, description="a course of the catalogue, or generated-N"
+    )
     map: str | None = Field(
         default=None, description="the AkSen map string, row 0 first (x blocked, . free, F)"
     )
