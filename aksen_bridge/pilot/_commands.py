@@ -152,6 +152,7 @@ def _smooth(letter: str, before: str, after: str, arrive: Follow, ctx: Context) 
                 edge_ms=s.reverse_edge_ms,
                 edge_offset_ms=s.reverse_edge_offset_ms,
                 tolerance=s.speed_tolerance,
+                trim=wheel_trim(ctx),
             )
         ]
     if letter in _TURNS and s.arc_turns and full_speed_link(ctx):
@@ -251,6 +252,20 @@ def _spin_blind_ms(ctx: Context) -> int:
     if not ctx.stop_and_go:
         return s.spin_blind_ms
     return min(s.spin_blind_ms, ctx.config.lossy.spin_blind_ms)
+
+
+def wheel_trim(ctx: Context) -> float:
+    """What a blind drive at cruise takes off the faster wheel (Back.trim): the steering that
+    kept straight runs on their line, its mean over all their cycles. Within the profile's
+    ``trim_tolerance`` it is 0, so a robot like the one tuned on (whose 2 % mismatch the
+    back-up's timings already hold) backs out exactly as tuned; 0 too before ``trim_runs``
+    straight runs have shown it (one run's mean on the tuned robot, whose mismatch is 0.16,
+    was as much as 0.61)."""
+    s = ctx.config.tuning
+    if ctx.steer_runs < s.trim_runs:
+        return 0.0
+    bias = ctx.steer_sum / ctx.steer_cycles
+    return 0.0 if abs(bias) <= s.trim_tolerance else bias
 
 
 def speed_scale(ctx: Context) -> float | None:

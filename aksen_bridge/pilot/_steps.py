@@ -52,6 +52,13 @@ class Context:
     # The crossing-to-crossing time of straight runs driven at cruise throughout (no lossy-link
     # cap, no bursts): the robot's own speed, where ``segment_ms`` is also the pilot's.
     cruise_ms: float | None = None
+    # What the follow's steering took off the left wheel against the right on the cycles of
+    # the straight runs at cruise so far (motor units, in all; negative: the left wheel runs
+    # faster), and over how many cycles and runs: the two wheels' mismatch, which a blind
+    # back-up would otherwise turn by (wheel_trim in _commands).
+    steer_sum: int = 0
+    steer_cycles: int = 0
+    steer_runs: int = 0
     report_gap_ms: float = 0.0  # board time between the reports that arrive, averaged
     fastest_gap_ms: int = 0  # the shortest gap seen: the report period (0: none yet)
     stop_and_go: bool = False  # a lossy link: the robot drives in bursts (pilot/_lossy.py)
@@ -126,7 +133,13 @@ class Back(Step):
     edge_ms: int = 400
     edge_offset_ms: int = 100
     tolerance: float = 0.1
+    # Motor units off the faster wheel (negative: the left one), as the follow's steering
+    # took them on straight runs (wheel_trim in _commands): a 30 % weaker wheel turns the
+    # 1.5 s of a blind back-up by about 40 degrees. Fractions are spread over the cycles.
+    trim: float = 0.0
     label: str = "back"
+    _cycles: int = 0
+    _cut: int = 0  # units taken off the faster wheel in all
     _began: int = 0
     _edge_at: int | None = None
     _side_clear: bool = False
@@ -134,6 +147,7 @@ class Back(Step):
 
     def begin(self, ctx: Context, view: View) -> None:
         self._began = self._prev = view.now
+        self._cycles = self._cut = 0
         self._side_clear = not view.side
         self._edge_at = None if self._side_clear else view.now + self.lag_ms
 
@@ -163,8 +177,22 @@ class Back(Step):
         if due:
             ctx.ended_by = End.CROSSING
             return True
-        ctx.motors = self.motors
+        ctx.motors = self._trimmed() if self.trim else self.motors
         return False
+
+    def _trimmed(self) -> Motors:
+        self._cycles += 1
+        cut = round(self._cycles * abs(self.trim)) - self._cut
+        self._cut += cut
+        left, right = self.motors
+        if self.trim < 0:
+            return (_slower(left, cut), right)
+        return (left, _slower(right, cut))
+
+
+def _slower(motor: int, by: int) -> int:
+    """``motor`` that many units nearer standstill, never through it."""
+    return max(0, motor - by) if motor > 0 else min(0, motor + by)
 
 
 # A report gap over which a time the pilot takes reads late (a period and a half at the
@@ -336,6 +364,8 @@ class Follow(Step):
     # half (a crossing under lost reports shows late).
     _untimed: bool = False
     _last: int = 0
+    _steer_sum: int = 0  # left less right over the cycles of a learning run at cruise
+    _steer_cycles: int = 0
 
     def begin(self, ctx: Context, view: View) -> None:
         self._began = view.now
@@ -347,6 +377,7 @@ class Follow(Step):
         self._started_on_crossing = ctx.ended_by is End.CROSSING
         self._untimed = ctx.stop_and_go
         self._last = view.now
+        self._steer_sum = self._steer_cycles = 0
         if not ctx.smooth and ctx.motors == STOP:
             # The seed drives off (drive(dir)) before it follows: its followLine only changes
             # the motors when a sensor sees black, so a robot standing where no sensor does
@@ -437,6 +468,10 @@ class Follow(Step):
         ctx.segment_ms = took if ctx.segment_ms is None else 0.7 * ctx.segment_ms + 0.3 * took
         if not (self._untimed or ctx.stop_and_go):
             ctx.cruise_ms = took if ctx.cruise_ms is None else 0.7 * ctx.cruise_ms + 0.3 * took
+            if self._steer_cycles:
+                ctx.steer_sum += self._steer_sum
+                ctx.steer_cycles += self._steer_cycles
+                ctx.steer_runs += 1
 
     def _smooth(self, ctx: Context, view: View) -> bool:
         s = ctx.config.tuning
@@ -460,6 +495,9 @@ class Follow(Step):
             # backing up, because the sensor row is then the trailing end that must swing over.
             steer = s.kp * view.position + s.kd * rate
             ctx.motors = _mix(self.direction * speed, steer)
+            if self.learn:
+                self._steer_sum += ctx.motors[0] - ctx.motors[1]
+                self._steer_cycles += 1
             return False
         if self.until is Until.TIME:
             # An advance may run past the end of a line (the depot on the last row): straight on.

@@ -104,6 +104,13 @@ class SmoothConfig(BaseModel):
     reverse_edge_ms: int = Field(default=400, gt=0)
     reverse_edge_offset_ms: int = Field(default=100, ge=0)
     speed_tolerance: float = Field(default=0.1, ge=0.0, le=0.5)
+    # A back-up is driven blind, so the wheels' mismatch turns it: once ``trim_runs`` straight
+    # runs have shown it, it is trimmed by what the follow's steering took off one wheel on
+    # them, when that is more than ``trim_tolerance`` motor units. The emulated robot's 2 %
+    # mismatch, which the timings were tuned with, is about 0.16 (learned as 0 to 0.30 from
+    # three runs or more on the catalogue, up to 0.61 from one); 0.4 is about 5 %.
+    trim_tolerance: float = Field(default=0.4, ge=0.0)
+    trim_runs: int = Field(default=3, ge=1)
     # A turnaround's spin ends where the middle sensor meets the line behind, not once it is
     # under the row's middle: the wheels' reversal into the follow turns the robot on by
     # about 10 degrees, which brings it there by itself (as ``early`` for the quarter spin).

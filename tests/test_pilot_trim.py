@@ -1,0 +1,141 @@
+"""brisk's back-up out of a station is driven blind, so a weaker wheel turns it. The pilot learns
+the wheels' mismatch from what its steering takes off one wheel on straight runs and trims the
+back-up by it, beyond a tolerance that leaves the robot the timings were tuned on as it was
+(docs/pilot.md, brisk: "A weaker wheel")."""
+
+from __future__ import annotations
+
+import asyncio
+
+import pytest
+
+from aksen_bridge.config import RobotConfig
+from aksen_bridge.courses import catalogue
+from aksen_bridge.emulator import NoiseLevels, RobotSpec
+from aksen_bridge.job import JobResult, run_on_emulator
+from aksen_bridge.link import Report
+from aksen_bridge.pilot import Decision, PilotConfig, Profile
+from aksen_bridge.pilot._commands import wheel_trim
+from aksen_bridge.pilot._motion import BACKWARD, drive
+from aksen_bridge.pilot._steps import Back, Context, End, Follow
+from aksen_bridge.pilot._view import View
+from aksen_bridge.wiring import Wiring
+
+BRISK = PilotConfig(profile=Profile.BRISK)
+
+
+def _view(now: int, *, position: float = 0.0, side: bool = False) -> View:
+    return View(now=now, left=False, middle=True, right=False, side=side, button=False,
+                seen=True, position=position)  # fmt: skip
+
+
+def _straight(ctx: Context, position: float, took_ms: int = 1500, period_ms: int = 20) -> None:
+    """A straight F from crossing to crossing with the line held at ``position`` under the row."""
+    ctx.ended_by = End.CROSSING
+    ctx.debounce_from = 0
+    follow = Follow(learn=True)
+    follow.begin(ctx, _view(0, position=position))
+    for now in range(period_ms, took_ms, period_ms):
+        assert not follow.tick(ctx, _view(now, position=position))
+    assert follow.tick(ctx, _view(took_ms, position=position, side=True))
+
+
+def test_straight_runs_tell_which_wheel_is_weaker_and_by_how_much() -> None:
+    ctx = Context(config=BRISK, wiring=Wiring(), smooth=True)
+    assert wheel_trim(ctx) == 0.0  # nothing known yet: the back-up as tuned
+    # The line held a little left of the middle: the steering runs the left wheel 2 units
+    # slower than the right on every cycle, as a weaker right wheel needs.
+    _straight(ctx, position=-0.24)
+    assert ctx.motors == (8, 10)
+    _straight(ctx, position=-0.24)
+    assert wheel_trim(ctx) == 0.0  # two runs: not yet trusted
+    _straight(ctx, position=-0.24)
+    assert wheel_trim(ctx) == pytest.approx(-2.0)
+    # The mean over every cycle of the straight runs so far.
+    _straight(ctx, position=0.24)
+    assert wheel_trim(ctx) == pytest.approx((3 * -2.0 + 2.0) / 4)
+
+
+def test_a_mismatch_like_the_tuned_robots_leaves_the_back_up_as_tuned() -> None:
+    ctx = Context(config=BRISK, wiring=Wiring(), smooth=True)
+    ctx.steer_runs, ctx.steer_cycles = 3, 100
+    ctx.steer_sum = -40  # the emulated robot's 2 % learned with noise (0 to 0.30 seen)
+    assert wheel_trim(ctx) == 0.0
+    ctx.steer_sum = -41
+    assert wheel_trim(ctx) == pytest.approx(-0.41)
+
+
+def test_a_run_the_lossy_cap_slowed_teaches_nothing() -> None:
+    ctx = Context(config=BRISK, wiring=Wiring(), smooth=True)
+    ctx.report_gap_ms = 60.0  # the lossy-link cap drives slower: its steering is its own
+    ctx.fastest_gap_ms = 60
+    _straight(ctx, position=-0.24)
+    assert ctx.steer_runs == 0
+    assert ctx.segment_ms is not None  # (the run itself counted: it ended on its crossing)
+
+
+def _backing(trim: float, cycles: int = 10) -> list[tuple[int, int]]:
+    """The motors of a back-up's first ``cycles`` cycles, trimmed by ``trim``."""
+    ctx = Context(config=BRISK, wiring=Wiring(), smooth=True)
+    back = Back(drive(BACKWARD, 10), after_edge_ms=5000, fallback_ms=5000, trim=trim)
+    back.begin(ctx, _view(0))
+    seen = []
+    for now in range(20, 20 * (cycles + 1), 20):
+        assert not back.tick(ctx, _view(now))
+        seen.append(ctx.motors)
+    return seen
+
+
+def test_the_back_up_takes_the_trim_off_the_faster_wheel_spread_over_the_cycles() -> None:
+    seen = _backing(-2.4)
+    assert {right for _, right in seen} == {-10}
+    assert sum(left for left, _ in seen) == -10 * 10 + 24  # 7.6 units backward on average
+    assert {left for left, _ in seen} == {-7, -8}
+    seen = _backing(0.5)
+    assert {left for left, _ in seen} == {-10}
+    assert sum(right for _, right in seen) == -10 * 10 + 5
+
+
+def _run(
+    gain_mismatch: float, seed: int, pilot: PilotConfig = BRISK
+) -> tuple[JobResult, set[tuple[int, int]]]:
+    """seed-job from A (its W backs out of the station before an R), and the motors of the
+    back-ups."""
+    backing: set[tuple[int, int]] = set()
+
+    def watch(decision: Decision, report: Report) -> None:
+        if decision.progress.step == "back":
+            backing.add(decision.motors)
+
+    result, _ = asyncio.run(
+        run_on_emulator(
+            catalogue.course("seed-job", "A"), profile="brisk", strategy="fast", seed=seed,
+            robot=RobotSpec(gain_mismatch=gain_mismatch), noise=NoiseLevels(),
+            config=RobotConfig(pilot=pilot), on_progress=watch, direct=True,
+        )
+    )  # fmt: skip
+    return result, backing
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_robot_with_a_30_percent_weaker_wheel_backs_out_straight_and_delivers(
+    seed: int,
+) -> None:
+    result, backing = _run(0.3, seed)
+    assert result.success, result.failure
+    assert not result.collisions
+    assert {left for left, _ in backing} == {-7, -8}  # trimmed: 7.6 of the right wheel's 10
+    # Untrimmed, the back-up swung far enough that the quarter spin found no line.
+    untrimmed = BRISK.model_copy(
+        update={"brisk": BRISK.brisk.model_copy(update={"trim_tolerance": 99.0})}
+    )
+    result, backing = _run(0.3, seed, untrimmed)
+    assert backing == {(-10, -10)}
+    assert not result.success
+    assert "no line found" in (result.failure or "")
+
+
+def test_the_robot_the_timings_were_tuned_on_backs_out_untrimmed() -> None:
+    result, backing = _run(RobotSpec().gain_mismatch, seed=0)
+    assert result.success, result.failure
+    assert backing == {(-10, -10)}
