@@ -59,6 +59,7 @@ def build(plan: str, index: int, ctx: Context) -> list[Step]:
         approach=after != "F",
         learn=letter == "F" and after == "F" and not ctx.reversed,
         settle=letter != "F" or ctx.reversed,
+        overdue_ms=overdue_ms(ctx) if ctx.smooth else None,
     )
     if ctx.smooth:
         return _smooth(letter, plan[index - 1 : index] if index else "", after, arrive, ctx)
@@ -266,6 +267,19 @@ def wheel_trim(ctx: Context) -> float:
         return 0.0
     bias = ctx.steer_sum / ctx.steer_cycles
     return 0.0 if abs(bias) <= s.trim_tolerance else bias
+
+
+def overdue_ms(ctx: Context) -> int | None:
+    """How long a follow at cruise on a clean link may go without its crossing or wall
+    before the robot counts as blocked or lost (Follow.overdue_ms): ``blocked_after`` times
+    the robot's straight run, the tuned one's as speed_scale adapts it (one cell is at most
+    1.33 of it on the catalogue). A claw against a barrier, which presses no button, stalls
+    the wheels until then instead of for the whole follow timeout. None for a profile that
+    has no straight-run time (``cruise_segment_ms``)."""
+    s = ctx.config.tuning
+    if s.cruise_segment_ms is None:
+        return None
+    return round(s.blocked_after * s.cruise_segment_ms * (speed_scale(ctx) or 1.0))
 
 
 def speed_scale(ctx: Context) -> float | None:

@@ -350,6 +350,10 @@ class Follow(Step):
     approach: bool = False
     settle: bool = False
     learn: bool = False
+    # Driven at cruise with every report in time and the line kept, this long without the
+    # crossing or the wall means blocked or lost (overdue_ms in _commands); None: only the
+    # follow timeout.
+    overdue_ms: int | None = None
     label: str = "follow"
     _began: int = 0
     _side_clear: bool = False
@@ -397,6 +401,12 @@ class Follow(Step):
                 f"{self.label}: no crossing within {cfg.follow_timeout_ms} ms: the robot is "
                 "blocked or lost (a barrier ahead, or on the wrong line); stopped"
             )
+        elif self._overdue(view):
+            return ctx.fail(
+                f"{self.label}: no crossing within {view.now - self._began} ms at full speed, "
+                f"{cfg.tuning.blocked_after:g} x a straight run's time: the robot is blocked or "
+                "lost (a barrier ahead, or on the wrong line); stopped"
+            )
         if self.direction == FORWARD and view.button and self._button_clear:
             if ctx.smooth and self.until is Until.CROSSING:
                 # Only a station has a wall across the line: a robot that meets one where the
@@ -420,6 +430,12 @@ class Follow(Step):
             return self._smooth(ctx, view)
         ctx.motors = _seed_follow(ctx.motors, view, self.direction, cfg.motor_speed)
         return False
+
+    def _overdue(self, view: View) -> bool:
+        # A report late or the line lost, and a crossing may have shown late or the follow
+        # searched: only the follow timeout can tell then.
+        limit = self.overdue_ms
+        return limit is not None and not self._untimed and view.now - self._began > limit
 
     def _crossing(self, ctx: Context, view: View) -> bool:
         """Whether a crossing under the side sensors (on black now, or counted by the board

@@ -111,6 +111,12 @@ class SmoothConfig(BaseModel):
     # three runs or more on the catalogue, up to 0.61 from one); 0.4 is about 5 %.
     trim_tolerance: float = Field(default=0.4, ge=0.0)
     trim_runs: int = Field(default=3, ge=1)
+    # With ``cruise_segment_ms``: a follow on a clean link at cruise with the line in view that
+    # has taken this many straight runs' time (``cruise_segment_ms`` as the robot's speed
+    # adapts it) without its crossing, or into a station its wall, stops and fails: the robot
+    # is blocked or lost. A cell takes at most 1.33 of it; the follow timeout stays for the
+    # rest (a lossy link, a search for the line).
+    blocked_after: float = Field(default=3.0, ge=1.5)
     # A turnaround's spin ends where the middle sensor meets the line behind, not once it is
     # under the row's middle: the wheels' reversal into the follow turns the robot on by
     # about 10 degrees, which brings it there by itself (as ``early`` for the quarter spin).
