@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from aksen_bridge.pilot import Decision, Pilot, Sensors
+from aksen_bridge.pilot._steps import Context, End, Follow
+from aksen_bridge.pilot._view import View
 from aksen_bridge.wiring import Wiring
 
 WIRING = Wiring()
@@ -120,3 +122,21 @@ class Scripted:
     def steps(self) -> list[str]:
         """The labels in the order they ran, repeats collapsed."""
         return [label for _, label, _ in self.trace]
+
+
+def line_view(now: int, *, position: float = 0.0, side: bool = False) -> View:
+    """What a step sees on a line, the middle sensor on it, ``position`` across the row."""
+    return View(now=now, left=False, middle=True, right=False, side=side, button=False,
+                seen=True, position=position)  # fmt: skip
+
+
+def straight_run(ctx: Context, took_ms: int, *, position: float = 0.0, period_ms: int = 20) -> None:
+    """A straight F from one crossing to the next, ``took_ms`` long, the line held at
+    ``position`` under the row."""
+    ctx.ended_by = End.CROSSING
+    ctx.debounce_from = 0
+    follow = Follow(learn=True)
+    follow.begin(ctx, line_view(0, position=position))
+    for now in range(period_ms, took_ms, period_ms):
+        assert not follow.tick(ctx, line_view(now, position=position))
+    assert follow.tick(ctx, line_view(took_ms, position=position, side=True))

@@ -8,6 +8,7 @@ from __future__ import annotations
 import asyncio
 
 import pytest
+from pilot_helpers import line_view, straight_run
 
 from aksen_bridge.config import RobotConfig
 from aksen_bridge.courses import catalogue
@@ -17,27 +18,10 @@ from aksen_bridge.link import Report
 from aksen_bridge.pilot import Decision, PilotConfig, Profile
 from aksen_bridge.pilot._commands import wheel_trim
 from aksen_bridge.pilot._motion import BACKWARD, drive
-from aksen_bridge.pilot._steps import Back, Context, End, Follow
-from aksen_bridge.pilot._view import View
+from aksen_bridge.pilot._steps import Back, Context
 from aksen_bridge.wiring import Wiring
 
 BRISK = PilotConfig(profile=Profile.BRISK)
-
-
-def _view(now: int, *, position: float = 0.0, side: bool = False) -> View:
-    return View(now=now, left=False, middle=True, right=False, side=side, button=False,
-                seen=True, position=position)  # fmt: skip
-
-
-def _straight(ctx: Context, position: float, took_ms: int = 1500, period_ms: int = 20) -> None:
-    """A straight F from crossing to crossing with the line held at ``position`` under the row."""
-    ctx.ended_by = End.CROSSING
-    ctx.debounce_from = 0
-    follow = Follow(learn=True)
-    follow.begin(ctx, _view(0, position=position))
-    for now in range(period_ms, took_ms, period_ms):
-        assert not follow.tick(ctx, _view(now, position=position))
-    assert follow.tick(ctx, _view(took_ms, position=position, side=True))
 
 
 def test_straight_runs_tell_which_wheel_is_weaker_and_by_how_much() -> None:
@@ -45,14 +29,14 @@ def test_straight_runs_tell_which_wheel_is_weaker_and_by_how_much() -> None:
     assert wheel_trim(ctx) == 0.0  # nothing known yet: the back-up as tuned
     # The line held a little left of the middle: the steering runs the left wheel 2 units
     # slower than the right on every cycle, as a weaker right wheel needs.
-    _straight(ctx, position=-0.24)
+    straight_run(ctx, 1500, position=-0.24)
     assert ctx.motors == (8, 10)
-    _straight(ctx, position=-0.24)
+    straight_run(ctx, 1500, position=-0.24)
     assert wheel_trim(ctx) == 0.0  # two runs: not yet trusted
-    _straight(ctx, position=-0.24)
+    straight_run(ctx, 1500, position=-0.24)
     assert wheel_trim(ctx) == pytest.approx(-2.0)
     # The mean over every cycle of the straight runs so far.
-    _straight(ctx, position=0.24)
+    straight_run(ctx, 1500, position=0.24)
     assert wheel_trim(ctx) == pytest.approx((3 * -2.0 + 2.0) / 4)
 
 
@@ -69,7 +53,7 @@ def test_a_run_the_lossy_cap_slowed_teaches_nothing() -> None:
     ctx = Context(config=BRISK, wiring=Wiring(), smooth=True)
     ctx.report_gap_ms = 60.0  # the lossy-link cap drives slower: its steering is its own
     ctx.fastest_gap_ms = 60
-    _straight(ctx, position=-0.24)
+    straight_run(ctx, 1500, position=-0.24)
     assert ctx.steer_runs == 0
     assert ctx.segment_ms is not None  # (the run itself counted: it ended on its crossing)
 
@@ -78,10 +62,10 @@ def _backing(trim: float, cycles: int = 10) -> list[tuple[int, int]]:
     """The motors of a back-up's first ``cycles`` cycles, trimmed by ``trim``."""
     ctx = Context(config=BRISK, wiring=Wiring(), smooth=True)
     back = Back(drive(BACKWARD, 10), after_edge_ms=5000, fallback_ms=5000, trim=trim)
-    back.begin(ctx, _view(0))
+    back.begin(ctx, line_view(0))
     seen = []
     for now in range(20, 20 * (cycles + 1), 20):
-        assert not back.tick(ctx, _view(now))
+        assert not back.tick(ctx, line_view(now))
         seen.append(ctx.motors)
     return seen
 
