@@ -16,7 +16,7 @@ import pytest
 
 from aksen_bridge.courses import catalogue
 from aksen_bridge.emulator import BoardReset, ByteFaults, FaultPlan
-from aksen_bridge.job import JobResult, run_on_emulator
+from aksen_bridge.job import JobResult, run_direct, run_on_emulator
 
 PROFILES = ("brisk", "smooth", "seed")
 # The seed profile, faithful to the seed document, backs with its bang-bang follow and its
@@ -29,10 +29,11 @@ SEEDS = range(20)
 
 
 def _job(case: tuple[str, str, str, int]) -> dict[str, Any]:
+    # The direct lockstep driver: the same runs as the asyncio lockstep's (the host end, the
+    # control loop and the emulator are the same objects; tests/test_lockstep_direct.py holds
+    # the two equal), in about two thirds of the time, for the 138 runs below.
     name, start, profile, seed = case
-    result, _ = asyncio.run(
-        run_on_emulator(catalogue.course(name, start), profile=profile, seed=seed)
-    )
+    result, _ = run_direct(catalogue.course(name, start), profile=profile, seed=seed)
     return result.to_dict()
 
 

@@ -33,12 +33,15 @@ from aksen_bridge.protocol import (
 )
 
 ROOT = Path(__file__).resolve().parent.parent
-COURSE = "single"  # one station, about 42 s of world time from start A
+# s51 runs at 0.3x to 1.2x real time, by the machine: its deliveries take one station from B, about
+# 8 s of world time (forward, right, grab, turn round, left); the host build drives a longer one.
+COURSE, START, STATION = "seed-job", "B", 62
+HOST_COURSE, HOST_START, HOST_STATION = "single", "A", 3  # 23 commands, about 36 s of world time
 
 
-def _delivered(result: dict[str, object], *, world: bool = True) -> None:
+def _delivered(result: dict[str, object], *, world: bool = True, station: int = STATION) -> None:
     assert result["success"], result.get("failure")
-    assert result["delivered"] == [3]
+    assert result["delivered"] == [station]
     # A job on a port knows no world (collisions None); the emulator's own output says the rest.
     assert result["collisions"] == ([] if world else None)
 
@@ -82,7 +85,9 @@ def test_the_ucsim_board_keeps_to_the_wall_clock() -> None:
     """Reports every 10 ms of 11 channels, as many as the UART carries: s51 left to itself sent
     them at its own, faster clock (85 reports/s where the period allowed 50). Held to the wall
     clock, the board's clock never runs ahead of it, so what it sends per wall second is at
-    most what it sends per second of its own time (generous bound: 5 %, and 100 ms)."""
+    most what it sends per second of its own time (generous bound: 5 %, and 100 ms). On a slow
+    machine s51 runs behind the wall clock (seen: 1.4 s of board time in 3 s, while the suite ran
+    on the other core), so liveness is counted per second of the board's own time."""
     build("ucsim")
     with UcsimProcess() as board:
         talk = Talk(board.write, board.read)
@@ -98,14 +103,18 @@ def test_the_ucsim_board_keeps_to_the_wall_clock() -> None:
             received += board.read(0.05)
         wall = time.monotonic() - started
     reports = [m for m in decoder.feed(bytes(received)) if isinstance(m, SensorReport)]
-    assert len(reports) > 100  # it did report, and was not held back by a stall
+    assert len(reports) >= 2, f"{len(reports)} reports in {wall:.2f} s"
     span = (reports[-1].time_ms - reports[0].time_ms) % 65536 / 1000.0
+    # It did report, and was not held back by a stall: its clock ran, and its UART (a 22-byte
+    # frame at 9600 baud, about 43 a second) stayed busy for most of the board's time.
+    assert span >= 0.5, f"board clock {span:.2f} s in {wall:.2f} s of wall time"
+    assert len(reports) >= 30 * span, f"{len(reports)} reports in {span:.2f} s of board time"
     assert span <= wall * 1.05 + 0.1, f"board clock {span:.2f} s in {wall:.2f} s of wall time"
 
 
 def _emulate(link: Path, board: str) -> subprocess.Popen[str]:
     cmd = [sys.executable, "-m", "aksen_bridge.cli", "emulate", "--board", board,
-           "--course", COURSE, "--start", "A", "--pty-link", str(link)]  # fmt: skip
+           "--course", COURSE, "--start", START, "--pty-link", str(link)]  # fmt: skip
     process = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
     deadline = time.monotonic() + 30
@@ -126,9 +135,9 @@ def test_ucsim_board_behind_a_pty_delivers_a_short_course(tmp_path: Path) -> Non
     link = tmp_path / "board"
     emulator = _emulate(link, "ucsim")
     try:
-        course = catalogue.course(COURSE, "A")
+        course = catalogue.course(COURSE, START)
         result = asyncio.run(
-            run_on_board(str(link), course, start="A", progress=False, time_limit_ms=150_000)
+            run_on_board(str(link), course, start=START, progress=False, time_limit_ms=150_000)
         )
     finally:
         emulator.send_signal(2)  # SIGINT: the emulator ends cleanly and prints its events
@@ -136,7 +145,7 @@ def test_ucsim_board_behind_a_pty_delivers_a_short_course(tmp_path: Path) -> Non
     assert result.to_dict()["success"], (result.to_dict().get("failure"), out, err)
     _delivered(result.to_dict(), world=False)
     assert result.to_dict()["link"]["handshakes"] == 1
-    assert "delivery  3" in out, out + err
+    assert f"delivery  {STATION} " in out, out + err
     assert "collision" not in out, out
 
 
@@ -146,7 +155,7 @@ def test_ucsim_board_behind_a_pty_delivers_a_short_course(tmp_path: Path) -> Non
 def test_run_board_ucsim_delivers_a_short_course(capsys: pytest.CaptureFixture[str]) -> None:
     """``run --board ucsim``: the uCsim build in the world, the job in this process."""
     build("ucsim")
-    code = main(["run", "--course", COURSE, "--start", "A", "--board", "ucsim", "--json",
+    code = main(["run", "--course", COURSE, "--start", START, "--board", "ucsim", "--json",
                  "--quiet"])  # fmt: skip
     result = json.loads(capsys.readouterr().out)
     assert code == 0
@@ -158,9 +167,9 @@ def test_run_board_ucsim_delivers_a_short_course(capsys: pytest.CaptureFixture[s
 def test_c_host_board_delivers_a_short_course() -> None:
     """The host build in lockstep, with noise: the same delivery, and the C board never
     diverged from protocol v2's reference."""
-    course = catalogue.course(COURSE, "A")
+    course = catalogue.course(HOST_COURSE, HOST_START)
     result, emulator = asyncio.run(run_on_emulator(course, lockstep=True, board="c-host", seed=3))
-    _delivered(result.to_dict())
+    _delivered(result.to_dict(), station=HOST_STATION)
     assert emulator.result is not None
     assert emulator.result.summary["board"] == "HostBuildEmulatedBoard"
     assert emulator.result.summary["divergences"] == 0
