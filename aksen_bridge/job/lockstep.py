@@ -62,7 +62,8 @@ from ..protocol.host import (
     VersionRefused,
 )
 from ..transport import MemoryPort
-from .drive import WIND_DOWN_S, ControlLoop, DriveResult, ProgressListener, reset_failure
+from .control_loop import ControlLoop, DriveResult, ProgressListener, reset_failure
+from .drive import WIND_DOWN_S
 
 __all__ = ["DirectLockstep", "drive_direct"]
 

@@ -11,7 +11,8 @@ from .errors import (
     LinkLost,
     VersionMismatch,
 )
-from .link import ByteListener, Link, Report, host_stats, report_of
+from .link import ByteListener, Link, host_stats
+from .report import Report, report_of
 from .rtt import RttEstimator
 from .settings import LinkSettings
 from .stats import LinkStats

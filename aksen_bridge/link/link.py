@@ -14,9 +14,8 @@ import asyncio
 import contextlib
 import logging
 from collections.abc import AsyncIterator, Awaitable, Callable
-from dataclasses import dataclass
 
-from ..protocol import Command, EmergencyStop, Identify, Release, quick_init
+from ..protocol import Command, EmergencyStop, Identify, Release
 from ..protocol.host import (
     BoardReset,
     CommandAcked,
@@ -40,6 +39,7 @@ from ..protocol.host import (
 )
 from ..transport import Transport, TransportClosed
 from . import errors
+from .report import Report, report_of
 from .settings import LinkSettings
 from .stats import LinkStats
 
@@ -58,25 +58,6 @@ _FAILURES: dict[FailReason, type[errors.LinkError]] = {
     FailReason.CLOSED: errors.LinkClosed,
     FailReason.VERSION: errors.VersionMismatch,
 }
-
-
-@quick_init
-@dataclass(frozen=True, slots=True)
-class Report:
-    """A sensor report as the link hands it up: the board time unwrapped to a running count of
-    milliseconds since the link first heard this board, and the analog values by channel."""
-
-    board_time_ms: int
-    analog: dict[int, int]
-    digital: int
-    dips: int
-    watchdog_hold: bool
-    estop_hold: bool
-    board_rx_error: bool
-    ack: int
-    received_at: float  # the event loop's clock, for latency figures only
-    # The board's edge counters (mod 16): a crossing counted there survives lost reports.
-    counts: tuple[int, ...] = (0, 0)
 
 
 class Link:
@@ -423,26 +404,6 @@ class Link:
         log.info("%s", stats.line())
         for listener in self._stats_listeners:
             listener(stats)
-
-
-def report_of(event: ReportArrived, now: float) -> Report | None:
-    """The Report a ReportArrived hands up (arrived at ``now``); None for the host end's own
-    (a clock reading) and for a stream not asked for."""
-    if not event.configured:
-        return None
-    r = event.report
-    return Report(
-        board_time_ms=event.board_time_ms,
-        analog=dict(zip(event.channels, r.analog, strict=False)),
-        digital=r.digital,
-        dips=r.dips,
-        watchdog_hold=r.watchdog_hold,
-        estop_hold=r.estop_hold,
-        board_rx_error=r.rx_error,
-        ack=r.ack,
-        received_at=now,
-        counts=r.counts,
-    )
 
 
 def host_stats(stats: LinkStats, host: HostEnd) -> LinkStats:
