@@ -194,8 +194,8 @@ class ControlLoop:
             self.driving_ms = report.board_time_ms
         ends = self.command_end_ms
         while decision.progress.done > len(ends):  # a command is done only while driving
-            started = self.driving_ms if self.driving_ms is not None else report.board_time_ms
-            ends.append(report.board_time_ms - started)
+            drove_from = self.driving_ms if self.driving_ms is not None else report.board_time_ms
+            ends.append(report.board_time_ms - drove_from)
         # The motors first: the host end sends them ahead of anything else anyway, and
         # each submit goes to the line at once when it is free.
         motors = self.too_old.motors(age_s(report), decision.motors)
