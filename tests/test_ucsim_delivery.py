@@ -144,7 +144,11 @@ def test_ucsim_board_behind_a_pty_delivers_a_short_course(tmp_path: Path) -> Non
         out, err = emulator.communicate(timeout=30)
     assert result.to_dict()["success"], (result.to_dict().get("failure"), out, err)
     _delivered(result.to_dict(), world=False)
-    assert result.to_dict()["link"]["handshakes"] == 1
+    # One connection, no reset: a slow s51 may answer the first IdentifyRequest after its 0.1 s
+    # retry (handshakes 2, seen under the suite's load), never lose the link on the way.
+    link = result.to_dict()["link"]
+    assert (link["reconnects"], link["resets"]) == (0, 0), link
+    assert link["handshakes"] <= 3, link
     assert f"delivery  {STATION} " in out, out + err
     assert "collision" not in out, out
 
