@@ -46,10 +46,11 @@ test: deb-deps venv
 test-fast: venv
 	$(BIN)/python -m pytest -q -m "not slow"
 
-# Opt in: the lockstep's hot modules compiled with mypyc into build/fast-lockstep/ (about two
-# minutes); AKSEN_BRIDGE_COMPILED=1 runs them while every source is as built, else pure Python.
+# Optional: the lockstep's hot modules compiled with mypyc into build/fast-lockstep/ (about two
+# minutes); every process of this checkout then runs them while every source is as built, else
+# pure Python (AKSEN_BRIDGE_COMPILED=0: pure Python always).
 fast-lockstep: venv
-	$(BIN)/python -m aksen_bridge._compiled
+	$(BIN)/python -c 'from aksen_bridge._compiled import build; build()'
 
 firmware:
 	$(MAKE) -C firmware_stub

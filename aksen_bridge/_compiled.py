@@ -1,15 +1,18 @@
-"""Opt-in compiled copies of the lockstep's hot modules: used only when asked, and only while
-every source is as it was when they were built.
+"""Compiled copies of the lockstep's hot modules: used while every source is as it was when
+they were built, pure Python otherwise.
 
-``make fast-lockstep`` (``python -m aksen_bridge._compiled``) compiles the modules in
+``make fast-lockstep`` (``_compiled.build()``) compiles the modules in
 ``COMPILED`` and ``ALSO`` with mypyc into ``build/fast-lockstep/`` of the checkout, away from
 the sources, so nothing ever sits beside a ``.py`` file to shadow it, and writes a manifest
-with the SHA-256 of every ``.py`` file of the package. With ``AKSEN_BRIDGE_COMPILED=1`` (or
-the path of a build) in the environment, importing ``aksen_bridge`` puts a finder in front of
-the import system that loads those modules from the build, if the build is for this Python and
-every source still hashes as in the manifest; otherwise it says why on stderr and everything
-runs as pure Python. Without the variable nothing here runs. Every file counts, not only the
-compiled ones: mypyc compiles a module against the types and constants of those it imports.
+with the SHA-256 of every ``.py`` file of the package. Importing ``aksen_bridge`` then puts a
+finder in front of the import system that loads those modules from the build, if the build is
+for this Python and every source still hashes as in the manifest. Every file counts, not only
+the compiled ones: mypyc compiles a module against the types and constants of those it imports.
+
+``AKSEN_BRIDGE_COMPILED`` in the environment chooses: unset, the checkout's build when it is
+there and fresh, else pure Python without a word (an edited source makes the build stale; the
+next ``make fast-lockstep`` takes it); ``0``, pure Python always; ``1`` (or the path of a
+build), that build, or a line on stderr saying why not. ``status()`` says which ran and why.
 
 A compiled module computes what its source does (the same float operations in the same
 order): ``bench/lockstep_fingerprint.py`` finds lockstep runs equal either way. Compiled
@@ -33,7 +36,16 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-__all__ = ["ALSO", "COMPILED", "ENV", "active", "build", "install", "install_from_env"]
+__all__ = [
+    "ALSO",
+    "COMPILED",
+    "ENV",
+    "active",
+    "build",
+    "install",
+    "install_from_env",
+    "status",
+]
 
 ENV = "AKSEN_BRIDGE_COMPILED"
 PACKAGE = Path(__file__).resolve().parent
@@ -42,9 +54,9 @@ _MANIFEST = "manifest.json"
 _GROUP = "aksen_bridge_fast"  # the shared library's module name (mypyc's group)
 
 # What a lockstep run spends its time in (docs/benchmarks.md): the host end and its framing,
-# the board, the wire, the world, the audit and the direct driver. Not compiled:
-# protocol/_messages (mypyc makes the ClassVars a message dataclass inherits into fields) and
-# link/link.py (mypyc has no async generators).
+# the board, the wire, the world, the audit, the direct driver and its control loop. Not
+# compiled: protocol/_messages (mypyc makes the ClassVars a message dataclass inherits into
+# fields), link/link.py (mypyc has no async generators) and job/drive.py (its coroutines, below).
 COMPILED = (
     "protocol/_board.py",
     "protocol/_cobs.py",
@@ -67,7 +79,10 @@ COMPILED = (
     "emulator/sensors.py",
     "emulator/uart.py",
     "emulator/world.py",
+    "job/control_loop.py",
+    "job/link_health.py",
     "job/lockstep.py",
+    "link/report.py",
 )
 # Compiled too while mypyc takes them: the pilot, whose code is not kept with this build in
 # mind (when it stops compiling, the build goes on without it). Left out: pilot/config.py and
@@ -85,11 +100,17 @@ ALSO = (
 )
 
 _active = False
+_status = "pure Python: no build was looked for"
 
 
 def active() -> bool:
     """Whether this process runs the compiled modules."""
     return _active
+
+
+def status() -> str:
+    """Which modules this process runs, and why: for benchmarks and reports."""
+    return _status
 
 
 def _sources() -> dict[str, str]:
@@ -119,42 +140,55 @@ class _Finder(importlib.abc.MetaPathFinder):
         return importlib.util.spec_from_file_location(fullname, file, loader=loader)
 
 
-def _refuse(why: str) -> None:
-    sys.stderr.write(f"aksen-bridge: {ENV} is set, but {why}; running pure Python\n")
-
-
-def install(where: Path = BUILD) -> bool:
+def install(where: Path = BUILD, *, quiet: bool = False) -> bool:
     """Load the compiled modules from ``where`` from now on, if it holds a build of exactly
-    these sources for this Python; say why not otherwise. True when installed."""
-    global _active
+    these sources for this Python; otherwise say why on stderr (``quiet``: only in
+    ``status()``). True when installed."""
+    global _active, _status
+    why = _why_not(where)
+    if why is not None:
+        _status = f"pure Python: {why}"
+        if not quiet:
+            sys.stderr.write(f"aksen-bridge: {ENV} is set, but {why}; running pure Python\n")
+        return False
+    manifest: dict[str, Any] = json.loads((where / _MANIFEST).read_text())
+    files = {name: where / file for name, file in manifest["modules"].items()}
+    sys.meta_path.insert(0, _Finder(files))
+    _active = True
+    compiled = [name for name in files if not name.endswith("__mypyc")]  # the group library
+    _status = f"compiled: {len(compiled)} modules from {where}"
+    return True
+
+
+def _why_not(where: Path) -> str | None:
+    """Why the build in ``where`` cannot be used now; None when it can."""
     try:
         manifest: dict[str, Any] = json.loads((where / _MANIFEST).read_text())
     except (OSError, ValueError):
-        _refuse(f"{where} holds no compiled build (make fast-lockstep builds one)")
-        return False
+        return f"{where} holds no compiled build (make fast-lockstep builds one)"
     if manifest.get("ext_suffix") != _ext_suffix():
-        _refuse(f"the build in {where} is for {manifest.get('ext_suffix')}, not this Python")
-        return False
+        return f"the build in {where} is for {manifest.get('ext_suffix')}, not this Python"
     built: dict[str, str] = manifest.get("sources", {})
     now = _sources()
     if built != now:
         changed = sorted(name for name in set(built) | set(now) if built.get(name) != now.get(name))
         shown = ", ".join(changed[:3]) + (" ..." if len(changed) > 3 else "")
-        _refuse(f"the sources changed since the build ({shown}): make fast-lockstep again")
-        return False
-    modules: dict[str, str] = manifest["modules"]
-    files = {name: where / file for name, file in modules.items()}
-    if any(name in sys.modules for name in files):
-        _refuse("the modules were imported before the build could be put in front")
-        return False
-    sys.meta_path.insert(0, _Finder(files))
-    _active = True
-    return True
+        return f"the sources changed since the build ({shown}): make fast-lockstep again"
+    if any(name in sys.modules for name in manifest["modules"]):
+        return "the modules were imported before the build could be put in front"
+    return None
 
 
 def install_from_env() -> bool:
-    """``install`` from the build ``AKSEN_BRIDGE_COMPILED`` names: ``1`` for the checkout's."""
+    """What ``AKSEN_BRIDGE_COMPILED`` asks for (the module's docstring), when the package is
+    imported; True when the compiled modules run."""
+    global _status
     value = os.environ.get(ENV, "")
+    if value == "0":
+        _status = f"pure Python: {ENV}=0"
+        return False
+    if value == "":
+        return install(BUILD, quiet=True)
     return install(BUILD if value == "1" else Path(value))
 
 
@@ -218,9 +252,5 @@ def build(where: Path = BUILD, only: Sequence[str] | None = None) -> None:
     shutil.rmtree(where, ignore_errors=True)
     out.rename(where)
     shutil.rmtree(work, ignore_errors=True)
-    how = "1" if where == BUILD else str(where)
-    print(f"compiled {len(chosen)} modules into {where}; {ENV}={how} runs them")
-
-
-if __name__ == "__main__":
-    build()
+    how = "this checkout runs them" if where == BUILD else f"{ENV}={where} runs them"
+    print(f"compiled {len(chosen)} modules into {where}; {how} while the sources stay as built")

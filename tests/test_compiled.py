@@ -1,5 +1,7 @@
-"""The opt-in compiled build (aksen_bridge/_compiled.py) is used only while it matches the
-sources: a missing, foreign or stale build is refused with the reason, and nothing changes."""
+"""The compiled build (aksen_bridge/_compiled.py) is used only while it matches the sources: a
+missing, foreign or stale build is refused with the reason, and nothing changes. Unasked, a fresh
+build of the checkout runs and any other case is pure Python without a word; asked for
+(AKSEN_BRIDGE_COMPILED=1 or a path), a refusal is said on stderr; 0 is pure Python always."""
 
 from __future__ import annotations
 
@@ -7,6 +9,7 @@ import json
 import os
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -14,11 +17,12 @@ import pytest
 from aksen_bridge import _compiled
 
 
-def _manifest(where: Path, **fields: object) -> None:
+def _manifest(where: Path, module: str = "aksen_bridge.emulator.world", **fields: object) -> None:
     where.mkdir(parents=True, exist_ok=True)
     manifest = {
         "ext_suffix": _compiled._ext_suffix(),
-        "modules": {"aksen_bridge.emulator.world": "emulator/world.so"},
+        # No group library (aksen_bridge_fast__mypyc): under a build in use it is imported.
+        "modules": {module: "emulator/world.so"},
         "sources": _compiled._sources(),
         **fields,
     }
@@ -30,6 +34,59 @@ def _refused(where: Path, capsys: pytest.CaptureFixture[str]) -> str:
     assert _compiled.install(where) is False
     assert sys.meta_path == finders and _compiled.active() is was
     return capsys.readouterr().err
+
+
+@pytest.fixture
+def unasked(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[Path]:
+    """AKSEN_BRIDGE_COMPILED unset and the checkout's build in ``tmp_path / "build"``; the
+    import system and the module's state as they were, afterwards."""
+    finders, state = list(sys.meta_path), (_compiled._active, _compiled._status)
+    monkeypatch.delenv(_compiled.ENV, raising=False)
+    monkeypatch.setattr(_compiled, "BUILD", tmp_path / "build")
+    yield tmp_path / "build"
+    sys.meta_path[:] = finders
+    _compiled._active, _compiled._status = state
+
+
+# A module nobody imports: a manifest naming it can be put in front for real (never loaded).
+_UNUSED = "aksen_bridge.no_such_module"
+
+
+def test_unasked_a_fresh_build_of_the_checkout_runs(unasked: Path) -> None:
+    _manifest(unasked, module=_UNUSED)
+    before = len(sys.meta_path)
+    assert _compiled.install_from_env() is True
+    assert len(sys.meta_path) == before + 1 and _compiled.active()
+    assert _compiled.status() == f"compiled: 1 modules from {unasked}"
+    assert sys.meta_path[0].find_spec(_UNUSED, None) is not None
+    assert sys.meta_path[0].find_spec("aksen_bridge.pilot", None) is None  # nothing else
+
+
+def test_unasked_no_build_or_a_stale_one_is_pure_python_without_a_word(
+    unasked: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    finders = list(sys.meta_path)
+    assert _compiled.install_from_env() is False
+    assert _compiled.status().startswith("pure Python: ") and "holds no compiled build" in (
+        _compiled.status()
+    )
+    sources = {**_compiled._sources(), "pilot/_steps.py": "0" * 64}  # edited after the build
+    _manifest(unasked, module=_UNUSED, sources=sources)
+    assert _compiled.install_from_env() is False
+    assert "the sources changed since the build (pilot/_steps.py)" in _compiled.status()
+    assert sys.meta_path == finders
+    assert capsys.readouterr().err == ""
+
+
+def test_zero_is_pure_python_even_with_a_fresh_build(
+    unasked: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _manifest(unasked, module=_UNUSED)
+    monkeypatch.setenv(_compiled.ENV, "0")
+    finders = list(sys.meta_path)
+    assert _compiled.install_from_env() is False
+    assert sys.meta_path == finders
+    assert _compiled.status() == f"pure Python: {_compiled.ENV}=0"
 
 
 def test_no_build_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

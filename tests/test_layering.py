@@ -21,7 +21,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "aksen_bridge"
 
 # rank -> the rooms on it. Lower ranks know nothing of higher ones.
 LAYERS: dict[int, tuple[str, ...]] = {
-    -1: ("_compiled",),  # the opt-in compiled build's loader: the package's __init__ runs it
+    -1: ("_compiled",),  # the compiled build's loader: the package's __init__ runs it
     0: ("__init__", "protocol", "courses", "wiring"),  # pure data and rules, no I/O
     # bytes in and out; plans; building the C stub; the run record's format
     1: ("transport", "planner", "firmware", "record"),

@@ -4,8 +4,8 @@ scripted host in the same process; a whole seed-course delivery job (planner, pi
 board, world), on the asyncio lockstep and on the direct driver, with the share of world and
 board in it; and a sweep of noisy seed-course missions on two processes (direct driver),
 extrapolated to 1,000. ``AKSEN_BENCH_SWEEP=1000`` runs the whole sweep (default 100, 2 quick).
-``compiled`` says whether the opt-in mypyc build ran (``make fast-lockstep``, then
-``AKSEN_BRIDGE_COMPILED=1``; aksen_bridge/_compiled.py).
+``compiled`` says whether the mypyc build ran (``make fast-lockstep`` makes one; a fresh one
+runs unless ``AKSEN_BRIDGE_COMPILED=0``), ``build`` why (aksen_bridge/_compiled.py).
 """
 
 from __future__ import annotations
@@ -199,6 +199,7 @@ def run(quick: bool) -> dict[str, Any]:
         "course": "seed",
         "clock": "lockstep",
         "compiled": _compiled.active(),
+        "build": _compiled.status(),
         "substep_ms": Scenario().substep_ms,
         "pattern": PATTERN,
         "period_20ms": _best(20, world_ms, repeats),
