@@ -263,10 +263,15 @@ def wheel_trim(ctx: Context) -> float:
     straight runs have shown it (one run's mean on the tuned robot, whose mismatch is 0.16,
     was as much as 0.61)."""
     s = ctx.config.tuning
-    if ctx.steer_runs < s.trim_runs:
+    if ctx.steer_runs >= s.trim_runs:
+        bias = ctx.steer_sum / ctx.steer_cycles
+        return 0.0 if abs(bias) <= s.trim_tolerance else bias
+    # Before them, every forward follow's cruise so far, trusted only for a mismatch far
+    # beyond what noise and the heading a turn left make of the tuned robot's.
+    if ctx.early_cycles < s.early_trim_cycles:
         return 0.0
-    bias = ctx.steer_sum / ctx.steer_cycles
-    return 0.0 if abs(bias) <= s.trim_tolerance else bias
+    bias = ctx.early_sum / ctx.early_cycles
+    return 0.0 if abs(bias) <= s.early_trim_tolerance else bias
 
 
 def overdue_ms(ctx: Context) -> int | None:

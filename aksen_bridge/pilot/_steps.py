@@ -59,6 +59,11 @@ class Context:
     steer_sum: int = 0
     steer_cycles: int = 0
     steer_runs: int = 0
+    # The same over every forward follow's cycles at cruise, straight runs or not (from the
+    # depot, into a station, after a turn): before three straight runs, the only sign of a
+    # mismatch large enough to swing the first back-ups (wheel_trim in _commands).
+    early_sum: int = 0
+    early_cycles: int = 0
     report_gap_ms: float = 0.0  # board time between the reports that arrive, averaged
     fastest_gap_ms: int = 0  # the shortest gap seen: the report period (0: none yet)
     stop_and_go: bool = False  # a lossy link: the robot drives in bursts (pilot/_lossy.py)
@@ -370,6 +375,8 @@ class Follow(Step):
     _last: int = 0
     _steer_sum: int = 0  # left less right over the cycles of a learning run at cruise
     _steer_cycles: int = 0
+    _early_sum: int = 0  # the same over this follow's forward cycles at cruise (any follow)
+    _early_cycles: int = 0
 
     def begin(self, ctx: Context, view: View) -> None:
         self._began = view.now
@@ -382,6 +389,7 @@ class Follow(Step):
         self._untimed = ctx.stop_and_go
         self._last = view.now
         self._steer_sum = self._steer_cycles = 0
+        self._early_sum = self._early_cycles = 0
         if not ctx.smooth and ctx.motors == STOP:
             # The seed drives off (drive(dir)) before it follows: its followLine only changes
             # the motors when a sensor sees black, so a robot standing where no sensor does
@@ -416,12 +424,14 @@ class Follow(Step):
                     f"{self.label}: the claw touched a wall where the plan has a crossing: "
                     "the robot is lost (on the wrong line); stopped"
                 )
+            self._fold_early(ctx)
             ctx.ended_by = End.BUTTON
             return True
         if not view.button:
             self._button_clear = True
         if (view.side or view.side_edges) and self._crossing(ctx, view):
             self._learn(ctx, view)
+            self._fold_early(ctx)
             ctx.ended_by = End.CROSSING
             return True
         if not view.side:
@@ -489,6 +499,13 @@ class Follow(Step):
                 ctx.steer_cycles += self._steer_cycles
                 ctx.steer_runs += 1
 
+    def _fold_early(self, ctx: Context) -> None:
+        # Only a follow that ended where the plan expected, kept its line and had every report
+        # in time: a search or late reports steer for other reasons than the wheels.
+        if self._early_cycles and not (self._untimed or ctx.stop_and_go):
+            ctx.early_sum += self._early_sum
+            ctx.early_cycles += self._early_cycles
+
     def _smooth(self, ctx: Context, view: View) -> bool:
         s = ctx.config.tuning
         if view.seen:
@@ -514,6 +531,13 @@ class Follow(Step):
             if self.learn:
                 self._steer_sum += ctx.motors[0] - ctx.motors[1]
                 self._steer_cycles += 1
+            if (
+                self.direction == FORWARD
+                and speed >= s.cruise_speed
+                and view.now - self._began >= s.early_trim_skip_ms
+            ):
+                self._early_sum += ctx.motors[0] - ctx.motors[1]
+                self._early_cycles += 1
             return False
         if self.until is Until.TIME:
             # An advance may run past the end of a line (the depot on the last row): straight on.

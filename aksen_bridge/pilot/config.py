@@ -111,6 +111,16 @@ class SmoothConfig(BaseModel):
     # three runs or more on the catalogue, up to 0.61 from one); 0.4 is about 5 %.
     trim_tolerance: float = Field(default=0.4, ge=0.0)
     trim_runs: int = Field(default=3, ge=1)
+    # Before ``trim_runs`` straight runs: the mean over every forward follow's cycles at cruise
+    # but its first ``early_trim_skip_ms`` (the heading a turn or the depot left is steered
+    # out then, the same way on a course every time), once there are ``early_trim_cycles`` of
+    # them, when it is more than ``early_trim_tolerance`` (about 12 % mismatch): the seed
+    # course from A backs out of two stations before its first straight run, and a 20 %
+    # weaker right wheel swung those back-ups off their line. The tuned robot learns -0.44 to
+    # -0.85 there.
+    early_trim_tolerance: float = Field(default=1.0, ge=0.0)
+    early_trim_cycles: int = Field(default=25, ge=1)
+    early_trim_skip_ms: int = Field(default=800, ge=0)
     # With ``cruise_segment_ms``: a follow on a clean link at cruise with the line in view that
     # has taken this many straight runs' time (``cruise_segment_ms`` as the robot's speed
     # adapts it) without its crossing, or into a station its wall, stops and fails: the robot
