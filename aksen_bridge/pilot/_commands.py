@@ -259,9 +259,10 @@ def wheel_trim(ctx: Context) -> float:
     """What a blind drive at cruise takes off the faster wheel (Back.trim): the steering that
     kept straight runs on their line, its mean over all their cycles. Within the profile's
     ``trim_tolerance`` it is 0, so a robot like the one tuned on (whose 2 % mismatch the
-    back-up's timings already hold) backs out exactly as tuned; 0 too before ``trim_runs``
-    straight runs have shown it (one run's mean on the tuned robot, whose mismatch is 0.16,
-    was as much as 0.61)."""
+    back-up's timings already hold) backs out exactly as tuned. Before ``trim_runs`` straight
+    runs have shown it (one run's mean on the tuned robot, whose mismatch is 0.16, was as
+    much as 0.61), only a mismatch beyond ``early_trim_tolerance`` in every forward follow's
+    cruise so far counts: the first back-ups may come before any straight run."""
     s = ctx.config.tuning
     if ctx.steer_runs >= s.trim_runs:
         bias = ctx.steer_sum / ctx.steer_cycles
