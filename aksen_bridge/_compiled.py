@@ -145,13 +145,12 @@ def install(where: Path = BUILD, *, quiet: bool = False) -> bool:
     these sources for this Python; otherwise say why on stderr (``quiet``: only in
     ``status()``). True when installed."""
     global _active, _status
-    why = _why_not(where)
-    if why is not None:
-        _status = f"pure Python: {why}"
+    manifest = _usable(where)
+    if isinstance(manifest, str):
+        _status = f"pure Python: {manifest}"
         if not quiet:
-            sys.stderr.write(f"aksen-bridge: {ENV} is set, but {why}; running pure Python\n")
+            sys.stderr.write(f"aksen-bridge: {ENV} is set, but {manifest}; running pure Python\n")
         return False
-    manifest: dict[str, Any] = json.loads((where / _MANIFEST).read_text())
     files = {name: where / file for name, file in manifest["modules"].items()}
     sys.meta_path.insert(0, _Finder(files))
     _active = True
@@ -160,8 +159,8 @@ def install(where: Path = BUILD, *, quiet: bool = False) -> bool:
     return True
 
 
-def _why_not(where: Path) -> str | None:
-    """Why the build in ``where`` cannot be used now; None when it can."""
+def _usable(where: Path) -> dict[str, Any] | str:
+    """The manifest of the build in ``where`` if it can be used now, else why not."""
     try:
         manifest: dict[str, Any] = json.loads((where / _MANIFEST).read_text())
     except (OSError, ValueError):
@@ -176,7 +175,7 @@ def _why_not(where: Path) -> str | None:
         return f"the sources changed since the build ({shown}): make fast-lockstep again"
     if any(name in sys.modules for name in manifest["modules"]):
         return "the modules were imported before the build could be put in front"
-    return None
+    return manifest
 
 
 def install_from_env() -> bool:
