@@ -265,14 +265,17 @@ def wheel_trim(ctx: Context) -> float:
     cruise so far counts: the first back-ups may come before any straight run."""
     s = ctx.config.tuning
     if ctx.steer_runs >= s.trim_runs:
-        bias = ctx.steer_sum / ctx.steer_cycles
-        return 0.0 if abs(bias) <= s.trim_tolerance else bias
+        return _beyond(ctx.steer_sum / ctx.steer_cycles, s.trim_tolerance)
     # Before them, every forward follow's cruise so far, trusted only for a mismatch far
     # beyond what noise and the heading a turn left make of the tuned robot's.
     if ctx.early_cycles < s.early_trim_cycles:
         return 0.0
-    bias = ctx.early_sum / ctx.early_cycles
-    return 0.0 if abs(bias) <= s.early_trim_tolerance else bias
+    return _beyond(ctx.early_sum / ctx.early_cycles, s.early_trim_tolerance)
+
+
+def _beyond(bias: float, tolerance: float) -> float:
+    """``bias`` where it is more than ``tolerance`` either way, else 0."""
+    return 0.0 if abs(bias) <= tolerance else bias
 
 
 def overdue_ms(ctx: Context) -> int | None:

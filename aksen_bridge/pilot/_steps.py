@@ -528,15 +528,16 @@ class Follow(Step):
             # backing up, because the sensor row is then the trailing end that must swing over.
             steer = s.kp * view.position + s.kd * rate
             ctx.motors = _mix(self.direction * speed, steer)
+            left_less_right = ctx.motors[0] - ctx.motors[1]
             if self.learn:
-                self._steer_sum += ctx.motors[0] - ctx.motors[1]
+                self._steer_sum += left_less_right
                 self._steer_cycles += 1
             if (
                 self.direction == FORWARD
                 and speed >= s.cruise_speed
                 and view.now - self._began >= s.early_trim_skip_ms
             ):
-                self._early_sum += ctx.motors[0] - ctx.motors[1]
+                self._early_sum += left_less_right
                 self._early_cycles += 1
             return False
         if self.until is Until.TIME:
