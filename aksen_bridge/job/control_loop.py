@@ -28,6 +28,7 @@ from .link_health import ReportLoss
 __all__ = [
     "CPU_SAMPLE_EVERY",
     "LCD_CHARS_PER_FRAME",
+    "WIND_DOWN_S",
     "ControlLoop",
     "DriveResult",
     "LateReports",
@@ -39,6 +40,10 @@ __all__ = [
 ]
 
 ProgressListener = Callable[[Decision, Report], None]
+
+# How long either driver's wind-down waits for the report stream to stop, answering every
+# report that still comes with a stop.
+WIND_DOWN_S = 5.0
 
 
 @dataclass

@@ -22,6 +22,7 @@ from ..protocol import ConfigureReports, Identify, Release
 from ..wiring import Wiring
 from .bursts import BurstStops
 from .control_loop import (
+    WIND_DOWN_S,
     ControlLoop,
     DriveResult,
     LateReports,
@@ -44,7 +45,6 @@ __all__ = [
 ]
 
 log = logging.getLogger("aksen_bridge.job")
-WIND_DOWN_S = 5.0
 
 
 @dataclass

@@ -62,8 +62,7 @@ from ..protocol.host import (
     VersionRefused,
 )
 from ..transport import MemoryPort
-from .control_loop import ControlLoop, DriveResult, ProgressListener, reset_failure
-from .drive import WIND_DOWN_S
+from .control_loop import WIND_DOWN_S, ControlLoop, DriveResult, ProgressListener, reset_failure
 
 __all__ = ["DirectLockstep", "drive_direct"]
 
