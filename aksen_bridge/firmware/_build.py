@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fcntl
 import shutil
 import subprocess
 from collections.abc import Mapping
@@ -54,13 +55,20 @@ def build(target: str, variables: Mapping[str, str] | None = None) -> Path:
     make = require_tool("make", f"building the {target} firmware")
     for tool in _TARGET_TOOLS[target]:
         require_tool(tool, f"building the {target} firmware")
-    result = subprocess.run(
-        [make, "-C", str(FIRMWARE_DIR), "--no-print-directory", target]
-        + [f"{name}={value}" for name, value in (variables or {}).items()],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    root = FIRMWARE_DIR / (variables or {}).get("BUILD", "build")
+    root.mkdir(parents=True, exist_ok=True)
+    # Two processes making one tree at once (two test workers, or a run beside a test) would
+    # write the same objects together and link a torn image; the second waits, then finds the
+    # targets up to date.
+    with (root / ".make.lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        result = subprocess.run(
+            [make, "-C", str(FIRMWARE_DIR), "--no-print-directory", target]
+            + [f"{name}={value}" for name, value in (variables or {}).items()],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
     if result.returncode != 0:
         raise RuntimeError(f"make {target} failed:\n{result.stdout}\n{result.stderr}")
-    return FIRMWARE_DIR / (variables or {}).get("BUILD", "build") / target
+    return root / target
