@@ -45,15 +45,17 @@ def courses(draw: st.DrawFn, max_side: int = 7) -> Course:
 
 def random_report(rng: random.Random) -> SensorReport:
     """A valid sensor report of six channels with random values and no flags set."""
+    # getrandbits and randbytes draw the same uniform values as randrange would for these
+    # power-of-two ranges, at a fraction of its cost: the damage campaigns make millions.
     return SensorReport(
-        time_ms=rng.randrange(65536),
-        ack=rng.randrange(256),
-        dips=rng.randrange(16),
+        time_ms=rng.getrandbits(16),
+        ack=rng.getrandbits(8),
+        dips=rng.getrandbits(4),
         watchdog_hold=False,
         estop_hold=False,
         rx_error=False,
-        digital=rng.randrange(256),
-        analog=tuple(rng.randrange(256) for _ in range(6)),
+        digital=rng.getrandbits(8),
+        analog=tuple(rng.randbytes(6)),
     )
 
 

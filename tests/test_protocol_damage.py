@@ -15,6 +15,7 @@ from __future__ import annotations
 import random
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 
 import pytest
 from conftest import random_report
@@ -30,46 +31,49 @@ from aksen_bridge.protocol import (
     encode_host_frame,
 )
 
-Damage = Callable[[random.Random, bytes, bytes], bytes]
+pytestmark = pytest.mark.parallel_safe
+
+# The damage, given the generator, the frame and a maker of the frame sent after it.
+Damage = Callable[[random.Random, bytes, Callable[[], bytes]], bytes]
 
 
-def _insert(rng: random.Random, wire: bytes, _next: bytes) -> bytes:
+def _insert(rng: random.Random, wire: bytes, _next: Callable[[], bytes]) -> bytes:
     body = bytearray(wire[:-1])
     body.insert(rng.randrange(len(body) + 1), rng.randrange(1, 256))
     return bytes(body) + b"\x00"
 
 
-def _insert_before_delimiter(rng: random.Random, wire: bytes, _next: bytes) -> bytes:
+def _insert_before_delimiter(rng: random.Random, wire: bytes, _next: Callable[[], bytes]) -> bytes:
     # v1's hole: 0x01 here decodes as one trailing zero byte, which CCITT-FALSE accepted.
     return wire[:-1] + bytes((rng.choice((1, 1, 1, rng.randrange(1, 256))),)) + b"\x00"
 
 
-def _delete(rng: random.Random, wire: bytes, _next: bytes) -> bytes:
+def _delete(rng: random.Random, wire: bytes, _next: Callable[[], bytes]) -> bytes:
     body = bytearray(wire[:-1])
     del body[rng.randrange(len(body))]
     return bytes(body) + b"\x00"
 
 
-def _truncate(rng: random.Random, wire: bytes, _next: bytes) -> bytes:
+def _truncate(rng: random.Random, wire: bytes, _next: Callable[[], bytes]) -> bytes:
     return wire[: rng.randrange(1, len(wire) - 1)] + b"\x00"
 
 
-def _bit_flips(rng: random.Random, wire: bytes, _next: bytes) -> bytes:
+def _bit_flips(rng: random.Random, wire: bytes, _next: Callable[[], bytes]) -> bytes:
     body = bytearray(wire[:-1])
     for _ in range(rng.randint(1, 3)):
         body[rng.randrange(len(body))] ^= 1 << rng.randrange(8)
     return bytes(body) + b"\x00"
 
 
-def _shifted_delimiter(rng: random.Random, wire: bytes, following: bytes) -> bytes:
+def _shifted_delimiter(rng: random.Random, wire: bytes, following: Callable[[], bytes]) -> bytes:
     """Two frames back to back with the delimiter between them moved: the first loses its
     tail, or swallows the head of the next. What ends at the moved delimiter is the frame."""
-    joined = wire[:-1] + following[:-1]
+    joined = wire[:-1] + following()[:-1]
     cut = len(wire) - 1 + rng.choice((-3, -2, -1, 1, 2, 3))
     return joined[:cut] + b"\x00"
 
 
-def _overwrite(rng: random.Random, wire: bytes, _next: bytes) -> bytes:
+def _overwrite(rng: random.Random, wire: bytes, _next: Callable[[], bytes]) -> bytes:
     body = bytearray(wire[:-1])
     for _ in range(rng.randint(1, len(body))):
         body[rng.randrange(len(body))] = rng.randrange(256)
@@ -87,7 +91,7 @@ CLASSES: dict[str, Damage] = {
 }
 
 
-_STREAM_CHANNELS = 6  # random_report's, as the host configured the stream
+_STREAM_CHANNELS = 6  # conftest.random_report's, as the host configured the stream
 
 
 def _report(rng: random.Random) -> bytes:
@@ -96,7 +100,7 @@ def _report(rng: random.Random) -> bytes:
 
 def _motors(rng: random.Random) -> bytes:
     command = SetMotors(rng.randint(-10, 10), rng.randint(-10, 10), rng.randrange(DEADLINE_MODULO))
-    return encode_host_frame(command, rng.randrange(256))
+    return encode_host_frame(command, rng.getrandbits(8))
 
 
 def campaign(damage: Damage, frames: int, seed: int) -> tuple[int, int, int]:
@@ -111,7 +115,7 @@ def campaign(damage: Damage, frames: int, seed: int) -> tuple[int, int, int]:
         board = i % 2 == 0
         make = _report if board else _motors
         wire = make(rng)
-        bad = damage(rng, wire, make(rng))
+        bad = damage(rng, wire, partial(make, rng))
         if bad == wire:
             continue
         damaged += 1
