@@ -5,11 +5,8 @@ from __future__ import annotations
 
 import asyncio
 import json
-import os
 import subprocess
 import sys
-from concurrent.futures import ProcessPoolExecutor
-from functools import cache
 from typing import Any
 
 import pytest
@@ -28,22 +25,32 @@ CASES = [(c, s, p) for c in catalogue.names() for s in "AB" for p in PROFILES if
 SEEDS = range(20)
 
 
-def _job(case: tuple[str, str, str, int]) -> dict[str, Any]:
-    # The direct lockstep driver: the same runs as the asyncio lockstep's (the host end, the
-    # control loop and the emulator are the same objects; tests/test_lockstep_direct.py holds
-    # the two equal), in about two thirds of the time, for the 138 runs below.
-    name, start, profile, seed = case
-    result, _ = run_direct(catalogue.course(name, start), profile=profile, seed=seed)
-    return result.to_dict()
+def _run(course: str, start: str, profile: str, seed: int = 0) -> dict[str, Any]:
+    """One delivery on the direct lockstep driver: the same runs as the asyncio lockstep's (the
+    host end, the control loop and the emulator are the same objects; tests/test_lockstep_direct.py
+    holds the two equal), in about two thirds of the time. Every run of this module is its own
+    test, or one of a small group, so the parallel workers of `make test` share them out; and
+    every run is held to the physical limit (docs/pilot.md), whatever else its test asks."""
+    result, _ = run_direct(catalogue.course(course, start), profile=profile, seed=seed)
+    run = result.to_dict()
+    _assert_within_the_bound(run, (course, start, profile, seed))
+    return run
 
 
-@cache
-def _runs() -> dict[tuple[str, str, str, int], dict[str, Any]]:
-    cases = [(c, s, p, 0) for c in catalogue.names() for s in "AB" for p in PROFILES] + [
-        ("seed", "A", p, s) for p in PROFILES for s in SEEDS
-    ]
-    with ProcessPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
-        return dict(zip(cases, pool.map(_job, cases, chunksize=4), strict=True))
+def _assert_within_the_bound(run: dict[str, Any], case: tuple[str, str, str, int]) -> None:
+    """No finished mission beats the bound of its plan, and where the time over it went covers
+    the whole mission and the whole bound, every command of the plan once."""
+    if run["mission_time_s"] is None:
+        return
+    assert run["bound_s"] is not None, case
+    assert run["mission_time_s"] >= run["bound_s"], (case, run["mission_time_s"], run["bound"])
+    # No ratio where the plan is empty (sealed: no station to drive to, a zero bound).
+    assert run["time_over_bound"] is None or run["time_over_bound"] >= 1.0, case
+    rows = run["over_bound"]
+    assert sum(row["time_s"] for row in rows) == pytest.approx(run["mission_time_s"], abs=0.01)
+    assert sum(row["bound_s"] for row in rows) == pytest.approx(run["bound_s"], abs=0.01)
+    letters = "".join(row["commands"] * row["count"] for row in rows)
+    assert sorted(letters) == sorted(run["commands"]), case
 
 
 def _why(run: dict[str, Any]) -> str:
@@ -53,84 +60,76 @@ def _why(run: dict[str, Any]) -> str:
     )
 
 
-# The first of these tests computes every run of the module (a process pool, _runs): on a
-# loaded two-core machine that is more than the default 300 s.
+def _reachable(course: str, start: str, run: dict[str, Any]) -> set[int]:
+    targets = set(catalogue.course(course, start).targets)
+    return targets - {u["station"] for u in run["unreachable"]}
+
+
+@pytest.mark.parallel_safe
 @pytest.mark.slow
-@pytest.mark.timeout(900)
 @pytest.mark.parametrize(("course", "start", "profile"), CASES)
 def test_every_catalogue_course_both_starts_both_profiles(
     course: str, start: str, profile: str
 ) -> None:
-    run = _runs()[(course, start, profile, 0)]
+    run = _run(course, start, profile)
     assert run["success"], _why(run)
-    reachable = set(catalogue.course(course, start).targets) - {
-        u["station"] for u in run["unreachable"]
-    }
-    assert set(run["delivered"]) == reachable
+    assert set(run["delivered"]) == _reachable(course, start, run)
     assert run["collisions"] == []
 
 
+@pytest.mark.parallel_safe
 @pytest.mark.slow
-@pytest.mark.timeout(900)
 def test_the_seed_profile_delivers_all_but_at_most_one_catalogue_course_start() -> None:
-    runs = {(c, s): _runs()[(c, s, "seed", 0)] for c in catalogue.names() for s in "AB"}
+    runs = {(c, s): _run(c, s, "seed") for c in catalogue.names() for s in "AB"}
     failed = {case: _why(r) for case, r in runs.items() if not r["success"]}
     assert len(failed) <= 1, failed
     for (course, start), run in runs.items():
         assert run["collisions"] == [], (course, start)
         if run["success"]:
-            reachable = set(catalogue.course(course, start).targets) - {
-                u["station"] for u in run["unreachable"]
-            }
-            assert set(run["delivered"]) == reachable, (course, start)
+            assert set(run["delivered"]) == _reachable(course, start, run), (course, start)
         else:  # a robot that lost its way stopped: it did not claim a delivery it missed
             assert "stopped" in run["failure"], run["failure"]
 
 
+@pytest.mark.parallel_safe
 @pytest.mark.slow
 def test_smooth_succeeds_on_at_least_19_of_20_noisy_seeds() -> None:
-    runs = {s: _runs()[("seed", "A", "smooth", s)] for s in SEEDS}
+    runs = {s: _run("seed", "A", "smooth", s) for s in SEEDS}
     failed = {s: _why(r) for s, r in runs.items() if not r["success"]}
     assert len(failed) <= 1, failed
 
 
+@pytest.mark.parallel_safe
 @pytest.mark.slow
-def test_brisk_succeeds_on_every_one_of_20_noisy_seeds() -> None:
-    runs = {s: _runs()[("seed", "A", "brisk", s)] for s in SEEDS}
-    failed = {s: _why(r) for s, r in runs.items() if not r["success"]}
-    assert not failed, failed
+@pytest.mark.parametrize("seed", SEEDS)
+def test_brisk_succeeds_on_every_one_of_20_noisy_seeds(seed: int) -> None:
+    run = _run("seed", "A", "brisk", seed)
+    assert run["success"], _why(run)
 
 
-@pytest.mark.slow
-def test_no_run_beats_the_physical_limit() -> None:
-    # Every finished mission of the catalogue (both starts, every profile) and of the noisy
-    # seeds takes at least the bound of its plan (docs/pilot.md, "The physical limit").
-    finished = [(case, r) for case, r in _runs().items() if r["mission_time_s"] is not None]
-    assert len(finished) >= 60, len(finished)
-    profiles = {case[2] for case, _ in finished}
-    assert profiles == set(PROFILES), profiles
-    for case, run in finished:
-        assert run["bound_s"] is not None
-        assert run["mission_time_s"] >= run["bound_s"], (case, run["mission_time_s"], run["bound"])
-        # No ratio where the plan is empty (sealed: no station to drive to, a zero bound).
-        assert run["time_over_bound"] is None or run["time_over_bound"] >= 1.0
-        # Where the time over it went covers the whole mission and the whole bound, every
-        # command of the plan once.
-        rows = run["over_bound"]
-        assert sum(row["time_s"] for row in rows) == pytest.approx(run["mission_time_s"], abs=0.01)
-        assert sum(row["bound_s"] for row in rows) == pytest.approx(run["bound_s"], abs=0.01)
-        letters = "".join(row["commands"] * row["count"] for row in rows)
-        assert sorted(letters) == sorted(run["commands"]), case
-
-
+@pytest.mark.parallel_safe
 @pytest.mark.slow
 def test_seed_profile_rate_on_the_same_seeds_is_measured() -> None:
     # Its rate is a figure (docs/pilot.md, the pilot benchmark), not a promise; the floor only
     # catches a regression that breaks it outright.
-    ok = sum(_runs()[("seed", "A", "seed", s)]["success"] for s in SEEDS)
+    ok = sum(_run("seed", "A", "seed", s)["success"] for s in SEEDS)
     assert ok >= 14, ok
 
 
+@pytest.mark.parallel_safe
+def test_a_planted_run_faster_than_its_bound_is_caught() -> None:
+    """The bound check every run above passes fails on a run that beats its bound, and on one
+    whose time over the bound leaves a command out."""
+    run = _run("seed-job", "B", "brisk")
+    fast = dict(run, mission_time_s=run["bound_s"] * 0.99)
+    with pytest.raises(AssertionError):
+        _assert_within_the_bound(fast, ("seed-job", "B", "brisk", 0))
+    short = dict(run, over_bound=run["over_bound"][1:])
+    with pytest.raises(AssertionError):
+        _assert_within_the_bound(short, ("seed-job", "B", "brisk", 0))
+
+
+@pytest.mark.parallel_safe
 def test_where_the_time_over_the_bound_goes_names_the_commands_that_took_it() -> None:
     """A second more at the claw shows on the station's G, not spread over the drive."""
     from aksen_bridge.config import RobotConfig
@@ -154,6 +153,7 @@ def test_where_the_time_over_the_bound_goes_names_the_commands_that_took_it() ->
     assert runs[1].summary().count("most over the limit: LG x1 ") == 1
 
 
+@pytest.mark.parallel_safe
 def test_a_lockstep_job_is_deterministic() -> None:
     course = catalogue.course("seed-job", "A")
     a, _ = asyncio.run(run_on_emulator(course, seed=5))
@@ -166,6 +166,7 @@ def test_a_lockstep_job_is_deterministic() -> None:
     assert a.link["frames_rx"] == b.link["frames_rx"]
 
 
+@pytest.mark.parallel_safe
 def test_noise_on_the_wire_is_retransmitted_and_the_job_still_succeeds() -> None:
     noisy = ByteFaults(drop=0.002, corrupt=0.002)
     faults = FaultPlan(to_board=noisy, to_host=noisy)
@@ -177,6 +178,7 @@ def test_noise_on_the_wire_is_retransmitted_and_the_job_still_succeeds() -> None
     assert result.link["retransmits"] > 0 or result.link["board_rx_errors"] > 0
 
 
+@pytest.mark.parallel_safe
 def test_a_board_reset_mid_run_fails_the_mission_and_claims_nothing_after_it() -> None:
     # After a reset the robot's position is unknown to the host: the mission must end, say
     # where, and count only what the world saw delivered before the reset.
@@ -205,6 +207,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.parallel_safe
 def test_run_json_has_the_documented_keys_and_exit_0() -> None:
     proc = _cli("run", "--course", "single", "--start", "A", "--lockstep", "--json")
     assert proc.returncode == 0, proc.stderr
@@ -224,6 +227,7 @@ def test_run_json_has_the_documented_keys_and_exit_0() -> None:
     assert "commands" in proc.stderr  # progress goes to stderr
 
 
+@pytest.mark.parallel_safe
 def test_run_on_a_course_with_nothing_reachable_succeeds_with_an_empty_job() -> None:
     proc = _cli("run", "--course", "sealed", "--start", "A", "--lockstep", "--json", "--quiet")
     data = json.loads(proc.stdout)
@@ -252,6 +256,7 @@ def test_bad_input_is_one_line_and_exit_2(args: list[str], message: str) -> None
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.parallel_safe
 def test_job_result_summary_names_what_was_missed() -> None:
     result = JobResult(
         success=False,
@@ -327,6 +332,7 @@ async def test_the_link_reconnects_when_the_cable_is_pulled_and_plugged_back(tmp
         assert board.stats.handshakes >= 2
 
 
+@pytest.mark.parallel_safe
 def test_deliveries_done_counts_the_drop_gs_behind_the_robot() -> None:
     from aksen_bridge.job.progress import deliveries_done
     from aksen_bridge.planner import plan
@@ -409,6 +415,7 @@ def test_a_signal_stops_the_robot_first_then_prints_the_partial_result(sig: str)
     assert 0 < result["sim_time_s"] < 30
 
 
+@pytest.mark.parallel_safe
 def test_a_robot_wired_with_its_motors_swapped_delivers_when_the_wiring_says_so() -> None:
     # The pilot thinks in wheels, the board in ports: the drive maps one to the other by the
     # wiring, as the emulator's world applies them (a robot with the plugs the other way round).
@@ -420,6 +427,7 @@ def test_a_robot_wired_with_its_motors_swapped_delivers_when_the_wiring_says_so(
     assert result.success, result.failure
 
 
+@pytest.mark.parallel_safe
 def test_one_port_for_both_motors_is_refused_by_name() -> None:
     from pydantic import ValidationError
 
