@@ -36,10 +36,14 @@ check: venv
 	$(BIN)/ruff format --check aksen_bridge tests bench
 	$(BIN)/mypy
 
+# Every test once, in two phases at the same time (tests/run_all.py): the tests marked
+# parallel_safe (pure logic, lockstep, virtual time: most of the CPU) on one worker per core at
+# idle priority, and beside them the rest, whose verdicts wait on the wall clock (real-time
+# ptys, uCsim, servers, the browser), one at a time at normal priority.
+TEST_WORKERS ?= auto
 test: deb-deps venv
 	$(MAKE) check
-	@$(BIN)/python -m pytest -q; rc=$$?; \
-	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; exit 1; fi; exit $$rc
+	@$(BIN)/python tests/run_all.py --workers $(TEST_WORKERS)
 
 # The edit-test loop: everything but the tests marked slow (real-time deliveries, sweeps, the
 # million-frame campaigns); well under a minute. CI runs `make test`, which runs them all.

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import pytest
+
 from aksen_bridge.protocol import BoardClock
+
+pytestmark = pytest.mark.parallel_safe
 
 
 def test_clock_starts_at_the_board_time_and_counts_on() -> None:

@@ -21,6 +21,8 @@ from aksen_bridge.protocol import (
     _constants,
 )
 
+pytestmark = pytest.mark.parallel_safe
+
 SRC = ROOT / "firmware_stub" / "src"
 DEFINE = re.compile(r"^#define\s+(\w+)\s+(\d+|0x[0-9A-Fa-f]+)u?\b", re.MULTILINE)
 COMMAND = re.compile(

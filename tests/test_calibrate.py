@@ -25,6 +25,8 @@ from aksen_bridge.pilot import Decision
 from aksen_bridge.planner import COST_TERMS, CostModel, command_terms, plan
 from aksen_bridge.planner.fit import fit_costs
 
+pytestmark = pytest.mark.parallel_safe
+
 KNOWN = CostModel(
     segment_s=1.3, turn_s=0.9, approach_s=0.2, turnaround_s=2.1, cross_turn_s=1.4,
     three_point_s=0.6, claw_s=0.8, station_s=0.4, pickup_s=0.15, plan_s=-0.4,

@@ -16,6 +16,8 @@ import pytest
 from aksen_bridge.cli import build_parser, main
 from aksen_bridge.config import load_config
 
+pytestmark = pytest.mark.parallel_safe
+
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 # Words that stand for something the reader fills in: such a line is a synopsis, not a command.

@@ -13,6 +13,8 @@ from aksen_bridge.cli import main
 from aksen_bridge.courses import Course, catalogue, generated_course, start_cell
 from aksen_bridge.planner.checker import check_plan
 
+pytestmark = pytest.mark.parallel_safe
+
 KEYS = {"commands", "path", "stations", "unreachable", "expected_time_s", "strategy"}
 
 

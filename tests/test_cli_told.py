@@ -9,12 +9,16 @@ import struct
 import xml.etree.ElementTree as ET
 import zlib
 
+import pytest
+
 from aksen_bridge.courses import catalogue
 from aksen_bridge.emulator import CourseGeometry, Layout, render_png, render_svg
 from aksen_bridge.job import JobResult, ProgressPrinter
 from aksen_bridge.link import Report
 from aksen_bridge.pilot import Decision, Phase, Progress
 from aksen_bridge.wiring import Wiring
+
+pytestmark = pytest.mark.parallel_safe
 
 WAITING = Decision((0, 0), None, None, Phase.WAITING, Progress(0, 5, 0, None, "wait"), "A")
 

@@ -16,6 +16,8 @@ import pytest
 
 from aksen_bridge import _compiled
 
+pytestmark = pytest.mark.parallel_safe
+
 
 def _manifest(where: Path, module: str = "aksen_bridge.emulator.world", **fields: object) -> None:
     where.mkdir(parents=True, exist_ok=True)

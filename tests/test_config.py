@@ -6,6 +6,8 @@ import pytest
 
 from aksen_bridge.config import ConfigError, CostModel, RobotConfig, load_config
 
+pytestmark = pytest.mark.parallel_safe
+
 
 def test_defaults() -> None:
     assert load_config().costs == CostModel()

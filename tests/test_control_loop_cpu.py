@@ -3,8 +3,12 @@ every eight is timed, and a cycle where a command ends is timed like any other."
 
 from __future__ import annotations
 
+import pytest
+
 from aksen_bridge.courses import catalogue
 from aksen_bridge.job import run_direct
+
+pytestmark = pytest.mark.parallel_safe
 
 
 def test_the_cycle_cpu_figures_are_cpu_times_also_where_commands_end() -> None:

@@ -15,6 +15,8 @@ from aksen_bridge.courses import (
     start_cell,
 )
 
+pytestmark = pytest.mark.parallel_safe
+
 
 @pytest.mark.parametrize("end", ["", "\0", "\n", "\r\n"])
 def test_parses_the_seed_string_with_or_without_terminator(end: str) -> None:

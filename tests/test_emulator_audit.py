@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import asyncio
 
+import pytest
+
 from aksen_bridge.emulator import (
     ByteFaults,
     Emulator,
@@ -17,6 +19,8 @@ from aksen_bridge.emulator.scripted import ScriptedHost
 from aksen_bridge.protocol import EmergencyStop, SensorReport, SetMotors, encode_host_frame
 from aksen_bridge.testing import quiet
 from aksen_bridge.transport import memory_pipe
+
+pytestmark = pytest.mark.parallel_safe
 
 
 def run(policy_at: dict[int, str], faults: FaultPlan | None = None) -> tuple[RunResult, Emulator]:

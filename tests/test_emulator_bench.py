@@ -3,8 +3,12 @@ are is for bench/, not for a test."""
 
 from __future__ import annotations
 
+import pytest
+
 from aksen_bridge.benchmarks import BENCHMARKS
 from aksen_bridge.benchmarks.emulator import run
+
+pytestmark = pytest.mark.parallel_safe
 
 
 def test_emulator_benchmark_quick() -> None:

@@ -6,6 +6,8 @@ from __future__ import annotations
 import random
 from collections.abc import Sequence
 
+import pytest
+
 from aksen_bridge.emulator import PythonEmulatedBoard
 from aksen_bridge.emulator.emulated_board import COUNTER_SAMPLE_MS
 from aksen_bridge.protocol import (
@@ -16,6 +18,8 @@ from aksen_bridge.protocol import (
     IdentifyRequest,
     encode_host_frame,
 )
+
+pytestmark = pytest.mark.parallel_safe
 
 BOOT_MS = 100  # world ms of the power-on: the board's clock starts there
 

@@ -5,11 +5,15 @@ from __future__ import annotations
 import itertools
 import random
 
+import pytest
+
 from aksen_bridge.emulator import ByteFaults, CablePull, EventKind, FaultPlan
 from aksen_bridge.emulator.faults import ByteFaultInjector
 from aksen_bridge.emulator.scripted import open_loop
 from aksen_bridge.emulator.uart import PacedLine
 from aksen_bridge.testing import drive, quiet
+
+pytestmark = pytest.mark.parallel_safe
 
 DATA = bytes(range(256)) * 40  # 10240 bytes
 PATTERN = open_loop([(500, 6, 6), (500, -6, -6)])

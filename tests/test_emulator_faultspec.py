@@ -8,6 +8,8 @@ from aksen_bridge.cli import main
 from aksen_bridge.emulator import BoardReset, ByteFaults, CablePull, FaultPlan
 from aksen_bridge.emulator.faultspec import FaultSpecError, parse_faults
 
+pytestmark = pytest.mark.parallel_safe
+
 
 def test_a_full_spec() -> None:
     plan = parse_faults(

@@ -6,10 +6,14 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import pytest
+
 from aksen_bridge.emulator import BoardReset, EventKind, FaultPlan, Replay, Scenario
 from aksen_bridge.emulator.scripted import ScriptedHost, line_follower, open_loop
 from aksen_bridge.protocol import EmergencyStop, SensorReport, SetServo
 from aksen_bridge.testing import drive, place, quiet
+
+pytestmark = pytest.mark.parallel_safe
 
 PATTERN = open_loop([(800, 6, 6), (600, 6, -6), (800, -6, -6)])
 

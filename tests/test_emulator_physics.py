@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from aksen_bridge.emulator import EventKind, RobotSpec, World
 from aksen_bridge.emulator.robot import pwm_to_speed
 from aksen_bridge.testing import place, quiet
+
+pytestmark = pytest.mark.parallel_safe
 
 
 def run(world: World, ms: int, left: int, right: int) -> None:

@@ -8,10 +8,14 @@ import xml.etree.ElementTree as ET
 import zlib
 from pathlib import Path
 
+import pytest
+
 from aksen_bridge.emulator import CourseGeometry, Replay, Scenario, render_png, render_svg
 from aksen_bridge.emulator.scripted import line_follower
 from aksen_bridge.protocol import Direction, FrameDecoder, SensorReport
 from aksen_bridge.testing import drive
+
+pytestmark = pytest.mark.parallel_safe
 
 
 def test_record_is_written_and_replays(tmp_path: Path) -> None:

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import pytest
+
 from aksen_bridge.emulator import NoiseLevels, World
 from aksen_bridge.testing import place, quiet
 from aksen_bridge.wiring import Wiring
+
+pytestmark = pytest.mark.parallel_safe
 
 W = Wiring()
 

@@ -20,7 +20,7 @@ from aksen_bridge.firmware import (
 )
 from aksen_bridge.firmware.sizes import CODE_BUDGET, MIN_STACK, XDATA_BUDGET
 
-pytestmark = pytest.mark.needs_sdcc
+pytestmark = [pytest.mark.needs_sdcc, pytest.mark.parallel_safe]
 
 
 def test_aksen_build_fits_the_budget() -> None:

@@ -22,7 +22,7 @@ from aksen_bridge.firmware.ihx import (
     vector_problems,
 )
 
-pytestmark = pytest.mark.needs_sdcc
+pytestmark = [pytest.mark.needs_sdcc, pytest.mark.parallel_safe]
 
 STANDIN = STANDIN_IMAGE.parent
 OURS = ("board_aksen", "serial", "crc16", "frame", "command", "core")

@@ -44,6 +44,8 @@ from aksen_bridge.protocol import (
 )
 from aksen_bridge.testing import BOOT_ID, c_steps, host_frame, python_steps, wire_crc
 
+pytestmark = pytest.mark.parallel_safe
+
 __all__ = ["fuzz_build", "host_build", "lockstep_board"]
 
 SYNC = "00" + encode_host_frame(IdentifyRequest(3, 1), 0).hex()

@@ -25,6 +25,8 @@ from aksen_bridge.protocol import (
 )
 from aksen_bridge.testing import c_steps, host_frame, python_steps, wire_crc
 
+pytestmark = pytest.mark.parallel_safe
+
 __all__ = ["host_build", "lockstep_board"]  # fixtures, imported so pytest finds them
 
 SYNC = "00" + encode_host_frame(IdentifyRequest(3, 1), 0).hex()

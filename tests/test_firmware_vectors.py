@@ -32,6 +32,8 @@ from aksen_bridge.protocol import (
 )
 from aksen_bridge.testing import SENSORS, c_steps, events_for, host_frame, python_steps
 
+pytestmark = pytest.mark.parallel_safe
+
 __all__ = ["host_build", "lockstep_board"]  # fixtures, imported so pytest finds them
 
 VECTORS = Path(__file__).resolve().parent / "vectors"

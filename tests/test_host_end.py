@@ -34,6 +34,8 @@ from aksen_bridge.protocol.host import (
 )
 from aksen_bridge.testing import FakeClockSim, acked, connected
 
+pytestmark = pytest.mark.parallel_safe
+
 
 def test_handshake_retries_doubling_up_to_250_ms_and_gives_up_after_5_s() -> None:
     sim = FakeClockSim()

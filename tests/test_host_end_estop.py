@@ -25,6 +25,8 @@ from aksen_bridge.protocol.host import (
 )
 from aksen_bridge.testing import FakeClockSim, acked, connected
 
+pytestmark = pytest.mark.parallel_safe
+
 FRAME_S = 32 * 10 / 9600  # one maximal frame at 9600 baud
 
 

@@ -15,6 +15,8 @@ from aksen_bridge.protocol.host import (
 )
 from aksen_bridge.testing import FakeClockSim, acked, connected
 
+pytestmark = pytest.mark.parallel_safe
+
 BYTE_S = 10 / 9600
 ESTOP_S = len(DELIMITER + encode_host_frame(EmergencyStop(), 0)) * BYTE_S
 ROW = LcdText(0, 0, "a row of sixteen")  # a 27-byte frame: 28 ms on the line

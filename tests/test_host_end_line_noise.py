@@ -6,10 +6,14 @@ from __future__ import annotations
 
 import random
 
+import pytest
+
 from aksen_bridge.protocol import LcdText
 from aksen_bridge.protocol.host import LinkDown
 from aksen_bridge.testing import FakeClockSim, acked, connected
 from aksen_bridge.testing.fake_clock import Line
+
+pytestmark = pytest.mark.parallel_safe
 
 
 def _noisy_down_line(sim: FakeClockSim, damage: float) -> None:

@@ -32,6 +32,8 @@ from aksen_bridge.protocol import (
 from aksen_bridge.protocol.host import CommandSuperseded, HostEvent, ReportArrived
 from aksen_bridge.testing import FakeClockSim, acked, connected
 
+pytestmark = pytest.mark.parallel_safe
+
 CHANNELS = (0, 2, 4, 6, 8, 10)
 MOTORS_BYTES = len(encode_host_frame(SetMotors(0, 0, 0), 0))  # 8 since protocol v3
 MOTORS_S = MOTORS_BYTES * 10 / 9600  # a SetMotors frame's time on a 9600-baud line

@@ -11,6 +11,8 @@ from aksen_bridge.protocol import ConfigureReports, EmergencyStop, SetMotors
 from aksen_bridge.protocol.host import HostSettings, LinkDown, NoAnswer, ReportArrived
 from aksen_bridge.testing import FakeClockSim
 
+pytestmark = pytest.mark.parallel_safe
+
 # Every (left, right) but the stop, so each decision can be told apart from its neighbours.
 PAIRS = [(a, b) for a, b in itertools.product(range(-10, 11), repeat=2) if (a, b) != (0, 0)]
 

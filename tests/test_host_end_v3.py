@@ -4,6 +4,8 @@ is a damaged frame, since no length byte says so."""
 
 from __future__ import annotations
 
+import pytest
+
 from aksen_bridge.protocol import (
     DEADLINE_MODULO,
     BoardEnd,
@@ -17,6 +19,8 @@ from aksen_bridge.protocol import (
 )
 from aksen_bridge.protocol.host import FrameDropped, ReportArrived
 from aksen_bridge.testing import FakeClockSim, connected
+
+pytestmark = pytest.mark.parallel_safe
 
 HALF_WINDOW_S = DEADLINE_MODULO / 2 / 1000  # 8.2 s
 

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.parallel_safe
+
 PACKAGE = Path(__file__).resolve().parent.parent / "aksen_bridge"
 
 # rank -> the rooms on it. Lower ranks know nothing of higher ones.

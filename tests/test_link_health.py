@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import re
 
+import pytest
+
 from aksen_bridge.job.link_health import ReportLoss
+
+pytestmark = pytest.mark.parallel_safe
 
 
 def _feed(loss: ReportLoss, every_ms: int, until_ms: int, start: int = 0) -> str | None:

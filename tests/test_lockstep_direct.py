@@ -16,6 +16,8 @@ from aksen_bridge.courses import Course
 from aksen_bridge.emulator import ByteFaults, FaultPlan
 from aksen_bridge.job import run_direct, run_on_emulator
 
+pytestmark = pytest.mark.parallel_safe
+
 # Differ by nature: the wall-clock figures and the board's name.
 _OWN = ("wall_time_s", "cycle_cpu_us", "board")
 

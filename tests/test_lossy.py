@@ -16,6 +16,8 @@ from aksen_bridge.pilot import LossyConfig, Pilot, PilotConfig, Profile
 from aksen_bridge.protocol import SetMotors, encode_host_frame
 from aksen_bridge.wiring import Wiring
 
+pytestmark = pytest.mark.parallel_safe
+
 BRISK = PilotConfig()
 
 

@@ -6,7 +6,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
 from aksen_bridge.benchmarks.pilot import HARSH, Job, _courses, _delivery, _robustness
+
+pytestmark = pytest.mark.parallel_safe
 
 
 def _run(mission_s: float, turns_over_s: float = 1.0) -> dict[str, Any]:

@@ -14,6 +14,8 @@ from aksen_bridge.job import job as job_module
 from aksen_bridge.job import run_on_emulator
 from aksen_bridge.pilot import LossyConfig, Phase, Pilot, PilotConfig, Profile
 
+pytestmark = pytest.mark.parallel_safe
+
 
 @pytest.mark.parametrize("profile", [Profile.SEED, Profile.SMOOTH, Profile.BRISK])
 def test_a_follow_without_a_crossing_stops_and_fails_after_the_follow_timeout(

@@ -9,6 +9,8 @@ import pytest
 
 from aksen_bridge.pilot import Kinematics, command_shares, mission_bound
 
+pytestmark = pytest.mark.parallel_safe
+
 K = Kinematics()
 V = K.max_speed
 

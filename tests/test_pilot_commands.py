@@ -7,6 +7,8 @@ from pilot_helpers import GO, Scripted, snap
 
 from aksen_bridge.pilot import Phase, Pilot, PilotConfig, Profile
 
+pytestmark = pytest.mark.parallel_safe
+
 SEED = PilotConfig(profile=Profile.SEED)
 SMOOTH = PilotConfig(profile=Profile.SMOOTH)
 BRISK = PilotConfig(profile=Profile.BRISK)

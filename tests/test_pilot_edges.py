@@ -3,6 +3,7 @@ arrived (the ones between lost on the wire) still counts, once, and only where a
 
 from __future__ import annotations
 
+import pytest
 from pilot_helpers import GO, WIRING, snap
 
 from aksen_bridge.pilot import (
@@ -15,6 +16,8 @@ from aksen_bridge.pilot import (
     Profile,
     edge_counters,
 )
+
+pytestmark = pytest.mark.parallel_safe
 
 SEED = PilotConfig(profile=Profile.SEED)
 # The snapshots here come when a test says, gaps of hundreds of ms and all: stop-and-go

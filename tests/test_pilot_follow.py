@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import pytest
 from pilot_helpers import BLACK, GO, WHITE, snap
 
 from aksen_bridge.pilot import LossyConfig, Phase, Pilot, PilotConfig, Profile
+
+pytestmark = pytest.mark.parallel_safe
 
 SEED = PilotConfig(profile=Profile.SEED)
 # The snapshots here come when a test says, gaps of hundreds of ms and all: stop-and-go

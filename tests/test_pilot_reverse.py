@@ -16,6 +16,8 @@ from aksen_bridge.job import JobResult, run_on_emulator
 from aksen_bridge.link import Report
 from aksen_bridge.pilot import Decision
 
+pytestmark = pytest.mark.parallel_safe
+
 
 def _run(
     course: str, start: str, seed: int, *, harsh: bool = False

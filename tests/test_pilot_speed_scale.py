@@ -4,12 +4,15 @@ way. A run the lossy-link cap slowed is the pilot's own doing, not the robot's."
 
 from __future__ import annotations
 
+import pytest
 from pilot_helpers import straight_run
 
 from aksen_bridge.pilot import PilotConfig, Profile
 from aksen_bridge.pilot._commands import speed_scale
 from aksen_bridge.pilot._steps import Context
 from aksen_bridge.wiring import Wiring
+
+pytestmark = pytest.mark.parallel_safe
 
 BRISK = PilotConfig(profile=Profile.BRISK)
 

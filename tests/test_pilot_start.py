@@ -3,10 +3,13 @@ DIP 0 choosing the start, DIP 1 showing the plan."""
 
 from __future__ import annotations
 
+import pytest
 from pilot_helpers import LAMP_ON, WIRING, snap
 
 from aksen_bridge.pilot import Phase, Pilot, PilotConfig
 from aksen_bridge.wiring import Wiring
+
+pytestmark = pytest.mark.parallel_safe
 
 ARM = 1 << WIRING.dip_arm
 GO = 1 << WIRING.dip_no_lamp

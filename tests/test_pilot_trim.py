@@ -21,6 +21,8 @@ from aksen_bridge.pilot._motion import BACKWARD, drive
 from aksen_bridge.pilot._steps import Back, Context
 from aksen_bridge.wiring import Wiring
 
+pytestmark = pytest.mark.parallel_safe
+
 BRISK = PilotConfig(profile=Profile.BRISK)
 
 

@@ -7,6 +7,8 @@ from aksen_bridge.courses import Course, catalogue
 from aksen_bridge.planner import plan
 from aksen_bridge.planner.checker import check_plan
 
+pytestmark = pytest.mark.parallel_safe
+
 CASES = [(n, s, st) for n in catalogue.names() for s in "AB" for st in ("seed", "fast")]
 
 

@@ -10,6 +10,8 @@ from aksen_bridge.planner import PlanError, plan
 from aksen_bridge.planner._costs import command_time
 from aksen_bridge.planner.checker import check_plan
 
+pytestmark = pytest.mark.parallel_safe
+
 CUT_OFF = "cut off from the start by blocked crossings"
 
 

@@ -24,6 +24,8 @@ from aksen_bridge.planner._order import (
 )
 from aksen_bridge.planner.checker import check_plan
 
+pytestmark = pytest.mark.parallel_safe
+
 Tables = dict[int, list[list[float]]]
 
 

@@ -15,6 +15,8 @@ from aksen_bridge.planner._costs import command_time
 from aksen_bridge.planner._fast import _Tables
 from aksen_bridge.planner._grid import Grid, flood
 
+pytestmark = pytest.mark.parallel_safe
+
 _LETTER = "FRWL"
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import random
 
+import pytest
 from conftest import random_report
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -40,6 +41,8 @@ from aksen_bridge.protocol import (
     encode_host_frame,
     host_frame_crc,
 )
+
+pytestmark = pytest.mark.parallel_safe
 
 u8 = st.integers(0, 255)
 u16 = st.integers(0, 65535)

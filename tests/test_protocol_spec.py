@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import re
 
+import pytest
 from conftest import ROOT, load_vectors
 
 from aksen_bridge.protocol import BOARD_MESSAGES, HOST_MESSAGES, LcdText, SensorReport
+
+pytestmark = pytest.mark.parallel_safe
 
 SPEC = (ROOT / "docs" / "protocol.md").read_text(encoding="utf-8")
 ROW = re.compile(r"^\| 0x([0-9A-F]{2}) \| (\w+) \| ([0-9.]+) \|", re.MULTILINE)

@@ -3,10 +3,13 @@ compare modulo 256 within half a wrap."""
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from aksen_bridge.protocol import DELIMITER, FrameSplitter, seq_after
+
+pytestmark = pytest.mark.parallel_safe
 
 frames = st.lists(st.binary(max_size=40).map(lambda b: b.replace(b"\x00", b"\x01")), max_size=8)
 

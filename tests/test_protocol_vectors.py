@@ -20,6 +20,8 @@ from aksen_bridge.protocol import (
     encode_host_frame,
 )
 
+pytestmark = pytest.mark.parallel_safe
+
 FRAMES = load_vectors("frames.json")["frames"]
 ERRORS = load_vectors("errors.json")["errors"]
 CONVERSATIONS = load_vectors("conversations.json")

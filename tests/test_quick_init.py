@@ -9,6 +9,8 @@ import pytest
 
 from aksen_bridge.protocol import SensorReport, SetMotors, quick_init
 
+pytestmark = pytest.mark.parallel_safe
+
 
 @quick_init
 @dataclasses.dataclass(frozen=True, slots=True)

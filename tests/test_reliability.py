@@ -24,6 +24,7 @@ def test_the_watchdog_stops_the_motors_after_the_host_is_killed() -> None:
     assert figures["kill_to_motors_off_ms"] <= 450
 
 
+@pytest.mark.parallel_safe
 @pytest.mark.parametrize("rate", [0.01, 0.10])
 def test_under_byte_noise_nothing_stale_twice_or_forged_reaches_the_motors(rate: float) -> None:
     # Drops and corruption at ``rate`` per byte, both ways, through the whole stack in
@@ -37,6 +38,7 @@ def test_under_byte_noise_nothing_stale_twice_or_forged_reaches_the_motors(rate:
     assert run["success"] or run["failure"]
 
 
+@pytest.mark.parallel_safe
 def test_a_delivery_under_one_percent_noise_succeeds() -> None:
     # 1 % of bytes dropped and 1 % corrupted, both ways: a third of the reports are lost, so
     # crossings passed under lost reports come from the board's edge counters. (The sweep
@@ -46,6 +48,7 @@ def test_a_delivery_under_one_percent_noise_succeeds() -> None:
     assert run["collisions"] == 0
 
 
+@pytest.mark.parallel_safe
 def test_a_link_that_turns_too_noisy_stops_the_robot_and_says_so() -> None:
     # Clean for the handshake and the first commands, then 10 % of bytes damaged both ways:
     # about 2 % of the reports arrive. The drive stops the robot and fails naming the link,

@@ -3,9 +3,13 @@ mission (DIP 2, or armed and the lamp seen), by the wiring."""
 
 from __future__ import annotations
 
+import pytest
+
 from aksen_bridge.link import Report
 from aksen_bridge.service.missions import board_says_go, decode_sensors
 from aksen_bridge.wiring import Wiring
+
+pytestmark = pytest.mark.parallel_safe
 
 WIRING = Wiring()
 

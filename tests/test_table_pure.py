@@ -17,6 +17,8 @@ from aksen_bridge.table._keys import Hold, Key, KeyReader, wheels_for
 from aksen_bridge.table._thresholds import NoThreshold, propose_lamp, propose_line
 from aksen_bridge.wiring import Wiring
 
+pytestmark = pytest.mark.parallel_safe
+
 readings = st.lists(st.integers(0, 255), min_size=1, max_size=30)
 
 
