@@ -36,10 +36,10 @@ check: venv
 	$(BIN)/ruff format --check aksen_bridge tests bench
 	$(BIN)/mypy
 
-# Every test once, in two phases at the same time (tests/run_all.py): the tests marked
-# parallel_safe (pure logic, lockstep, virtual time: most of the CPU) on one worker per core at
-# idle priority, and beside them the rest, whose verdicts wait on the wall clock (real-time
-# ptys, uCsim, servers, the browser), one at a time at normal priority.
+# Every test once (tests/run_all.py): the uCsim tests alone, then two phases at the same time:
+# the tests marked parallel_safe (pure logic, lockstep, virtual time: most of the CPU) on one
+# worker per core at idle priority, and beside them the rest, whose verdicts wait on the wall
+# clock (real-time ptys, servers, the browser), one at a time at normal priority.
 TEST_WORKERS ?= auto
 test: deb-deps venv
 	$(MAKE) check

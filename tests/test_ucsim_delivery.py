@@ -162,7 +162,7 @@ def test_run_board_ucsim_delivers_a_short_course(capsys: pytest.CaptureFixture[s
     code = main(["run", "--course", COURSE, "--start", START, "--board", "ucsim", "--json",
                  "--quiet"])  # fmt: skip
     result = json.loads(capsys.readouterr().out)
-    assert code == 0
+    assert code == 0, (result.get("failure"), result.get("link"))
     _delivered(result)
     assert result["board"].startswith("emulator (real time")
 
