@@ -7,11 +7,7 @@ import socket
 import threading
 import time
 
-import pytest
-
 from aksen_bridge.emulator.vclock import VirtualEventLoop, run_virtual, run_virtual_in_thread
-
-pytestmark = pytest.mark.parallel_safe
 
 
 def test_a_long_sleep_takes_no_wall_time_and_timers_keep_their_order() -> None:

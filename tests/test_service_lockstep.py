@@ -14,8 +14,6 @@ import aiohttp
 import pytest
 from service_support import SHORT, ServeProcess, eventually
 
-pytestmark = pytest.mark.parallel_safe
-
 
 async def _call(url: str, method: str, path: str, **kw: Any) -> tuple[int, Any]:
     # A fresh connection each time: a simulated minute may pass between two requests.
