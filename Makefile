@@ -46,7 +46,8 @@ test: deb-deps venv
 	@$(BIN)/python tests/run_all.py --workers $(TEST_WORKERS)
 
 # The edit-test loop: everything but the tests marked slow (real-time deliveries, sweeps, the
-# million-frame campaigns); well under a minute. CI runs `make test`, which runs them all.
+# million-frame campaigns); about a minute (74 s on 2026-12-17's slower 2-core machine). CI runs
+# `make test`, which runs them all.
 test-fast: venv
 	$(BIN)/python -m pytest -q -m "not slow"
 

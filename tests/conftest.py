@@ -61,8 +61,9 @@ def random_report(rng: random.Random) -> SensorReport:
 
 # The fast tier (`make test-fast`, ``-m "not slow"``) is for the edit-test loop and must stay
 # under a minute. These tests are not slow one by one, but each took 0.7 s or more of that
-# tier on this 2-core machine (``pytest -m "not slow" --durations=90``), together over 100 s of
-# it: mostly real ptys, real processes and real time. They run in `make test` (CI) as before.
+# tier on this 2-core machine (``pytest -m "not slow" --durations=90``; the later ones 1.2 s or
+# more on 2026-12-17's slower machine), together over 130 s of it: mostly real ptys, real
+# processes, real time and whole lockstep deliveries. They run in `make test` (CI) as before.
 # A name here that no longer matches a test fails the collection, so the list cannot rot.
 FAST_TIER_EVICTED = {
     "tests/test_cli_check.py::test_a_silent_port_is_nothing_answers",
@@ -82,6 +83,7 @@ FAST_TIER_EVICTED = {
     "tests/test_emulator_pty.py::test_pyserial_opens_the_pty_and_gets_reports",
     "tests/test_emulator_stub_boards.py::test_emulate_serves_the_c_board_on_a_pty",
     "tests/test_emulator_stub_boards.py::test_ucsim_board_drives_start_crossing_turn_in_real_time",
+    "tests/test_firmware_build.py::test_a_build_waits_while_another_holds_its_tree_then_builds",
     "tests/test_firmware_host_pty.py::test_conversation_over_pty",
     "tests/test_firmware_link_order.py::test_a_library_whose_own_table_covers_0x0023_is_refused",
     "tests/test_firmware_link_order.py::test_the_library_build_links_and_rebuilds_when_aksen_lib_changes",
@@ -90,17 +92,27 @@ FAST_TIER_EVICTED = {
     "tests/test_host_end_noise.py::test_no_stale_duplicate_or_forged_motor_command_is_applied",
     "tests/test_job.py::test_a_lockstep_job_is_deterministic",
     "tests/test_job.py::test_a_signal_stops_the_robot_first_then_prints_the_partial_result",
+    "tests/test_job.py::test_bad_input_is_one_line_and_exit_2",
     "tests/test_job.py::test_noise_on_the_wire_is_retransmitted_and_the_job_still_succeeds",
     "tests/test_job.py::test_progress_lines_name_commands_and_deliveries",
     "tests/test_job.py::test_run_json_has_the_documented_keys_and_exit_0",
+    "tests/test_job.py::test_run_on_a_course_with_nothing_reachable_succeeds_with_an_empty_job",
     "tests/test_job.py::test_the_link_reconnects_when_the_cable_is_pulled_and_plugged_back",
     "tests/test_job.py::test_the_real_robot_path_over_a_pty_against_the_emulator_in_lockstep",
+    "tests/test_job.py::test_where_the_time_over_the_bound_goes_names_the_commands_that_took_it",
     "tests/test_link.py::test_a_healthy_board_with_reports_off_is_never_lost",
     "tests/test_link.py::test_a_hundred_failed_handshakes_leak_no_task_on_a_pty",
     "tests/test_link.py::test_a_hundred_failed_handshakes_leak_no_task_on_the_pipe",
+    "tests/test_pilot_reverse.py::test_a_w_before_f_still_spins_round_at_the_wall",
+    "tests/test_pilot_trim.py::test_a_robot_with_a_30_percent_weaker_wheel_backs_out_straight_and_delivers",
+    "tests/test_pilot_trim.py::test_before_its_first_straight_run_a_30_percent_weaker_wheel_backs_out_trimmed",
+    "tests/test_pilot_trim.py::test_the_robot_the_timings_were_tuned_on_backs_out_untrimmed",
     "tests/test_protocol_properties.py::test_100k_corrupted_frames_accepted_only_as_crc_strength_allows",
     "tests/test_reliability.py::test_a_delivery_under_one_percent_noise_succeeds",
     "tests/test_reliability.py::test_under_byte_noise_nothing_stale_twice_or_forged_reaches_the_motors",
+    "tests/test_run_all.py::test_a_failure_in_any_phase_fails_the_run",
+    "tests/test_run_all.py::test_a_phase_that_collected_nothing_fails_the_run",
+    "tests/test_run_all.py::test_each_test_runs_once_in_its_phase_and_the_parallel_output_comes_last",
     "tests/test_service_api.py::test_a_token_is_needed_off_loopback",
     "tests/test_service_api.py::test_the_docs_page_renders_the_document_in_a_browser",
     "tests/test_service_missions.py::test_an_estop_racing_a_drive_wins",
