@@ -22,7 +22,7 @@ def _suite(tmp_path: Path, body: str) -> Path:
 
 def _run(suite: Path) -> subprocess.CompletedProcess[str]:
     # Only xdist of the installed plugins, which the runner needs: the planted suites need
-    # none, and each of the four runs starts three pytest processes.
+    # none, and each run starts three pytest processes.
     pytest_args = [str(suite), "-p", "xdist", "-p", "no:cacheprovider", "-rA"]
     return subprocess.run(
         [sys.executable, str(RUNNER), "--workers", "1", "--", *pytest_args],
